@@ -1,0 +1,25 @@
+"""marl-switch: state switching for multi-sensor robot control, as cooperative MARL.
+
+Importing the package registers the env with PettingZoo:
+
+    import marl_switch, pettingzoo
+    env = pettingzoo.make("parallel", "marl_switch/SawyerSwitch-v0")
+"""
+
+from importlib.metadata import PackageNotFoundError, version
+
+import pettingzoo
+
+try:
+    __version__ = version("marl-switch")
+except PackageNotFoundError:  # running from a source tree that was not installed
+    __version__ = "0.0.0+unknown"
+
+ENV_ID = "marl_switch/SawyerSwitch-v0"
+
+for _kind, _entry in (("parallel", "parallel_env"), ("aec", "env")):
+    _registry = pettingzoo.parallel_registry if _kind == "parallel" else pettingzoo.aec_registry
+    if ENV_ID not in _registry:
+        pettingzoo.register(_kind, ENV_ID, entry_point=f"marl_switch.envs.sawyer_switch_v0:{_entry}")
+
+__all__ = ["ENV_ID", "__version__"]

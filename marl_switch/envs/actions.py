@@ -1,0 +1,134 @@
+"""Agents as a split of one action vector (the MaMuJoCo shape), as pure functions.
+
+The env's eight agents jointly choose one system action: seven joint increments and the
+camera of the next observation. These functions map between the per-agent integers and
+that (joint deltas, camera) pair, and check the integers agents send.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from numbers import Integral, Real
+
+import numpy as np
+from gymnasium.spaces import Discrete
+
+from marl_switch.envs.config import SensorMode, SwitcherActions
+from marl_switch.envs.errors import InvalidActionError
+from marl_switch.sim.bullet import FloatArray
+from marl_switch.sim.cameras import CAMERA_NAMES
+
+N_JOINTS = 7
+JOINT_AGENTS: tuple[str, ...] = tuple(f"joint_{i}" for i in range(N_JOINTS))
+SWITCHER = "switcher"
+
+DECREASE, KEEP, INCREASE = 0, 1, 2
+"""Joint agent actions: turn the joint by -joint_step, 0 or +joint_step."""
+SWITCH_TO_HEAD, SWITCH_KEEP, SWITCH_TO_HAND = 0, 1, 2
+"""Ternary switcher actions."""
+HEAD, HAND = 0, 1
+"""Camera indices, also the binary switcher's actions (the camera of the next observation)."""
+
+JOINT_MEANINGS = ("decrease", "keep", "increase")
+SWITCHER_MEANINGS: dict[str, tuple[str, ...]] = {
+    "ternary": ("head", "keep", "hand"),
+    "binary": ("head", "hand"),
+}
+
+
+def agent_names(sensor_mode: SensorMode) -> tuple[str, ...]:
+    """The env's possible agents: the joints, plus the switcher in ``switch`` mode."""
+    return (*JOINT_AGENTS, SWITCHER) if sensor_mode == "switch" else JOINT_AGENTS
+
+
+def action_space(agent: str, switcher_actions: SwitcherActions) -> Discrete:
+    if agent == SWITCHER:
+        return Discrete(len(SWITCHER_MEANINGS[switcher_actions]))
+    return Discrete(len(JOINT_MEANINGS))
+
+
+def describe_space(agent: str, switcher_actions: SwitcherActions) -> str:
+    meanings = SWITCHER_MEANINGS[switcher_actions] if agent == SWITCHER else JOINT_MEANINGS
+    listed = ", ".join(f"{i} {m}" for i, m in enumerate(meanings))
+    return f"Discrete({len(meanings)}) ({listed})"
+
+
+def parse_action(agent: str, value: object, switcher_actions: SwitcherActions) -> int:
+    """The action as an int, or an ``InvalidActionError`` naming agent, value and space.
+
+    Accepted: Python and numpy integers, integral floats (2.0), and one-element arrays of
+    those. Refused: NaN, infinities, fractions, booleans, strings, other shapes, values
+    outside the space.
+    """
+    expected = describe_space(agent, switcher_actions)
+    raw = value
+    if isinstance(value, np.ndarray):
+        if value.size != 1:
+            raise InvalidActionError(
+                f"action for agent {agent!r} must be one integer in {expected}; got an array of shape {value.shape}"
+            )
+        value = value.reshape(()).item()
+    if isinstance(value, bool | np.bool_) or not isinstance(value, Real):
+        raise InvalidActionError(
+            f"action for agent {agent!r} must be an integer in {expected}; got {raw!r} ({type(raw).__name__})"
+        )
+    if isinstance(value, Integral):
+        action = int(value)
+    else:
+        number = float(value)
+        if not math.isfinite(number) or not number.is_integer():
+            raise InvalidActionError(f"action for agent {agent!r} must be an integer in {expected}; got {raw!r}")
+        action = int(number)
+    if not 0 <= action < int(action_space(agent, switcher_actions).n):
+        raise InvalidActionError(f"action for agent {agent!r} must be in {expected}; got {raw!r}")
+    return action
+
+
+def noop_action(agent: str, switcher_actions: SwitcherActions, camera: int) -> int:
+    """The action that changes nothing: keep the joint, keep the current camera."""
+    if agent != SWITCHER:
+        return KEEP
+    return SWITCH_KEEP if switcher_actions == "ternary" else camera
+
+
+def joint_deltas(joint_actions: Sequence[int], joint_step: float) -> FloatArray:
+    """Per-joint increments in rad: (action - 1) * joint_step."""
+    return (np.asarray(joint_actions, dtype=np.float64) - KEEP) * joint_step
+
+
+def joint_actions_from_deltas(deltas: FloatArray, joint_step: float) -> list[int]:
+    """The inverse of ``joint_deltas`` for deltas in {-step, 0, +step} (by sign)."""
+    return [int(KEEP + np.sign(d)) if abs(d) > joint_step / 2 else KEEP for d in deltas]
+
+
+def next_camera(camera: int, switcher_action: int, switcher_actions: SwitcherActions) -> int:
+    """Camera index of the next observation, given the current one and the switcher's action."""
+    if switcher_actions == "binary":
+        return switcher_action
+    if switcher_action == SWITCH_KEEP:
+        return camera
+    return HEAD if switcher_action == SWITCH_TO_HEAD else HAND
+
+
+def switcher_action_for(camera: int, wanted: int, switcher_actions: SwitcherActions) -> int:
+    """The switcher action that leads from ``camera`` to ``wanted`` (inverse of ``next_camera``)."""
+    if switcher_actions == "binary":
+        return wanted
+    if wanted == camera:
+        return SWITCH_KEEP
+    return SWITCH_TO_HEAD if wanted == HEAD else SWITCH_TO_HAND
+
+
+def split_actions(
+    actions: Mapping[str, int], camera: int, switcher_actions: SwitcherActions, joint_step: float
+) -> tuple[FloatArray, int]:
+    """Validated per-agent actions -> (joint deltas (7,), next camera index)."""
+    deltas = joint_deltas([actions[agent] for agent in JOINT_AGENTS], joint_step)
+    if SWITCHER in actions:
+        camera = next_camera(camera, actions[SWITCHER], switcher_actions)
+    return deltas, camera
+
+
+def camera_name(index: int) -> str:
+    return CAMERA_NAMES[index]

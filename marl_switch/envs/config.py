@@ -1,0 +1,208 @@
+"""Configuration of the Sawyer camera-switching env: one frozen dataclass, checked at birth.
+
+Every field has a docstring; every bad value is refused in ``__post_init__`` with a
+message that names the field, the value and what is allowed. Shapes and bounds that
+follow from the config (image shape, the extrinsic reward's bound) are derived here,
+never hard-coded elsewhere.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Any, Literal, get_args
+
+from marl_switch.sim.cameras import CAMERA_NAMES, CameraName
+from marl_switch.sim.cube_motion import CubeMotionConfig, Workspace
+from marl_switch.sim.sawyer import ARM_JOINT_LIMITS, ARM_VELOCITY_LIMITS, MAX_FLANGE_DISTANCE, NAMED_POSES
+from marl_switch.sim.scene import CUBE_SIZE, TABLE_CENTER_XY, TABLE_SIZE
+from marl_switch.sim.world import SimConfig
+
+SensorMode = Literal["switch", "head", "hand", "both"]
+SwitcherActions = Literal["ternary", "binary"]
+ObsLayout = Literal["dict", "flat", "image"]
+MissingActions = Literal["error", "noop"]
+SwitcherReward = Literal["extrinsic", "none"]
+
+MAX_EXTRINSIC_REWARD = 1.0
+"""The paper restricts |r_ext| <= 1 m per step (section 3.2); configs must respect it."""
+
+
+def _choice(name: str, value: object, kind: Any) -> None:
+    allowed = get_args(kind)
+    if value not in allowed:
+        raise ValueError(f"SawyerSwitchConfig.{name} must be one of {allowed}, got {value!r}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class SawyerSwitchConfig:
+    """Everything that shapes a ``SawyerSwitchEnv``. Defaults follow the paper."""
+
+    sensor_mode: SensorMode = "switch"
+    """``switch``: one camera at a time, chosen by the ``switcher`` agent; ``head`` / ``hand``:
+    that camera only and no switcher agent (the paper's single-sensor baselines); ``both``:
+    both images at once as two channels, no switcher agent."""
+    switcher_actions: SwitcherActions = "ternary"
+    """``ternary``: the switcher has Discrete(3) like the joints (0 head, 1 keep, 2 hand), as
+    SuperSuit / SB3 / Tianshou need identical spaces; ``binary``: Discrete(2), the camera of
+    the next observation (0 head, 1 hand), the paper's exact action set."""
+    initial_camera: CameraName = "head"
+    """Camera of the first observation after ``reset`` in ``switch`` mode."""
+    image_size: tuple[int, int] = (80, 80)
+    """(height, width) of every image in pixels; an int means a square image."""
+    obs_layout: ObsLayout = "dict"
+    """``dict``: Dict(image, joints, camera, agent_id); ``flat``: one float32 Box of all of them
+    concatenated; ``image``: the image Box alone."""
+    channels_first: bool = False
+    """Images as (C, H, W) instead of (H, W, C)."""
+    float_images: bool = False
+    """Images as float32 in [0, 1] instead of uint8 in [0, 255]."""
+    frame_stack: int = 1
+    """Number of most recent frames stacked along the channel axis."""
+    agent_id: bool = True
+    """Add a one-hot agent id so a shared policy can tell the agents apart."""
+    max_cycles: int = 50
+    """Steps before truncation (the paper's K = 50)."""
+    success_radius: float = 0.05
+    """Episode terminates when the flange is this close to the cube centre (m)."""
+    joint_step: float = 0.05
+    """Joint increment (rad) of the decrease / increase actions."""
+    start_pose: tuple[float, ...] = NAMED_POSES["camera_down"]
+    """Joint angles (rad) at reset; the default has the wrist camera looking down."""
+    start_joint_noise: float = 0.0
+    """Half-width (rad) of uniform noise added to each start joint angle."""
+    workspace: Workspace = field(default_factory=Workspace)
+    """Table rectangle the cube starts (3 sigma) and stays in."""
+    cube: CubeMotionConfig = field(default_factory=CubeMotionConfig)
+    """How the cube moves during an episode."""
+    sim: SimConfig = field(default_factory=SimConfig)
+    """Physics, control and appearance."""
+    render_all_cameras: bool = False
+    """Render both cameras every step (for the cube visibility of both from segmentation
+    masks); otherwise only the camera the agents observe is rendered."""
+    missing_actions: MissingActions = "error"
+    """What ``step`` does when a live agent has no action: ``error`` raises, ``noop`` uses
+    the agent's no-op (joint: keep; switcher: keep the camera)."""
+    switcher_reward: SwitcherReward = "extrinsic"
+    """Reward the env gives the switcher: ``extrinsic`` (the joints' reward) or ``none`` (0).
+    The paper's intrinsic reward is the learner's business, computed from its Q-values."""
+
+    def __post_init__(self) -> None:
+        if isinstance(self.image_size, int):
+            object.__setattr__(self, "image_size", (self.image_size, self.image_size))
+        self._check_choices()
+        self._check_image()
+        self._check_episode()
+        self._check_joints()
+        self._check_workspace()
+
+    def _check_choices(self) -> None:
+        _choice("sensor_mode", self.sensor_mode, SensorMode)
+        _choice("switcher_actions", self.switcher_actions, SwitcherActions)
+        _choice("obs_layout", self.obs_layout, ObsLayout)
+        _choice("missing_actions", self.missing_actions, MissingActions)
+        _choice("switcher_reward", self.switcher_reward, SwitcherReward)
+        if self.initial_camera not in CAMERA_NAMES:
+            raise ValueError(
+                f"SawyerSwitchConfig.initial_camera must be one of {CAMERA_NAMES}, got {self.initial_camera!r}"
+            )
+        for name, kind in (("workspace", Workspace), ("cube", CubeMotionConfig), ("sim", SimConfig)):
+            if not isinstance(getattr(self, name), kind):
+                raise TypeError(f"SawyerSwitchConfig.{name} must be a {kind.__name__}, got {getattr(self, name)!r}")
+
+    def _check_image(self) -> None:
+        size = self.image_size
+        if not (
+            isinstance(size, tuple) and len(size) == 2 and all(isinstance(s, int) and 8 <= s <= 1024 for s in size)
+        ):
+            raise ValueError(
+                f"SawyerSwitchConfig.image_size must be (height, width) with integers in [8, 1024], got {size!r}"
+            )
+        if not (isinstance(self.frame_stack, int) and 1 <= self.frame_stack <= 16):
+            raise ValueError(f"SawyerSwitchConfig.frame_stack must be an integer in [1, 16], got {self.frame_stack!r}")
+
+    def _check_episode(self) -> None:
+        if not (isinstance(self.max_cycles, int) and self.max_cycles >= 1):
+            raise ValueError(f"SawyerSwitchConfig.max_cycles must be an integer >= 1, got {self.max_cycles!r}")
+        if not 0 < self.success_radius < 1:
+            raise ValueError(f"SawyerSwitchConfig.success_radius must be in (0, 1) m, got {self.success_radius}")
+
+    def _check_joints(self) -> None:
+        if not 0 < self.joint_step <= 0.5:
+            raise ValueError(f"SawyerSwitchConfig.joint_step must be in (0, 0.5] rad, got {self.joint_step}")
+        bound = self.extrinsic_reward_bound
+        if bound > MAX_EXTRINSIC_REWARD:
+            raise ValueError(
+                f"SawyerSwitchConfig.joint_step={self.joint_step} rad with cube.max_speed={self.cube.max_speed} m/s "
+                f"allows |r_ext| up to {bound:.3f} m per step, above the paper's {MAX_EXTRINSIC_REWARD} m; "
+                "use a smaller joint_step"
+            )
+        if self.sim.control == "position":
+            needed = self.joint_step / self.sim.control_period
+            slowest = min(ARM_VELOCITY_LIMITS)
+            if needed > slowest:
+                raise ValueError(
+                    f"SawyerSwitchConfig.joint_step={self.joint_step} rad per {self.sim.control_period:.3f} s needs "
+                    f"{needed:.3f} rad/s, above the slowest joint's velocity limit {slowest} rad/s; "
+                    "lower joint_step or raise sim.substeps"
+                )
+        pose = self.start_pose
+        if len(pose) != len(ARM_JOINT_LIMITS):
+            raise ValueError(f"SawyerSwitchConfig.start_pose must have {len(ARM_JOINT_LIMITS)} angles, got {len(pose)}")
+        for index, (angle, (low, high)) in enumerate(zip(pose, ARM_JOINT_LIMITS, strict=True)):
+            if not low <= angle <= high:
+                raise ValueError(
+                    f"SawyerSwitchConfig.start_pose[{index}]={angle} rad is outside "
+                    f"right_j{index}'s limits [{low}, {high}]"
+                )
+        if not 0 <= self.start_joint_noise <= 0.5:
+            raise ValueError(
+                f"SawyerSwitchConfig.start_joint_noise must be in [0, 0.5] rad, got {self.start_joint_noise}"
+            )
+
+    def _check_workspace(self) -> None:
+        margin = CUBE_SIZE / 2
+        half_table = TABLE_SIZE / 2
+        for axis, name in enumerate("xy"):
+            table_low = TABLE_CENTER_XY[axis] - half_table + margin
+            table_high = TABLE_CENTER_XY[axis] + half_table - margin
+            if self.workspace.low[axis] < table_low or self.workspace.high[axis] > table_high:
+                raise ValueError(
+                    f"SawyerSwitchConfig.workspace spans {name} in [{self.workspace.low[axis]:.3f}, "
+                    f"{self.workspace.high[axis]:.3f}] m, beyond the table top [{table_low:.3f}, {table_high:.3f}] "
+                    "(cube half-size included)"
+                )
+
+    # -- derived -------------------------------------------------------------------------
+    @property
+    def has_switcher(self) -> bool:
+        return self.sensor_mode == "switch"
+
+    @property
+    def extrinsic_reward_bound(self) -> float:
+        """Largest possible |r_ext| in one step (m).
+
+        |d_k - d_(k+1)| is at most the flange's displacement plus the cube's. Seven joints
+        each turning by ``joint_step`` move the flange by at most
+        7 * MAX_FLANGE_DISTANCE * joint_step; the cube moves at most max_speed * period.
+        """
+        flange = len(ARM_JOINT_LIMITS) * MAX_FLANGE_DISTANCE * self.joint_step
+        return flange + self.cube.max_speed * self.sim.control_period
+
+    def replace(self, **changes: Any) -> SawyerSwitchConfig:
+        """A copy with some fields changed (validated like a new config)."""
+        return make_config(self, **changes)
+
+
+CONFIG_FIELDS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(SawyerSwitchConfig))
+
+
+def make_config(config: SawyerSwitchConfig | None = None, **overrides: Any) -> SawyerSwitchConfig:
+    """``config`` (or the defaults) with ``overrides`` applied; unknown names are refused."""
+    unknown = sorted(set(overrides) - set(CONFIG_FIELDS))
+    if unknown:
+        raise TypeError(f"unknown SawyerSwitchConfig field(s) {unknown}; valid fields are {list(CONFIG_FIELDS)}")
+    base = config if config is not None else SawyerSwitchConfig()
+    if not isinstance(base, SawyerSwitchConfig):
+        raise TypeError(f"config must be a SawyerSwitchConfig, got {type(base).__name__}")
+    return dataclasses.replace(base, **overrides) if overrides else base

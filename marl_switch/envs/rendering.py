@@ -1,0 +1,91 @@
+"""Pictures for people: the third-person view with both camera images beside it.
+
+``rgb_array`` returns the composed frame; ``human`` shows it in a matplotlib window,
+which needs a display: on a headless machine the env refuses ``human`` at construction.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+ACTIVE_BORDER = np.array([40, 200, 60], dtype=np.uint8)
+IDLE_BORDER = np.array([90, 90, 90], dtype=np.uint8)
+BORDER = 3
+
+
+def display_available() -> bool:
+    """Whether a window can be opened: always on macOS / Windows, else needs X11 or Wayland."""
+    if sys.platform in ("darwin", "win32"):
+        return True
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+def _upscale(gray: NDArray[np.uint8], size: int) -> NDArray[np.uint8]:
+    """Nearest-neighbour resize of a (H, W) image to (size, size), as RGB."""
+    rows = np.arange(size) * gray.shape[0] // size
+    cols = np.arange(size) * gray.shape[1] // size
+    return np.repeat(gray[rows][:, cols][:, :, None], 3, axis=2)
+
+
+def _framed(image: NDArray[np.uint8], color: NDArray[np.uint8]) -> NDArray[np.uint8]:
+    framed = image.copy()
+    framed[:BORDER], framed[-BORDER:], framed[:, :BORDER], framed[:, -BORDER:] = color, color, color, color
+    return framed
+
+
+def compose_frame(
+    third_person: NDArray[np.uint8],
+    head: NDArray[np.uint8],
+    hand: NDArray[np.uint8],
+    active: tuple[bool, bool],
+) -> NDArray[np.uint8]:
+    """Third-person RGB (H, W, 3) with the head (top) and hand (bottom) images on the right.
+
+    The camera images are what the agents see (grayscale), enlarged to H/2 each; a green
+    border marks the camera(s) the agents observe this step.
+    """
+    panel = third_person.shape[0] // 2
+    tiles = [
+        _framed(_upscale(image, panel), ACTIVE_BORDER if is_active else IDLE_BORDER)
+        for image, is_active in zip((head, hand), active, strict=True)
+    ]
+    column = np.concatenate(tiles, axis=0)
+    if column.shape[0] < third_person.shape[0]:  # odd heights
+        pad = np.zeros((third_person.shape[0] - column.shape[0], panel, 3), np.uint8)
+        column = np.concatenate([column, pad], axis=0)
+    return np.concatenate([third_person, column], axis=1)
+
+
+class HumanViewer:
+    """A matplotlib window that shows frames as they come."""
+
+    def __init__(self, title: str, fps: float) -> None:
+        import matplotlib.pyplot as plt
+
+        self._plt = plt
+        self._pause = 1.0 / fps
+        self._figure: Any = None
+        self._image: Any = None
+        self._title = title
+
+    def show(self, frame: NDArray[np.uint8]) -> None:
+        plt = self._plt
+        if self._figure is None or not plt.fignum_exists(self._figure.number):
+            plt.ion()
+            self._figure = plt.figure(self._title)
+            axes = self._figure.add_subplot(1, 1, 1)
+            axes.set_axis_off()
+            self._image = axes.imshow(frame)
+        else:
+            self._image.set_data(frame)
+        plt.pause(self._pause)
+
+    def close(self) -> None:
+        if self._figure is not None:
+            self._plt.close(self._figure)
+            self._figure = None

@@ -1,0 +1,389 @@
+"""# Sawyer camera switching
+
+| Import               | `from marl_switch.envs import sawyer_switch_v0`                           |
+|----------------------|---------------------------------------------------------------------------|
+| Actions              | Discrete                                                                  |
+| Parallel API         | Yes (AEC through `sawyer_switch_v0.env()`)                                |
+| Manual Control       | No                                                                        |
+| Agents               | `agents= ['joint_0', ..., 'joint_6', 'switcher']`                         |
+| Agents               | 8 (`switch` mode), 7 (`head`, `hand`, `both`)                             |
+| Action Shape         | ()                                                                        |
+| Action Values        | Discrete(3); the switcher's Discrete(2) with `switcher_actions="binary"`  |
+| Observation Shape    | Dict(image (80, 80, 1), joints (7,), camera (), agent_id (8,))            |
+| Observation Values   | image uint8 [0, 255]; joints within the joint limits; camera {0, 1}       |
+| State Shape          | (14,): joint angles, flange xyz, cube xyz, camera (13 in `both` mode)     |
+| State Values         | joint limits; +-1.5 m; the cube's workspace; {0, 1}                       |
+
+A simulated Rethink Sawyer arm must bring its flange (the `right_hand` frame) to a 4.5 cm
+cube that moves randomly on a table. Seven agents each control one joint (decrease, keep
+or increase its angle by `joint_step`); an eighth, the `switcher`, picks which camera,
+head or wrist, gives the next observation. This is the task of "Learning State
+Switching for Improved Exploration in Multi-sensor Environments", section 3.
+
+### Observations
+Every agent observes the image of the active camera (grayscale, from the camera chosen
+by the switcher's previous action), the seven joint angles, the active camera index
+(0 head, 1 hand) and, by default, a one-hot id of itself. Options: `obs_layout="flat"`
+(one float32 Box) or `"image"` (the image alone), `channels_first`, `float_images`
+(float32 in [0, 1]), `frame_stack`, `agent_id=False`. In `both` mode the image has two
+channels per frame (head, hand) and there is no `camera` entry. The image array is shared
+by all agents' observations and is read-only.
+
+### Actions
+Joint agents: 0 decrease, 1 keep, 2 increase. Switcher (ternary, the default): 0 head,
+1 keep, 2 hand, so every agent has the same Discrete(3) (what SuperSuit, SB3 and
+Tianshou need); binary: 0 head, 1 hand. In the fixed modes (`head`, `hand`, `both`) there
+is no switcher agent. Actions may be Python or numpy integers, integral floats or
+one-element arrays; anything else raises `InvalidActionError` naming the agent, the value
+and the space. Every live agent must act (`MissingActionError`) unless
+`missing_actions="noop"`, which gives a missing agent its no-op (keep).
+
+### Rewards
+Every joint agent receives r_ext = d_k - d_(k+1), the decrease of the flange-to-cube
+distance in metres; over an episode these sum to d_0 - d_final. The switcher receives the
+same r_ext (or 0 with `switcher_reward="none"`): the paper's intrinsic switching reward
+depends on the learner's Q-values and is computed by the learner, not the env.
+
+### Episodes
+Reset puts the arm in `start_pose` (the wrist camera looking down at the table) and
+draws the cube's start from a normal distribution with 3 sigma at the workspace edges
+(`reset(options={"cube_position": (x, y), "joint_angles": [...], "camera": "hand"})`
+overrides each). The cube then moves by `cube.model` (default: a bounded random walk
+with momentum). An episode terminates when the flange is within `success_radius` of the
+cube centre and truncates after `max_cycles` steps.
+
+`infos[agent]` holds: `distance`, `end_effector` and `cube` positions, `camera` (the
+camera of this observation: "head", "hand" or "both"), `cube_visible` per camera (from
+the segmentation mask of each camera rendered this step, else a render-free ray test),
+`cube_pixels` per rendered camera, `is_success`, `step`, the agent's applied `action`
+(after reset: none), and at episode end `tracking_error`, the paper's eq. 15.
+
+### Arguments
+`sawyer_switch_v0.parallel_env(config=None, render_mode=None, **overrides)`: `config` is
+a `SawyerSwitchConfig`; keyword overrides replace its fields (see that class for all of
+them, e.g. `sensor_mode`, `switcher_actions`, `max_cycles`, `obs_layout`, `cube`).
+
+### Version history
+* v0: initial release.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+from numpy.typing import NDArray
+from pettingzoo import ParallelEnv
+
+from marl_switch.envs import actions as act
+from marl_switch.envs.config import SawyerSwitchConfig
+from marl_switch.envs.errors import EpisodeStateError, MissingActionError, UnknownAgentError
+from marl_switch.envs.observations import Observation, ObservationBuilder, has_camera_field
+from marl_switch.envs.rendering import HumanViewer, compose_frame, display_available
+from marl_switch.envs.task import distance, extrinsic_reward, is_success, tracking_error
+from marl_switch.sim.bullet import FloatArray
+from marl_switch.sim.cameras import CAMERA_NAMES, CameraName
+from marl_switch.sim.cube_motion import CubeMotion, sample_start
+from marl_switch.sim.scene import CUBE_SIZE, TABLE_TOP_Z
+from marl_switch.sim.world import SawyerWorld
+
+RENDER_HEIGHT = 360
+"""Height of the ``rgb_array`` frame; the third-person view is 4:3, the camera column H/2 wide."""
+END_EFFECTOR_BOUND = 1.5
+"""|x|, |y|, |z| bound (m) of the flange in ``state()``: its reach from the base is 1.356 m."""
+RESET_OPTIONS = ("cube_position", "joint_angles", "camera")
+
+
+class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
+    """The Sawyer camera-switching task as a PettingZoo ``ParallelEnv`` (see module docs)."""
+
+    metadata: dict[str, Any] = {  # noqa: RUF012 (PettingZoo's attribute; never mutated)
+        "name": "sawyer_switch_v0",
+        "render_modes": ["human", "rgb_array"],
+        "is_parallelizable": True,
+        "render_fps": 10,
+    }
+
+    def __init__(self, config: SawyerSwitchConfig | None = None, render_mode: str | None = None) -> None:
+        config = config if config is not None else SawyerSwitchConfig()
+        if not isinstance(config, SawyerSwitchConfig):
+            raise TypeError(f"config must be a SawyerSwitchConfig, got {type(config).__name__}")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
+        if render_mode == "human" and not display_available():
+            raise RuntimeError(
+                "render_mode='human' opens a window, but no display was found (DISPLAY and WAYLAND_DISPLAY are unset); "
+                "use render_mode='rgb_array' on a headless machine"
+            )
+        self.config = config
+        self.render_mode = render_mode
+        # Instance copy: the class-level metadata is shared and never written to.
+        self.metadata = {**type(self).metadata, "render_fps": round(1.0 / config.sim.control_period, 6)}
+        self.possible_agents: list[str] = list(act.agent_names(config.sensor_mode))
+        self.agents: list[str] = []
+        self._world = SawyerWorld(config.sim)
+        self._builder = ObservationBuilder(
+            config, tuple(self.possible_agents), self._world.joint_lower, self._world.joint_upper
+        )
+        self._action_spaces = {
+            agent: act.action_space(agent, config.switcher_actions) for agent in self.possible_agents
+        }
+        self.state_space = self._make_state_space()
+        self._cube_motion = CubeMotion(config.cube, config.workspace)
+        self._rng = np.random.default_rng()
+        self._viewer: HumanViewer | None = None
+        self._started = False
+        self._camera = self._fixed_camera()
+        self._steps = 0
+        self._distances: list[float] = []
+        self._initial_distance = 0.0
+        self._last_distance = 0.0
+
+    # -- spaces ------------------------------------------------------------------------------
+    def observation_space(self, agent: str) -> spaces.Space[Any]:
+        return self._builder.spaces[self._known(agent)]
+
+    def action_space(self, agent: str) -> spaces.Discrete:
+        return self._action_spaces[self._known(agent)]
+
+    def _known(self, agent: str) -> str:
+        if agent not in self._action_spaces:
+            raise UnknownAgentError(f"unknown agent {agent!r}; this env's agents are {self.possible_agents}")
+        return agent
+
+    def _make_state_space(self) -> spaces.Box:
+        workspace = self.config.workspace
+        low = [*self._world.joint_lower, *([-END_EFFECTOR_BOUND] * 3), *workspace.low, TABLE_TOP_Z]
+        high = [*self._world.joint_upper, *([END_EFFECTOR_BOUND] * 3), *workspace.high, TABLE_TOP_Z + CUBE_SIZE]
+        if has_camera_field(self.config):
+            low.append(0.0)
+            high.append(1.0)
+        return spaces.Box(np.array(low, np.float32), np.array(high, np.float32), dtype=np.float32)
+
+    # -- episode -----------------------------------------------------------------------------
+    def reset(
+        self, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[str, Observation], dict[str, dict[str, Any]]]:
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+        joints, cube_xy, camera = self._start_from(options or {})
+        self._world.reset(joints, cube_xy)
+        self._cube_motion.reset(self._rng, cube_xy)
+        self._camera = camera
+        self._steps = 0
+        self._distances = []
+        self._last_distance = self._initial_distance = self._distance()
+        self.agents = list(self.possible_agents)
+        self._started = True
+        frame, pixels = self._capture()
+        observations = self._builder.reset(frame, self._world.joint_angles(), self._camera)
+        info = self._info(pixels)
+        return observations, {agent: dict(info) for agent in self.agents}
+
+    def _start_from(self, options: Mapping[str, Any]) -> tuple[FloatArray, FloatArray, int]:
+        config = self.config
+        unknown = sorted(set(options) - set(RESET_OPTIONS))
+        if unknown:  # ignored, as Gymnasium envs do, but said out loud
+            gymnasium.logger.warn(
+                f"ignoring unknown reset option(s) {unknown}; valid options are {list(RESET_OPTIONS)}"
+            )
+        if "joint_angles" in options:
+            joints = np.asarray(options["joint_angles"], dtype=np.float64)
+            low, high = self._world.joint_lower, self._world.joint_upper
+            if joints.shape != low.shape or not np.all((joints >= low) & (joints <= high)):
+                raise ValueError(
+                    f"reset option joint_angles must be {low.size} angles within the joint limits "
+                    f"{np.round(low, 4).tolist()} .. {np.round(high, 4).tolist()}; got {options['joint_angles']!r}"
+                )
+        else:
+            noise = config.start_joint_noise
+            joints = np.asarray(config.start_pose, dtype=np.float64)
+            if noise > 0:
+                joints = joints + self._rng.uniform(-noise, noise, size=joints.shape)
+        if "cube_position" in options:
+            cube_xy = np.asarray(options["cube_position"], dtype=np.float64)[:2]
+            if cube_xy.shape != (2,) or not config.workspace.contains(cube_xy):
+                raise ValueError(
+                    f"reset option cube_position must be (x, y) inside the workspace "
+                    f"{config.workspace.low.tolist()} .. {config.workspace.high.tolist()} m; "
+                    f"got {options['cube_position']!r}"
+                )
+        else:
+            cube_xy = sample_start(self._rng, config.workspace)
+        camera = self._fixed_camera()
+        if "camera" in options:
+            if not config.has_switcher:
+                raise ValueError(
+                    f"reset option camera needs sensor_mode='switch'; this env's is {config.sensor_mode!r}"
+                )
+            if options["camera"] not in CAMERA_NAMES:
+                raise ValueError(f"reset option camera must be one of {CAMERA_NAMES}; got {options['camera']!r}")
+            camera = CAMERA_NAMES.index(options["camera"])
+        return joints, cube_xy, camera
+
+    def _fixed_camera(self) -> int:
+        mode = self.config.sensor_mode
+        name: CameraName = self.config.initial_camera if mode in ("switch", "both") else mode  # type: ignore[assignment]
+        return CAMERA_NAMES.index(name)
+
+    def step(
+        self, actions: Mapping[str, Any]
+    ) -> tuple[
+        dict[str, Observation],
+        dict[str, float],
+        dict[str, bool],
+        dict[str, bool],
+        dict[str, dict[str, Any]],
+    ]:
+        parsed = self._parse(actions)
+        deltas, next_camera = act.split_actions(
+            parsed, self._camera, self.config.switcher_actions, self.config.joint_step
+        )
+        cube_xy = self._cube_motion.step(self._rng, self.config.sim.control_period)
+        self._world.advance(deltas, cube_xy)
+        self._camera = next_camera
+        self._steps += 1
+
+        new_distance = self._distance()
+        reward = extrinsic_reward(self._last_distance, new_distance)
+        self._last_distance = new_distance
+        self._distances.append(new_distance)
+        terminated = is_success(new_distance, self.config.success_radius)
+        truncated = not terminated and self._steps >= self.config.max_cycles
+
+        frame, pixels = self._capture()
+        observations = self._builder.step(frame, self._world.joint_angles(), self._camera)
+        info = self._info(pixels)
+        if terminated or truncated:
+            info["tracking_error"] = tracking_error(self._distances, self._initial_distance)
+        agents = self.agents
+        switcher_reward = reward if self.config.switcher_reward == "extrinsic" else 0.0
+        rewards = {agent: switcher_reward if agent == act.SWITCHER else reward for agent in agents}
+        infos = {agent: {**info, "action": parsed[agent]} for agent in agents}
+        terminations = dict.fromkeys(agents, terminated)
+        truncations = dict.fromkeys(agents, truncated)
+        if terminated or truncated:
+            self.agents = []
+        if self.render_mode == "human":
+            self.render()
+        return observations, rewards, terminations, truncations, infos
+
+    def _parse(self, actions: Mapping[str, Any]) -> dict[str, int]:
+        if not self.agents:
+            raise EpisodeStateError(
+                "step() called before reset()"
+                if not self._started
+                else "step() called after the episode ended; call reset()"
+            )
+        if not isinstance(actions, Mapping):
+            raise TypeError(f"actions must be a dict of agent name -> action, got {type(actions).__name__}")
+        unknown = [agent for agent in actions if agent not in self.agents]
+        if unknown:
+            raise UnknownAgentError(f"actions for unknown agent(s) {unknown}; live agents are {self.agents}")
+        config = self.config
+        missing = [agent for agent in self.agents if agent not in actions]
+        if missing and config.missing_actions == "error":
+            raise MissingActionError(
+                f"no action for agent(s) {missing}; every live agent must act "
+                "(or build the env with missing_actions='noop' to give them their no-op)"
+            )
+        return {
+            agent: act.parse_action(agent, actions[agent], config.switcher_actions)
+            if agent in actions
+            else act.noop_action(agent, config.switcher_actions, self._camera)
+            for agent in self.agents
+        }
+
+    # -- what the world looks like now --------------------------------------------------------
+    def _distance(self) -> float:
+        return distance(self._world.end_effector_position(), self._world.cube_position())
+
+    def _rendered_cameras(self) -> tuple[CameraName, ...]:
+        if self.config.sensor_mode == "both" or self.config.render_all_cameras:
+            return CAMERA_NAMES
+        return (CAMERA_NAMES[self._camera],)
+
+    def _capture(self) -> tuple[NDArray[np.uint8], dict[CameraName, int]]:
+        """The observed frame (H, W, c) and the cube's pixel count in each rendered image."""
+        height, width = self.config.image_size
+        captures = {name: self._world.capture(name, height=height, width=width) for name in self._rendered_cameras()}
+        pixels = {name: shot.target_pixels for name, shot in captures.items()}
+        if self.config.sensor_mode == "both":
+            frame = np.stack([captures["head"].gray, captures["hand"].gray], axis=-1)
+        else:
+            frame = captures[CAMERA_NAMES[self._camera]].gray[:, :, None]
+        return frame, pixels
+
+    def _info(self, pixels: dict[CameraName, int]) -> dict[str, Any]:
+        height, width = self.config.image_size
+        visible = {
+            name: pixels[name] > 0 if name in pixels else self._world.cube_in_line_of_sight(name, aspect=width / height)
+            for name in CAMERA_NAMES
+        }
+        current = self._last_distance
+        return {
+            "distance": current,
+            "end_effector": self._world.end_effector_position(),
+            "cube": self._world.cube_position(),
+            "camera": "both" if self.config.sensor_mode == "both" else CAMERA_NAMES[self._camera],
+            "cube_visible": visible,
+            "cube_pixels": pixels,
+            "is_success": is_success(current, self.config.success_radius),
+            "step": self._steps,
+        }
+
+    def state(self) -> NDArray[np.float32]:
+        if not self._started:
+            raise EpisodeStateError("state() called before reset()")
+        parts = [
+            np.clip(self._world.joint_angles(), self._world.joint_lower, self._world.joint_upper),
+            np.clip(self._world.end_effector_position(), -END_EFFECTOR_BOUND, END_EFFECTOR_BOUND),
+            self._world.cube_position(),
+        ]
+        if has_camera_field(self.config):
+            parts.append(np.array([self._camera], dtype=np.float64))
+        return np.concatenate(parts).astype(np.float32)
+
+    # -- rendering and lifecycle ----------------------------------------------------------------
+    def render(self) -> NDArray[np.uint8] | None:
+        if self.render_mode is None:
+            gymnasium.logger.warn("render() called without a render_mode; build the env with render_mode='rgb_array'")
+            return None
+        if not self._started:
+            raise EpisodeStateError("render() called before reset()")
+        height, width = self.config.image_size
+        third = self._world.third_person_rgb(height=RENDER_HEIGHT, width=RENDER_HEIGHT * 4 // 3)
+        head = self._world.capture("head", height=height, width=width).gray
+        hand = self._world.capture("hand", height=height, width=width).gray
+        both = self.config.sensor_mode == "both"
+        active = (both or self._camera == act.HEAD, both or self._camera == act.HAND)
+        frame = compose_frame(third, head, hand, active)
+        if self.render_mode == "rgb_array":
+            return frame
+        if self._viewer is None:
+            self._viewer = HumanViewer(str(self.metadata["name"]), float(self.metadata["render_fps"]))
+        self._viewer.show(frame)
+        return None
+
+    def close(self) -> None:
+        """Release the physics client (and window). Safe to call more than once."""
+        if self._viewer is not None:
+            self._viewer.close()
+            self._viewer = None
+        self._world.close()
+        self.agents = []
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickle the recipe, not the physics client: an unpickled env is new and needs reset()."""
+        return {"config": self.config, "render_mode": self.render_mode}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__init__(state["config"], state["render_mode"])  # type: ignore[misc]
+
+    def __del__(self) -> None:
+        world = getattr(self, "_world", None)
+        if world is not None:
+            world.close()

@@ -1,0 +1,146 @@
+"""The head and wrist cameras at their published mounts, rendered headless.
+
+Each camera is a fixed URDF frame in the ROS optical convention (+z looks along the
+view, +x is image right, +y is image down), so the view matrix follows from the frame
+alone: eye = frame origin, forward = +z, up = -y (facts sheet sections 4 and 12).
+
+The published sensors are not square (1280 x 800 head, 752 x 480 wrist). marl-switch
+keeps each camera's *vertical* field of view and renders the configured image shape,
+so an 80 x 80 image is the centre crop of the real sensor's view, resized.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from marl_switch.sim.bullet import BulletSim, FloatArray, Light
+
+CameraName = Literal["head", "hand"]
+CAMERA_NAMES: tuple[CameraName, CameraName] = ("head", "hand")
+"""Camera names in index order: the observation's ``camera`` value is an index into this."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class CameraSpec:
+    """Where a camera sits and what it sees."""
+
+    name: CameraName
+    link: str
+    """URDF frame of the camera (ROS optical convention)."""
+    vertical_fov_deg: float
+    near: float
+    far: float
+
+
+HEAD_CAMERA = CameraSpec(name="head", link="head_camera", vertical_fov_deg=88.95, near=0.1, far=50.0)
+"""Head camera: 115.04 deg horizontal over 1280 x 800, i.e. 88.95 deg vertical (sawyer_base.gazebo.xacro)."""
+HAND_CAMERA = CameraSpec(name="hand", link="right_hand_camera", vertical_fov_deg=42.71, near=0.02, far=10.0)
+"""Wrist camera on right_l5: 62.99 deg horizontal over 752 x 480, i.e. 42.71 deg vertical."""
+CAMERAS: dict[CameraName, CameraSpec] = {"head": HEAD_CAMERA, "hand": HAND_CAMERA}
+
+
+@dataclass(frozen=True, kw_only=True)
+class CameraPose:
+    """A camera's eye position and its frame's rotation (columns: image right, down, view)."""
+
+    eye: FloatArray
+    rotation: FloatArray
+
+
+@dataclass(frozen=True, kw_only=True)
+class Capture:
+    """One rendered frame: the grayscale image and how many pixels show the target."""
+
+    gray: NDArray[np.uint8]
+    target_pixels: int
+
+
+def to_gray(rgb: NDArray[np.uint8]) -> NDArray[np.uint8]:
+    """ITU-R BT.601 luma, in integer arithmetic: (77 R + 150 G + 29 B) / 256."""
+    weighted = rgb.astype(np.uint16) @ np.array([77, 150, 29], dtype=np.uint16)
+    return (weighted >> 8).astype(np.uint8)
+
+
+def capture(
+    sim: BulletSim,
+    spec: CameraSpec,
+    pose: CameraPose,
+    *,
+    height: int,
+    width: int,
+    light: Light,
+    target_body: int,
+) -> Capture:
+    """Render one grayscale frame and count the pixels the target body covers."""
+    rgb, mask = sim.render(
+        eye=pose.eye,
+        forward=pose.rotation[:, 2],
+        up=-pose.rotation[:, 1],
+        vertical_fov_deg=spec.vertical_fov_deg,
+        near=spec.near,
+        far=spec.far,
+        width=width,
+        height=height,
+        light=light,
+    )
+    return Capture(gray=to_gray(rgb), target_pixels=int(np.count_nonzero(mask == target_body)))
+
+
+def render_rgb(
+    sim: BulletSim, spec: CameraSpec, pose: CameraPose, *, height: int, width: int, light: Light
+) -> NDArray[np.uint8]:
+    """A colour frame from the camera (for pictures; agents see ``capture``'s gray)."""
+    rgb, _ = sim.render(
+        eye=pose.eye,
+        forward=pose.rotation[:, 2],
+        up=-pose.rotation[:, 1],
+        vertical_fov_deg=spec.vertical_fov_deg,
+        near=spec.near,
+        far=spec.far,
+        width=width,
+        height=height,
+        light=light,
+    )
+    return rgb
+
+
+def in_view(spec: CameraSpec, pose: CameraPose, points: FloatArray, aspect: float) -> NDArray[np.bool_]:
+    """Which world points fall inside the camera's view frustum (before occlusion)."""
+    local = (points - pose.eye) @ pose.rotation  # coordinates in the camera frame
+    depth = local[:, 2]
+    tan_v = math.tan(math.radians(spec.vertical_fov_deg) / 2)
+    tan_h = tan_v * aspect
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inside = (np.abs(local[:, 0] / depth) <= tan_h) & (np.abs(local[:, 1] / depth) <= tan_v)
+    return (depth > spec.near) & (depth < spec.far) & inside
+
+
+def line_of_sight(
+    sim: BulletSim,
+    spec: CameraSpec,
+    pose: CameraPose,
+    points: FloatArray,
+    *,
+    aspect: float,
+    target_body: int,
+) -> bool:
+    """Whether any of ``points`` (on the target) is in view and unoccluded.
+
+    A render-free stand-in for the segmentation mask, for cameras not rendered this
+    step: rays from the near plane towards each in-view point must hit the target
+    before anything else.
+    """
+    visible = in_view(spec, pose, points, aspect)
+    if not visible.any():
+        return False
+    targets = points[visible]
+    directions = targets - pose.eye
+    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
+    starts = pose.eye + spec.near * directions
+    ends = targets + 0.01 * directions  # just past the point, through the surface
+    return bool(np.any(sim.first_hits(starts, ends) == target_body))

@@ -1,0 +1,176 @@
+"""The simulated world the env talks to: arm, scene and cameras behind one small API.
+
+Numpy in, numpy out. The env asks for joint moves, cube placements, distances and
+images; how PyBullet does them stays in this package.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from marl_switch.sim.bullet import BulletSim, FloatArray, Light
+from marl_switch.sim.cameras import (
+    CAMERAS,
+    CameraName,
+    CameraPose,
+    Capture,
+    capture,
+    line_of_sight,
+    render_rgb,
+)
+from marl_switch.sim.sawyer import HEAD_PAN_LIMITS, SawyerArm
+from marl_switch.sim.scene import Scene, SceneColors, cube_corners
+
+ControlMode = Literal["position", "kinematic"]
+CONTROL_MODES: tuple[str, ...] = ("position", "kinematic")
+
+
+@dataclass(frozen=True, kw_only=True)
+class SimConfig:
+    """Physics, control and appearance of the simulated world."""
+
+    timestep: float = 1.0 / 240.0
+    """Physics step in seconds (PyBullet's default)."""
+    substeps: int = 24
+    """Physics steps per env step: 24 x 1/240 s = 0.1 s, the cameras' 10 Hz rate."""
+    control: ControlMode = "position"
+    """``position``: PD position control within the joints' force and velocity limits,
+    settled over the substeps, with gravity and table contact; ``kinematic``: joints jump
+    to their targets and no physics runs (faster; the arm can pass through the table)."""
+    position_gain: float = 0.3
+    """Position-control gain; 0.3 settles a 0.05 rad step to about 2 mrad in 0.1 s."""
+    head_pan: float = 0.0
+    """Fixed head_pan angle (rad); the head also turns with right_j0, as on the robot."""
+    colors: SceneColors = field(default_factory=SceneColors)
+    light: Light = field(default_factory=Light)
+
+    def __post_init__(self) -> None:
+        if not 0 < self.timestep <= 0.05:
+            raise ValueError(f"SimConfig.timestep must be in (0, 0.05] s, got {self.timestep}")
+        if not (isinstance(self.substeps, int) and self.substeps >= 1):
+            raise ValueError(f"SimConfig.substeps must be an integer >= 1, got {self.substeps!r}")
+        if self.control not in CONTROL_MODES:
+            raise ValueError(f"SimConfig.control must be one of {CONTROL_MODES}, got {self.control!r}")
+        if not 0 < self.position_gain <= 1:
+            raise ValueError(f"SimConfig.position_gain must be in (0, 1], got {self.position_gain}")
+        low, high = HEAD_PAN_LIMITS
+        if not low <= self.head_pan <= high:
+            raise ValueError(f"SimConfig.head_pan must be within its limits [{low}, {high}] rad, got {self.head_pan}")
+
+    @property
+    def control_period(self) -> float:
+        """Seconds of simulated time per env step."""
+        return self.timestep * self.substeps
+
+
+THIRD_PERSON_EYE = np.array([1.75, -1.35, 0.75])
+THIRD_PERSON_TARGET = np.array([0.45, 0.05, -0.1])
+
+
+class SawyerWorld:
+    """Sawyer arm, table, cube and cameras in one headless PyBullet client."""
+
+    def __init__(self, config: SimConfig) -> None:
+        self.config = config
+        self._sim = BulletSim(timestep=config.timestep)
+        self._arm = SawyerArm(self._sim, position_gain=config.position_gain, head_pan=config.head_pan)
+        self._scene = Scene(self._sim, config.colors)
+        # The cube is a tracked target, not an obstacle: the arm passes through it.
+        self._sim.disable_collisions(SawyerArm.BODY, Scene.CUBE)
+        self._cube_id = self._scene.cube_body_id()
+        self._camera_links = {name: self._sim.link_index(SawyerArm.BODY, spec.link) for name, spec in CAMERAS.items()}
+        self._initial_state = self._sim.save_state()
+
+    @property
+    def joint_lower(self) -> FloatArray:
+        return self._arm.lower.copy()
+
+    @property
+    def joint_upper(self) -> FloatArray:
+        return self._arm.upper.copy()
+
+    def close(self) -> None:
+        self._sim.close()
+
+    @property
+    def closed(self) -> bool:
+        return self._sim.closed
+
+    def reset(self, joint_angles: FloatArray, cube_xy: FloatArray) -> None:
+        """Back to the world as built (contacts included), then place arm and cube."""
+        self._sim.restore_state(self._initial_state)
+        self._arm.reset(joint_angles)
+        self._scene.place_cube(cube_xy)
+
+    def advance(self, joint_deltas: FloatArray, cube_xy: FloatArray) -> None:
+        """One control period: move the cube, shift the joint targets, settle the arm."""
+        self._scene.place_cube(cube_xy)
+        kinematic = self.config.control == "kinematic"
+        self._arm.move_by(joint_deltas, kinematic=kinematic)
+        if not kinematic:
+            self._sim.step(self.config.substeps)
+
+    def joint_angles(self) -> FloatArray:
+        return self._arm.angles()
+
+    def joint_targets(self) -> FloatArray:
+        return self._arm.targets
+
+    def end_effector_position(self) -> FloatArray:
+        return self._arm.end_effector_position()
+
+    def cube_position(self) -> FloatArray:
+        return self._scene.cube_position()
+
+    def camera_pose(self, camera: CameraName) -> CameraPose:
+        eye, rotation = self._sim.link_frame(SawyerArm.BODY, self._camera_links[camera])
+        return CameraPose(eye=eye, rotation=rotation)
+
+    def capture(self, camera: CameraName, *, height: int, width: int) -> Capture:
+        """The grayscale image the camera sees now, and the cube's pixel count in it."""
+        return capture(
+            self._sim,
+            CAMERAS[camera],
+            self.camera_pose(camera),
+            height=height,
+            width=width,
+            light=self.config.light,
+            target_body=self._cube_id,
+        )
+
+    def cube_in_line_of_sight(self, camera: CameraName, *, aspect: float) -> bool:
+        """Render-free visibility: the cube is in the view frustum and not occluded."""
+        return line_of_sight(
+            self._sim,
+            CAMERAS[camera],
+            self.camera_pose(camera),
+            cube_corners(self.cube_position()),
+            aspect=aspect,
+            target_body=self._cube_id,
+        )
+
+    def camera_rgb(self, camera: CameraName, *, height: int, width: int) -> NDArray[np.uint8]:
+        return render_rgb(
+            self._sim, CAMERAS[camera], self.camera_pose(camera), height=height, width=width, light=self.config.light
+        )
+
+    def third_person_rgb(self, *, height: int, width: int) -> NDArray[np.uint8]:
+        """A fixed overview camera in front of and to the right of the robot."""
+        forward = THIRD_PERSON_TARGET - THIRD_PERSON_EYE
+        forward /= np.linalg.norm(forward)
+        rgb, _ = self._sim.render(
+            eye=THIRD_PERSON_EYE,
+            forward=forward,
+            up=np.array([0.0, 0.0, 1.0]),
+            vertical_fov_deg=45.0,
+            near=0.05,
+            far=20.0,
+            width=width,
+            height=height,
+            light=self.config.light,
+        )
+        return rgb
