@@ -61,6 +61,9 @@ def parse_action(agent: str, value: object, switcher_actions: SwitcherActions) -
     those. Refused: NaN, infinities, fractions, booleans, strings, other shapes, values
     outside the space.
     """
+    size = len(SWITCHER_MEANINGS[switcher_actions]) if agent == SWITCHER else len(JOINT_MEANINGS)
+    if type(value) is int and 0 <= value < size:  # the common case, checked cheaply
+        return value
     expected = describe_space(agent, switcher_actions)
     raw = value
     if isinstance(value, np.ndarray):
@@ -80,7 +83,7 @@ def parse_action(agent: str, value: object, switcher_actions: SwitcherActions) -
         if not math.isfinite(number) or not number.is_integer():
             raise InvalidActionError(f"action for agent {agent!r} must be an integer in {expected}; got {raw!r}")
         action = int(number)
-    if not 0 <= action < int(action_space(agent, switcher_actions).n):
+    if not 0 <= action < size:
         raise InvalidActionError(f"action for agent {agent!r} must be in {expected}; got {raw!r}")
     return action
 

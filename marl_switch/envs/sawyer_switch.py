@@ -175,12 +175,13 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
         self._camera = camera
         self._steps = 0
         self._distances = []
-        self._last_distance = self._initial_distance = self._distance()
+        end_effector, cube = self._world.end_effector_position(), self._world.cube_position()
+        self._last_distance = self._initial_distance = distance(end_effector, cube)
         self.agents = list(self.possible_agents)
         self._started = True
         frame, pixels = self._capture()
         observations = self._builder.reset(frame, self._world.joint_angles(), self._camera)
-        info = self._info(pixels)
+        info = self._info(pixels, end_effector, cube)
         return observations, {agent: dict(info) for agent in self.agents}
 
     def _start_from(self, options: Mapping[str, Any]) -> tuple[FloatArray, FloatArray, int]:
@@ -247,7 +248,8 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
         self._camera = next_camera
         self._steps += 1
 
-        new_distance = self._distance()
+        end_effector, cube = self._world.end_effector_position(), self._world.cube_position()
+        new_distance = distance(end_effector, cube)
         reward = extrinsic_reward(self._last_distance, new_distance)
         self._last_distance = new_distance
         self._distances.append(new_distance)
@@ -256,7 +258,7 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
 
         frame, pixels = self._capture()
         observations = self._builder.step(frame, self._world.joint_angles(), self._camera)
-        info = self._info(pixels)
+        info = self._info(pixels, end_effector, cube)
         if terminated or truncated:
             info["tracking_error"] = tracking_error(self._distances, self._initial_distance)
         agents = self.agents
@@ -298,9 +300,6 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
         }
 
     # -- what the world looks like now --------------------------------------------------------
-    def _distance(self) -> float:
-        return distance(self._world.end_effector_position(), self._world.cube_position())
-
     def _rendered_cameras(self) -> tuple[CameraName, ...]:
         if self.config.sensor_mode == "both" or self.config.render_all_cameras:
             return CAMERA_NAMES
@@ -317,17 +316,19 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
             frame = captures[CAMERA_NAMES[self._camera]].gray[:, :, None]
         return frame, pixels
 
-    def _info(self, pixels: dict[CameraName, int]) -> dict[str, Any]:
+    def _info(self, pixels: dict[CameraName, int], end_effector: FloatArray, cube: FloatArray) -> dict[str, Any]:
         height, width = self.config.image_size
         visible = {
-            name: pixels[name] > 0 if name in pixels else self._world.cube_in_line_of_sight(name, aspect=width / height)
+            name: pixels[name] > 0
+            if name in pixels
+            else self._world.cube_in_line_of_sight(name, aspect=width / height, cube=cube)
             for name in CAMERA_NAMES
         }
         current = self._last_distance
         return {
             "distance": current,
-            "end_effector": self._world.end_effector_position(),
-            "cube": self._world.cube_position(),
+            "end_effector": end_effector,
+            "cube": cube,
             "camera": "both" if self.config.sensor_mode == "both" else CAMERA_NAMES[self._camera],
             "cube_visible": visible,
             "cube_pixels": pixels,

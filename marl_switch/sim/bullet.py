@@ -255,7 +255,7 @@ class BulletSim:
         height: int,
         light: Light,
     ) -> tuple[NDArray[np.uint8], NDArray[np.int32]]:
-        """Render RGB (H, W, 3) uint8 and the segmentation mask (H, W) of body ids."""
+        """Render RGBA (H, W, 4) uint8 and the segmentation mask (H, W) of body ids."""
         client = self.client
         view = client.computeViewMatrix(eye.tolist(), (eye + forward).tolist(), up.tolist())
         projection = client.computeProjectionMatrixFOV(vertical_fov_deg, width / height, near, far)
@@ -272,9 +272,9 @@ class BulletSim:
             shadow=0,
             renderer=pybullet.ER_TINY_RENDERER,
         )
-        rgb = np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3]
+        image = np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)
         mask = np.asarray(segmentation, dtype=np.int32).reshape(height, width)
-        return rgb, mask
+        return image, mask
 
     def first_hits(self, starts: FloatArray, ends: FloatArray) -> NDArray[np.int64]:
         """For each ray (start -> end), the body id it hits first, or -1 for none."""

@@ -87,8 +87,12 @@ class Scene:
         return self._sim.body_id(self.CUBE)
 
 
+_CORNER_SIGNS = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=np.float64)
+
+
 def cube_corners(center: FloatArray, inset: float = 0.9) -> FloatArray:
     """The cube centre and its 8 corners pulled ``inset`` of the way in: (9, 3)."""
-    signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=np.float64)
-    corners = center + signs * (CUBE_SIZE / 2) * inset
-    return np.vstack([center, corners])
+    points = np.empty((9, 3))
+    points[0] = center
+    points[1:] = center + _CORNER_SIGNS * (CUBE_SIZE / 2 * inset)
+    return points

@@ -67,8 +67,8 @@ class SimConfig:
         return self.timestep * self.substeps
 
 
-THIRD_PERSON_EYE = np.array([1.75, -1.35, 0.75])
-THIRD_PERSON_TARGET = np.array([0.45, 0.05, -0.1])
+THIRD_PERSON_EYE = np.array([2.0, -1.55, 1.05])
+THIRD_PERSON_TARGET = np.array([0.4, 0.05, 0.0])
 
 
 class SawyerWorld:
@@ -142,13 +142,13 @@ class SawyerWorld:
             target_body=self._cube_id,
         )
 
-    def cube_in_line_of_sight(self, camera: CameraName, *, aspect: float) -> bool:
-        """Render-free visibility: the cube is in the view frustum and not occluded."""
+    def cube_in_line_of_sight(self, camera: CameraName, *, aspect: float, cube: FloatArray | None = None) -> bool:
+        """Render-free visibility: the cube (at ``cube``, default: where it is) is in view, unoccluded."""
         return line_of_sight(
             self._sim,
             CAMERAS[camera],
             self.camera_pose(camera),
-            cube_corners(self.cube_position()),
+            cube_corners(self.cube_position() if cube is None else cube),
             aspect=aspect,
             target_body=self._cube_id,
         )
@@ -162,7 +162,7 @@ class SawyerWorld:
         """A fixed overview camera in front of and to the right of the robot."""
         forward = THIRD_PERSON_TARGET - THIRD_PERSON_EYE
         forward /= np.linalg.norm(forward)
-        rgb, _ = self._sim.render(
+        rgba, _ = self._sim.render(
             eye=THIRD_PERSON_EYE,
             forward=forward,
             up=np.array([0.0, 0.0, 1.0]),
@@ -173,4 +173,4 @@ class SawyerWorld:
             height=height,
             light=self.config.light,
         )
-        return rgb
+        return rgba[:, :, :3].copy()

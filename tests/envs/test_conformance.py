@@ -1,0 +1,153 @@
+"""PettingZoo's own conformance tests over a table of configurations."""
+
+from __future__ import annotations
+
+import functools
+import types
+from pathlib import Path
+from typing import ClassVar
+
+import numpy as np
+import pettingzoo
+import pytest
+from pettingzoo.test import (
+    api_test,
+    max_cycles_test,
+    parallel_api_test,
+    parallel_seed_test,
+    render_test,
+    seed_test,
+)
+from pettingzoo.test.save_obs_test import check_save_obs
+from pettingzoo.test.state_test import state_test
+from PIL import Image
+
+import marl_switch
+from marl_switch.envs import sawyer_switch as env_module
+from marl_switch.envs import sawyer_switch_v0
+from marl_switch.sim.cube_motion import CubeMotionConfig
+from marl_switch.sim.world import SimConfig
+
+CONFIGS = {
+    "default": {},
+    "binary": {"switcher_actions": "binary"},
+    "head": {"sensor_mode": "head"},
+    "hand": {"sensor_mode": "hand"},
+    "both": {"sensor_mode": "both"},
+    "flat_binary": {"obs_layout": "flat", "switcher_actions": "binary"},
+    "image_chw_float": {"obs_layout": "image", "channels_first": True, "float_images": True},
+    "image_uint8_small": {"obs_layout": "image", "image_size": (48, 64)},
+    "both_stack3_noid": {"sensor_mode": "both", "frame_stack": 3, "agent_id": False},
+    "kinematic_bounce_allcams": {
+        "sim": SimConfig(control="kinematic"),
+        "cube": CubeMotionConfig(model="bounce"),
+        "render_all_cameras": True,
+    },
+}
+
+
+def module_for(overrides) -> types.SimpleNamespace:
+    """A stand-in for a PettingZoo env module with these config overrides baked in."""
+    return types.SimpleNamespace(
+        parallel_env=functools.partial(sawyer_switch_v0.parallel_env, **overrides),
+        env=functools.partial(sawyer_switch_v0.env, **overrides),
+        raw_env=functools.partial(sawyer_switch_v0.raw_env, **overrides),
+    )
+
+
+@pytest.fixture(params=sorted(CONFIGS), ids=sorted(CONFIGS))
+def module(request):
+    return module_for(CONFIGS[request.param])
+
+
+def test_parallel_api(module):
+    env = module.parallel_env()
+    parallel_api_test(env, num_cycles=30)
+    env.close()
+
+
+def test_aec_api_checks_observations_lie_in_their_spaces(module):
+    env = module.env()
+    api_test(env, num_cycles=8)
+    env.close()
+
+
+def test_seeding(module):
+    parallel_seed_test(module.parallel_env, num_cycles=8)
+    seed_test(module.env, num_cycles=4)
+
+
+def test_max_cycles(module):
+    max_cycles_test(module)
+
+
+def test_state(module):
+    aec, parallel = module.env(), module.parallel_env()
+    state_test(aec, parallel, num_cycles=5)
+    aec.close()
+    parallel.close()
+
+
+class RecordingViewer:
+    """Stands in for the matplotlib window so ``human`` mode runs headless."""
+
+    frames: ClassVar[list[np.ndarray]] = []
+
+    def __init__(self, title: str, fps: float) -> None:
+        self.fps = fps
+
+    def show(self, frame: np.ndarray) -> None:
+        RecordingViewer.frames.append(frame)
+
+    def close(self) -> None:
+        pass
+
+
+@pytest.mark.parametrize("name", ["default", "both"])
+def test_render_headless(name, monkeypatch):
+    monkeypatch.setenv("DISPLAY", ":99")
+    monkeypatch.setattr(env_module, "HumanViewer", RecordingViewer)
+    RecordingViewer.frames = []
+
+    def three_channel_frame(frame) -> bool:
+        return bool(frame.ndim == 3 and frame.shape[2] == 3 and frame.shape[0] == env_module.RENDER_HEIGHT)
+
+    render_test(module_for(CONFIGS[name]).env, custom_tests={"rgb_array": three_channel_frame})
+    assert RecordingViewer.frames, "human mode showed no frame"
+    assert all(three_channel_frame(frame) for frame in RecordingViewer.frames)
+
+
+def test_save_obs_equivalent_on_the_image(tmp_path: Path):
+    """PettingZoo's test_save_obs, checked for real: the saved PNG reads back as the observation."""
+    env = sawyer_switch_v0.env(obs_layout="image")
+    env.reset(seed=0)
+    check_save_obs(env)
+    for agent in env.agents:
+        observation = env.observe(agent)
+        path = tmp_path / f"{agent}.png"
+        Image.fromarray(observation[:, :, 0]).save(path)
+        assert np.array_equal(np.asarray(Image.open(path))[:, :, None], observation)
+    env.close()
+
+
+def test_registered_with_pettingzoo():
+    parallel = pettingzoo.make("parallel", marl_switch.ENV_ID, max_cycles=3)
+    aec = pettingzoo.make("aec", marl_switch.ENV_ID, sensor_mode="head")
+    assert isinstance(parallel, env_module.SawyerSwitchEnv)
+    assert parallel.config.max_cycles == 3
+    assert aec.unwrapped.config.sensor_mode == "head"
+    parallel.close()
+    aec.close()
+
+
+def test_metadata_follows_pettingzoo_conventions():
+    env = sawyer_switch_v0.parallel_env()
+    assert env.metadata["name"] == "sawyer_switch_v0"
+    assert env.metadata["is_parallelizable"] is True
+    assert set(env.metadata["render_modes"]) == {"human", "rgb_array"}
+    assert env.metadata["render_fps"] == pytest.approx(10.0)
+    assert env_module.SawyerSwitchEnv.metadata["render_fps"] == 10  # the class attribute is never written
+    fast = sawyer_switch_v0.parallel_env(sim=SimConfig(substeps=12))
+    assert fast.metadata["render_fps"] == pytest.approx(20.0)
+    env.close()
+    fast.close()

@@ -1,0 +1,55 @@
+"""Smoke runs of the examples with tiny budgets, checking what they produce."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from examples import camera_views, random_rollout, scripted_reach
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_random_rollout_prints_statistics_and_saves_a_picture(tmp_path):
+    out = tmp_path / "rollout.png"
+    result = subprocess.run(
+        [sys.executable, str(ROOT / "examples" / "random_rollout.py"), "--episodes", "2", "--out", str(out)],
+        capture_output=True,
+        text=True,
+        check=True,
+        cwd=tmp_path,
+    )
+    lines = result.stdout.splitlines()
+    assert lines[0].split() == ["episode", *random_rollout.COLUMNS]
+    assert lines[3].split()[0] == "mean"
+    picture = np.asarray(Image.open(out))
+    assert picture.ndim == 3 and picture.shape[2] == 3 and picture.std() > 10
+
+
+def test_random_rollout_statistics_are_consistent():
+    rows, frames = random_rollout.rollout(episodes=2, seed=1)
+    for row in rows:
+        assert row["return"] == pytest.approx(row["start_m"] - row["final_m"], abs=1e-9)  # telescoping
+        assert 0 <= row["hand_used"] <= 1 and 0 <= row["head_sees"] <= 1
+    assert len(frames) == 4
+
+
+def test_camera_views_writes_png_and_gif(tmp_path):
+    frames = camera_views.record(seed=0, max_cycles=6)
+    assert len(frames) == 7
+    gif = camera_views.save(frames, tmp_path / "views.png", moments=2)
+    png = Image.open(tmp_path / "views.png")
+    assert png.size == (frames[0].shape[1], 2 * frames[0].shape[0])
+    animation = Image.open(gif)
+    assert getattr(animation, "n_frames", 1) == 7
+
+
+def test_scripted_reach_shows_the_task_can_be_done():
+    results = scripted_reach.run(episodes=3, seed=0)
+    assert np.mean([r["success"] for r in results]) >= 2 / 3
+    assert all(r["tracking_error"] < 0.01 for r in results if r["success"])
