@@ -36,7 +36,8 @@ def rollout(
         _, infos = env.reset(seed=seed + episode)
         start = infos["joint_0"]["distance"]
         total, hand_steps, head_sees, hand_sees = 0.0, 0, 0, 0
-        frames = [render(env)]
+        last = episode == episodes - 1  # only the last episode is pictured
+        frames = [render(env)] if last else []
         while env.agents:
             actions = {agent: int(rng.integers(env.action_space(agent).n)) for agent in env.agents}
             _, rewards, _, _, infos = env.step(actions)
@@ -45,7 +46,8 @@ def rollout(
             hand_steps += info["camera"] == "hand"
             head_sees += info["cube_visible"]["head"]
             hand_sees += info["cube_visible"]["hand"]
-            frames.append(render(env))
+            if last:
+                frames.append(render(env))
         steps = info["step"]
         rows.append(
             {

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -16,8 +15,8 @@ def run_tool(*command: str) -> subprocess.CompletedProcess[str]:
     return subprocess.run([sys.executable, "-m", *command], cwd=ROOT, capture_output=True, text=True, check=False)
 
 
-@pytest.mark.skipif(shutil.which("ruff") is None, reason="ruff is not installed (pip install -e '.[dev]')")
 def test_ruff_is_clean():
+    pytest.importorskip("ruff", reason="ruff is not installed (pip install -e '.[dev]')")
     result = run_tool("ruff", "check", ".")
     assert result.returncode == 0, result.stdout + result.stderr
     formatted = run_tool("ruff", "format", "--check", ".")

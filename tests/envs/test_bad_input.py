@@ -94,6 +94,12 @@ def test_bad_reset_options(make_env):
         head_only.reset(options={"camera": "hand"})
 
 
+def test_unknown_reset_options_are_ignored_with_a_warning(make_env):
+    env = make_env()
+    with pytest.warns(UserWarning, match=r"ignoring unknown reset option\(s\) \['cube'\]; valid options are"):
+        env.reset(options={"cube": (0.5, 0.0)})
+
+
 def test_bad_construction_arguments():
     with pytest.raises(ValueError, match=r"render_mode must be None or one of \['human', 'rgb_array'\], got 'ansi'"):
         sawyer_switch_v0.parallel_env(render_mode="ansi")

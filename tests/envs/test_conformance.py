@@ -60,6 +60,7 @@ def module(request):
     return module_for(CONFIGS[request.param])
 
 
+@pytest.mark.filterwarnings("ignore:.*ignoring unknown reset option")  # the test passes options={"options": 1}
 def test_parallel_api(module):
     env = module.parallel_env()
     parallel_api_test(env, num_cycles=30)

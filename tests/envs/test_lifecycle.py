@@ -5,6 +5,7 @@ from __future__ import annotations
 import pickle
 
 import numpy as np
+import pytest
 from gymnasium.utils.env_checker import data_equivalence
 
 from marl_switch.envs import sawyer_switch_v0
@@ -51,4 +52,5 @@ def test_rgb_array_shows_the_scene_and_both_cameras(make_env):
 def test_render_without_a_mode_warns_and_returns_none(make_env):
     env = make_env()
     env.reset(seed=0)
-    assert env.render() is None
+    with pytest.warns(UserWarning, match="render\\(\\) called without a render_mode"):
+        assert env.render() is None
