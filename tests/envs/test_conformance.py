@@ -60,13 +60,18 @@ def module(request):
     return module_for(CONFIGS[request.param])
 
 
-@pytest.mark.filterwarnings("ignore:.*ignoring unknown reset option")  # the test passes options={"options": 1}
+# PettingZoo's API tests reset with options={"options": 1} to check reset takes options.
+IGNORE_PROBE_OPTION = pytest.mark.filterwarnings("ignore:.*ignoring unknown reset option")
+
+
+@IGNORE_PROBE_OPTION
 def test_parallel_api(module):
     env = module.parallel_env()
     parallel_api_test(env, num_cycles=30)
     env.close()
 
 
+@IGNORE_PROBE_OPTION
 def test_aec_api_checks_observations_lie_in_their_spaces(module):
     env = module.env()
     api_test(env, num_cycles=8)
