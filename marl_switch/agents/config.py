@@ -1,0 +1,145 @@
+"""Configuration of the state switching DQN: network shape and learning constants.
+
+Defaults are the paper's (section 4) where it states them: gamma 0.9, RMSprop with
+learning rate 0.001 and rho 0.9, Huber loss, soft target updates with weight 0.1, replay
+buffers of 2000 transitions, epsilon starting at 0.1 and decaying exponentially over
+episodes, dense head layers of 512 and 100 units. Where it is silent (convolution sizes,
+batch size D, epsilon decay rate, the intrinsic reward's temperature) the choice is
+documented on the field.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal, get_args
+
+SwitcherOutput = Literal["sigmoid", "linear"]
+Exploration = Literal["joint", "per_agent"]
+IntrinsicState = Literal["next", "current"]
+
+
+def _positive_ints(name: str, values: tuple[int, ...], length: int | None = None) -> None:
+    if not values or not all(isinstance(v, int) and v > 0 for v in values):
+        raise ValueError(f"{name} must be a non-empty tuple of positive integers, got {values!r}")
+    if length is not None and len(values) != length:
+        raise ValueError(f"{name} must have {length} entries, got {len(values)}: {values!r}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class NetworkConfig:
+    """Shape of each mode's Q-network: a shared CNN trunk, then one head per agent."""
+
+    conv_channels: tuple[int, ...] = (16, 32, 4)
+    """Output channels of the convolution blocks; each block is conv, max-pool, ReLU. The
+    paper has three pooling layers but gives no widths. The last block's 4 channels keep the
+    flattened features at 400 (for 80 x 80 images), which sets the size of every head's first
+    512-unit layer: 8 heads x 407 x 512 weights, the bulk of the network and of the time of a
+    forward pass for acting."""
+    kernel_sizes: tuple[int, ...] = (5, 3, 3)
+    """Square kernel of each convolution ('same' padding)."""
+    pool: int = 2
+    """Max-pooling window and stride of each block."""
+    head_hidden: tuple[int, ...] = (512, 100)
+    """Dense layers of every agent's head (the paper's 512 and 100 units, ReLU)."""
+    switcher_output: SwitcherOutput = "sigmoid"
+    """The paper gives the switcher head sigmoid outputs. A Q-value of discounted intrinsic
+    rewards in [0, 1] lies in [0, 1 / (1 - switcher_gamma)], so ``sigmoid`` scales the sigmoid
+    by that bound; ``linear`` makes the switcher head linear like the joint heads."""
+
+    def __post_init__(self) -> None:
+        _positive_ints("NetworkConfig.conv_channels", self.conv_channels)
+        _positive_ints("NetworkConfig.kernel_sizes", self.kernel_sizes, len(self.conv_channels))
+        if any(k % 2 == 0 for k in self.kernel_sizes):
+            raise ValueError(f"NetworkConfig.kernel_sizes must be odd (for 'same' padding), got {self.kernel_sizes}")
+        if not (isinstance(self.pool, int) and self.pool >= 1):
+            raise ValueError(f"NetworkConfig.pool must be an integer >= 1, got {self.pool!r}")
+        _positive_ints("NetworkConfig.head_hidden", self.head_hidden)
+        if self.switcher_output not in get_args(SwitcherOutput):
+            raise ValueError(
+                f"NetworkConfig.switcher_output must be one of {get_args(SwitcherOutput)}, got {self.switcher_output!r}"
+            )
+
+
+@dataclass(frozen=True, kw_only=True)
+class LearnerConfig:
+    """Constants of Algorithm 1."""
+
+    gamma: float = 0.9
+    """Discount factor (paper: 0.9)."""
+    learning_rate: float = 0.001
+    """RMSprop learning rate (paper: 0.001)."""
+    rms_rho: float = 0.9
+    """RMSprop smoothing constant rho (paper: 0.9; PyTorch calls it alpha)."""
+    rms_eps: float = 1e-7
+    """RMSprop epsilon (Keras' default, as the paper used Keras-style settings)."""
+    batch_size: int = 32
+    """D: a mode's network is updated on a minibatch of D whenever its buffer grew by D."""
+    buffer_capacity: int = 2000
+    """Transitions kept per mode's replay buffer (paper: a deque of 2000)."""
+    target_update: float = 0.1
+    """Soft target update weight: phi_t <- w * phi + (1 - w) * phi_t after each update (paper: 0.1)."""
+    switcher_gamma: float = 0.9
+    """Discount of the switcher head's intrinsic returns. The paper gives one gamma; 0 makes the
+    switcher myopic (its Q-value is the expected r_int of the next view, in [0, 1])."""
+    switcher_loss_weight: float = 1.0
+    """Weight of the switcher head's loss against each joint head's (the paper sums them)."""
+    huber_delta: float = 1.0
+    """Huber loss threshold (the paper's 'slightly modified' squared error)."""
+    epsilon_start: float = 0.1
+    """Exploration rate in the first episode (paper: 0.1)."""
+    epsilon_decay: float = 0.99
+    """Per-episode factor of the exponential decay: epsilon_e = start * decay^e."""
+    epsilon_min: float = 0.01
+    """Floor of the decayed exploration rate."""
+    exploration: Exploration = "joint"
+    """``joint``: with probability epsilon the whole system action is random (Algorithm 1);
+    ``per_agent``: each agent explores on its own coin."""
+    intrinsic_temperature: float = 0.01
+    """Softmax temperature (m) turning a head's Q-values into a distribution for the
+    intrinsic reward. Q-values are returns of distance decreases, a few cm apart between
+    actions, so 0.01 m makes such gaps matter."""
+    intrinsic_state: IntrinsicState = "next"
+    """Whose Q-values reward the switch at step k: ``next``, the network of the mode switched
+    to, on the new observation x_(k+1) (the switch is rewarded for leading to a confident
+    view); ``current``, the acting network on x_k."""
+    threads: int = 0
+    """Torch CPU threads; 0 leaves PyTorch's default."""
+    device: str = "cpu"
+    """Torch device for the networks (``cpu``, ``cuda``, ...)."""
+
+    def __post_init__(self) -> None:
+        checks = (
+            ("gamma", 0 <= self.gamma < 1, "[0, 1)"),
+            ("switcher_gamma", 0 <= self.switcher_gamma < 1, "[0, 1)"),
+            ("switcher_loss_weight", self.switcher_loss_weight >= 0, "[0, inf)"),
+            ("learning_rate", 0 < self.learning_rate < 1, "(0, 1)"),
+            ("rms_rho", 0 < self.rms_rho < 1, "(0, 1)"),
+            ("rms_eps", 0 < self.rms_eps < 1, "(0, 1)"),
+            ("target_update", 0 < self.target_update <= 1, "(0, 1]"),
+            ("huber_delta", self.huber_delta > 0, "> 0"),
+            ("epsilon_start", 0 <= self.epsilon_start <= 1, "[0, 1]"),
+            ("epsilon_decay", 0 < self.epsilon_decay <= 1, "(0, 1]"),
+            ("epsilon_min", 0 <= self.epsilon_min <= self.epsilon_start, "[0, epsilon_start]"),
+            ("intrinsic_temperature", self.intrinsic_temperature > 0, "> 0"),
+        )
+        for name, ok, allowed in checks:
+            if not ok:
+                raise ValueError(f"LearnerConfig.{name} must be in {allowed}, got {getattr(self, name)!r}")
+        for name in ("batch_size", "buffer_capacity"):
+            value = getattr(self, name)
+            if not (isinstance(value, int) and value >= 1):
+                raise ValueError(f"LearnerConfig.{name} must be an integer >= 1, got {value!r}")
+        if self.batch_size > self.buffer_capacity:
+            raise ValueError(
+                f"LearnerConfig.batch_size={self.batch_size} exceeds buffer_capacity={self.buffer_capacity}"
+            )
+        if self.exploration not in get_args(Exploration):
+            raise ValueError(
+                f"LearnerConfig.exploration must be one of {get_args(Exploration)}, got {self.exploration!r}"
+            )
+        if self.intrinsic_state not in get_args(IntrinsicState):
+            raise ValueError(
+                f"LearnerConfig.intrinsic_state must be one of {get_args(IntrinsicState)}, got {self.intrinsic_state!r}"
+            )
+        if not (isinstance(self.threads, int) and self.threads >= 0):
+            raise ValueError(f"LearnerConfig.threads must be an integer >= 0, got {self.threads!r}")

@@ -1,0 +1,124 @@
+"""One mode's Q-network: a CNN trunk shared by all agents, then one head per agent.
+
+The paper's Fig. 3: convolution and max-pooling blocks (three pooling layers) read the
+80 x 80 single-channel image; the flattened features are merged with the joint angles
+and fed to one sub-network per agent (dense 512 and 100 units, ReLU), with 3 linear
+outputs for each joint head and 2 sigmoid outputs for the switcher head.
+
+All heads run as one batched matrix product per layer (``HeadStack``), so a forward
+pass costs the same few kernel launches for eight heads as for one, with no Python loop
+over agents. Images arrive as uint8 (B, H, W, C) and are viewed, not copied, as
+channels-last NCHW tensors, the layout oneDNN convolutions are fastest with on CPU.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+
+import torch
+from torch import Tensor, nn
+
+from marl_switch.agents.config import NetworkConfig
+
+
+@dataclass(frozen=True, kw_only=True)
+class HeadLayout:
+    """What the network must output, derived from the env's spaces."""
+
+    image_shape: tuple[int, int, int]
+    """(H, W, C) of the image observation."""
+    joint_low: tuple[float, ...]
+    joint_high: tuple[float, ...]
+    head_actions: tuple[int, ...]
+    """Number of actions of each head, in agent order (joints, then the switcher)."""
+    sigmoid_heads: tuple[bool, ...]
+    """Which heads squash their outputs with a (scaled) sigmoid."""
+    sigmoid_scale: float = 1.0
+
+    @property
+    def n_heads(self) -> int:
+        return len(self.head_actions)
+
+    @property
+    def max_actions(self) -> int:
+        return max(self.head_actions)
+
+
+def flattened_size(layout: HeadLayout, config: NetworkConfig) -> int:
+    """Features out of the trunk: each block keeps the size ('same' conv), then pools."""
+    height, width, _ = layout.image_shape
+    for _ in config.conv_channels:
+        height, width = height // config.pool, width // config.pool
+    if height < 1 or width < 1:
+        raise ValueError(
+            f"image {layout.image_shape[:2]} is too small for {len(config.conv_channels)} poolings of {config.pool}"
+        )
+    return config.conv_channels[-1] * height * width
+
+
+class HeadStack(nn.Module):
+    """``n`` independent linear layers applied as one batched matmul: (n, B, in) -> (n, B, out)."""
+
+    def __init__(self, n: int, in_features: int, out_features: int) -> None:
+        super().__init__()
+        bound = 1.0 / math.sqrt(in_features)  # nn.Linear's default initialisation, per head
+        self.weight = nn.Parameter(torch.empty(n, in_features, out_features).uniform_(-bound, bound))
+        self.bias = nn.Parameter(torch.empty(n, 1, out_features).uniform_(-bound, bound))
+
+    def forward(self, x: Tensor) -> Tensor:
+        return torch.baddbmm(self.bias, x, self.weight)
+
+
+class QNetwork(nn.Module):
+    """Q-values of every agent's actions: (B, n_heads, max_actions), -inf where a head has fewer."""
+
+    joint_mid: Tensor
+    joint_half: Tensor
+    valid_actions: Tensor
+    sigmoid_rows: Tensor
+
+    def __init__(self, layout: HeadLayout, config: NetworkConfig) -> None:
+        super().__init__()
+        self.layout = layout
+        channels = layout.image_shape[2]
+        blocks: list[nn.Module] = []
+        for out_channels, kernel in zip(config.conv_channels, config.kernel_sizes, strict=True):
+            # max-pool then ReLU equals ReLU then max-pool (both monotone), on a quarter of the data
+            blocks += [
+                nn.Conv2d(channels, out_channels, kernel, padding=kernel // 2),
+                nn.MaxPool2d(config.pool),
+                nn.ReLU(inplace=True),
+            ]
+            channels = out_channels
+        self.trunk = nn.Sequential(*blocks, nn.Flatten())
+        self.trunk.to(memory_format=torch.channels_last)  # type: ignore[call-overload]
+        n_joints = len(layout.joint_low)
+        widths = (flattened_size(layout, config) + n_joints, *config.head_hidden)
+        self.hidden = nn.ModuleList(HeadStack(layout.n_heads, a, b) for a, b in itertools.pairwise(widths))
+        self.output = HeadStack(layout.n_heads, widths[-1], layout.max_actions)
+        low = torch.tensor(layout.joint_low, dtype=torch.float32)
+        high = torch.tensor(layout.joint_high, dtype=torch.float32)
+        self.register_buffer("joint_mid", (high + low) / 2)
+        self.register_buffer("joint_half", (high - low) / 2)
+        valid = torch.tensor([[a < n for a in range(layout.max_actions)] for n in layout.head_actions])
+        self.register_buffer("valid_actions", valid)
+        self.register_buffer("sigmoid_rows", torch.tensor(layout.sigmoid_heads).view(-1, 1))
+        self.sigmoid_scale = layout.sigmoid_scale
+        self.any_sigmoid = any(layout.sigmoid_heads)
+
+    def forward(self, images: Tensor, joints: Tensor) -> Tensor:
+        """``images``: uint8 (B, H, W, C); ``joints``: (B, n_joints) in rad."""
+        pixels = images.permute(0, 3, 1, 2).float().mul_(1.0 / 255.0)  # a channels-last view, no copy
+        features = self.trunk(pixels)
+        scaled_joints = (joints - self.joint_mid) / self.joint_half
+        x = torch.cat([features, scaled_joints], dim=1)
+        x = x.unsqueeze(0).expand(self.layout.n_heads, -1, -1)
+        for layer in self.hidden:
+            x = torch.relu(layer(x))
+        q = self.output(x).transpose(0, 1)  # (B, n_heads, max_actions)
+        if self.any_sigmoid:
+            q = torch.where(self.sigmoid_rows, self.sigmoid_scale * torch.sigmoid(q), q)
+        masked: Tensor = q.masked_fill(~self.valid_actions, float("-inf"))
+        return masked

@@ -1,0 +1,119 @@
+"""A replay buffer for one camera mode: numpy ring storage, seeded sampling.
+
+Algorithm 1 keeps one buffer B_m per mode: a transition goes into the buffer of the mode
+that was active when it was collected, and remembers the mode the system switched to, so
+the update can bootstrap from that mode's target network.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+
+@dataclass(frozen=True, kw_only=True)
+class Transition:
+    """One step (x_k, a_k, r_k, x_(k+1)) as the learner stores it."""
+
+    image: NDArray[np.uint8]
+    joints: NDArray[np.float32]
+    actions: NDArray[np.int64]
+    """One action per head, in agent order."""
+    reward: float
+    """Extrinsic reward r_ext (the joint heads' reward)."""
+    intrinsic: float
+    """Intrinsic reward r_int (the switcher head's reward)."""
+    next_image: NDArray[np.uint8]
+    next_joints: NDArray[np.float32]
+    terminated: bool
+    """True only for a real end (success): truncation by the time limit still bootstraps."""
+    next_mode: int
+    """Index of the mode of x_(k+1): whose target network gives the bootstrap value."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class Batch:
+    """Stacked transitions, each field with a leading batch axis."""
+
+    image: NDArray[np.uint8]
+    joints: NDArray[np.float32]
+    actions: NDArray[np.int64]
+    reward: NDArray[np.float32]
+    intrinsic: NDArray[np.float32]
+    next_image: NDArray[np.uint8]
+    next_joints: NDArray[np.float32]
+    terminated: NDArray[np.bool_]
+    next_mode: NDArray[np.int64]
+
+
+FIELDS = ("image", "joints", "actions", "reward", "intrinsic", "next_image", "next_joints", "terminated", "next_mode")
+
+
+class ReplayBuffer:
+    """Fixed-capacity ring of transitions; the oldest is overwritten first."""
+
+    def __init__(self, capacity: int, *, image_shape: tuple[int, ...], n_joints: int, n_heads: int, seed: int) -> None:
+        self.capacity = capacity
+        self._arrays: dict[str, NDArray[Any]] = {
+            "image": np.zeros((capacity, *image_shape), np.uint8),
+            "joints": np.zeros((capacity, n_joints), np.float32),
+            "actions": np.zeros((capacity, n_heads), np.int64),
+            "reward": np.zeros(capacity, np.float32),
+            "intrinsic": np.zeros(capacity, np.float32),
+            "next_image": np.zeros((capacity, *image_shape), np.uint8),
+            "next_joints": np.zeros((capacity, n_joints), np.float32),
+            "terminated": np.zeros(capacity, np.bool_),
+            "next_mode": np.zeros(capacity, np.int64),
+        }
+        self._rng = np.random.default_rng(seed)
+        self._cursor = 0
+        self.size = 0
+        self.added = 0
+        """Transitions ever added (drives Algorithm 1's 'grew by D' schedule)."""
+
+    def __len__(self) -> int:
+        return self.size
+
+    def add(self, transition: Transition) -> None:
+        index = self._cursor
+        for name in FIELDS:
+            self._arrays[name][index] = getattr(transition, name)
+        self._cursor = (index + 1) % self.capacity
+        self.size = min(self.size + 1, self.capacity)
+        self.added += 1
+
+    def sample(self, batch_size: int) -> Batch:
+        """A uniform minibatch (with replacement across calls, without within one)."""
+        if batch_size > self.size:
+            raise ValueError(f"cannot sample {batch_size} transitions from a buffer holding {self.size}")
+        indices = self._rng.choice(self.size, size=batch_size, replace=False)
+        return Batch(**{name: self._arrays[name][indices] for name in FIELDS})
+
+    # -- checkpointing -----------------------------------------------------------------------
+    def state_dict(self) -> dict[str, Any]:
+        """Contents, cursor, counters and the sampler's RNG state (arrays as numpy)."""
+        return {
+            "arrays": {name: self._arrays[name][: self.size].copy() for name in FIELDS},
+            "cursor": self._cursor,
+            "size": self.size,
+            "added": self.added,
+            "rng": self._rng.bit_generator.state,
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        size = int(state["size"])
+        if size > self.capacity:
+            raise ValueError(f"saved buffer holds {size} transitions, more than this buffer's capacity {self.capacity}")
+        for name in FIELDS:
+            saved = np.asarray(state["arrays"][name])
+            expected = (size, *self._arrays[name].shape[1:])
+            if saved.shape != expected:
+                raise ValueError(f"saved buffer field {name!r} has shape {saved.shape}, expected {expected}")
+            self._arrays[name][:size] = saved
+        self._cursor = int(state["cursor"])
+        self.size = size
+        self.added = int(state["added"])
+        self._rng.bit_generator.state = state["rng"]

@@ -1,0 +1,222 @@
+"""The state switching DQN learner (the paper's Algorithm 1).
+
+One Q-network, target network, optimiser and replay buffer per camera mode. Acting uses
+the network of the active mode; every agent takes the argmax of its own head, with
+epsilon-greedy exploration. A transition is stored in the buffer of the mode it was
+collected in; whenever that buffer has grown by D transitions, a minibatch of D is drawn
+from it and that mode's network is updated with per-head targets
+
+    y_h = r_h + gamma * max_a' Q_h(x', a'; phi_target[mode switched to])
+
+(the same mode's target when the system did not switch), not bootstrapped at a
+terminal state (success) but bootstrapped at a time-limit truncation. Joint heads learn
+from the extrinsic reward, the switcher head from the intrinsic one. After each update
+the target moves towards the network: phi_t <- w * phi + (1 - w) * phi_t.
+
+The learner sees numpy arrays and mode names only; it knows nothing of PyBullet.
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import torch
+from numpy.typing import NDArray
+from torch import Tensor, nn
+from torch.nn import functional
+
+from marl_switch.agents.config import LearnerConfig, NetworkConfig
+from marl_switch.agents.exploration import epsilon_greedy
+from marl_switch.agents.intrinsic import intrinsic_reward
+from marl_switch.agents.networks import HeadLayout, QNetwork
+from marl_switch.agents.replay import Batch, ReplayBuffer, Transition
+
+
+def td_target(rewards: Tensor, next_values: Tensor, terminated: Tensor, gamma: float | Tensor) -> Tensor:
+    """y = r + gamma * (1 - terminated) * max_a' Q_target(x', a'), per sample and head.
+
+    ``rewards`` and ``next_values`` are (B, heads); ``terminated`` is (B,) bool; ``gamma`` is
+    one discount or one per head.
+    """
+    keep = (~terminated).to(rewards.dtype).unsqueeze(1)
+    return rewards + gamma * keep * next_values
+
+
+@torch.no_grad()
+def soft_update(target: nn.Module, online: nn.Module, weight: float) -> None:
+    """phi_t <- weight * phi + (1 - weight) * phi_t, for every parameter."""
+    for target_param, online_param in zip(target.parameters(), online.parameters(), strict=True):
+        target_param.lerp_(online_param, weight)
+
+
+class SwitchingDQN:
+    """Per-mode networks, targets, optimisers and buffers, with Algorithm 1's update rule.
+
+    Args:
+        layout: heads and input shapes, derived from the env's spaces.
+        modes: the camera modes, e.g. ("head", "hand"); one network each.
+        switcher_head: index of the switcher's head (learns from r_int), or None.
+        network, learner: configs.
+        seed: seeds network initialisation, exploration and buffer sampling.
+    """
+
+    def __init__(
+        self,
+        layout: HeadLayout,
+        modes: Sequence[str],
+        *,
+        switcher_head: int | None,
+        network: NetworkConfig,
+        learner: LearnerConfig,
+        seed: int,
+    ) -> None:
+        self.layout = layout
+        self.modes = tuple(modes)
+        self.config = learner
+        self.device = torch.device(learner.device)
+        if learner.threads:
+            torch.set_num_threads(learner.threads)
+        with torch.random.fork_rng(devices=[]):  # seeded init without touching the caller's torch RNG
+            torch.manual_seed(seed)
+            self.online = {mode: QNetwork(layout, network).to(self.device) for mode in self.modes}
+        self.target = {mode: copy.deepcopy(net).requires_grad_(False) for mode, net in self.online.items()}
+        self.optimizers = {
+            mode: torch.optim.RMSprop(
+                net.parameters(), lr=learner.learning_rate, alpha=learner.rms_rho, eps=learner.rms_eps
+            )
+            for mode, net in self.online.items()
+        }
+        self.buffers = {
+            mode: ReplayBuffer(
+                learner.buffer_capacity,
+                image_shape=layout.image_shape,
+                n_joints=len(layout.joint_low),
+                n_heads=layout.n_heads,
+                seed=seed + 1 + index,
+            )
+            for index, mode in enumerate(self.modes)
+        }
+        self.rng = np.random.default_rng(seed)
+        self.switcher_head = switcher_head
+        intrinsic_rows = [switcher_head == head for head in range(layout.n_heads)]
+        self._intrinsic_heads = torch.tensor(intrinsic_rows, device=self.device)
+        self._gammas = torch.where(
+            self._intrinsic_heads, torch.tensor(learner.switcher_gamma), torch.tensor(learner.gamma)
+        ).to(self.device)
+        self._loss_weights = torch.where(
+            self._intrinsic_heads, torch.tensor(learner.switcher_loss_weight), torch.tensor(1.0)
+        ).to(self.device)
+        self._joint_heads = np.array([not row for row in intrinsic_rows])
+        self._valid = np.array([[a < n for a in range(layout.max_actions)] for n in layout.head_actions])
+        self.updates = 0
+        self._pending = dict.fromkeys(self.modes, 0)
+
+    # -- acting ------------------------------------------------------------------------------
+    @torch.inference_mode()
+    def q_values(self, mode: str, image: NDArray[np.uint8], joints: NDArray[np.floating]) -> NDArray[np.float32]:
+        """Q-values of one observation under ``mode``'s network: (heads, max_actions), -inf padded."""
+        # Copies of a few kB: env observations are read-only, torch tensors want writable memory.
+        images = torch.from_numpy(np.array(image, dtype=np.uint8)[None]).to(self.device)
+        joint_tensor = torch.from_numpy(np.array(joints, dtype=np.float32)[None]).to(self.device)
+        q: NDArray[np.float32] = self.online[mode](images, joint_tensor)[0].cpu().numpy()
+        return q
+
+    def act(self, q_values: NDArray[np.float32], epsilon: float) -> NDArray[np.int64]:
+        """Each head's argmax, explored epsilon-greedily (one coin, or one per head)."""
+        greedy = np.where(self._valid, q_values, -np.inf).argmax(axis=1).astype(np.int64)
+        joint = self.config.exploration == "joint"
+        return epsilon_greedy(greedy, self.layout.head_actions, epsilon, self.rng, joint=joint)
+
+    def intrinsic(self, q_values: NDArray[np.float32]) -> float:
+        """r_int from the joint heads' Q-values (their valid actions: all joint heads have 3)."""
+        joint_q = q_values[self._joint_heads][:, : min(self.layout.head_actions)]
+        return intrinsic_reward(joint_q, self.config.intrinsic_temperature)
+
+    # -- learning ----------------------------------------------------------------------------
+    def store(self, mode: str, transition: Transition) -> float | None:
+        """Keep the transition in ``mode``'s buffer; update that mode after every D new ones.
+
+        Returns the update's loss, or None when no update ran.
+        """
+        self.buffers[mode].add(transition)
+        self._pending[mode] += 1
+        if self._pending[mode] < self.config.batch_size:
+            return None
+        self._pending[mode] -= self.config.batch_size
+        return self.update(mode, self.buffers[mode].sample(self.config.batch_size))
+
+    def update(self, mode: str, batch: Batch) -> float:
+        """One gradient step of ``mode``'s network on ``batch``, then its soft target update."""
+        device = self.device
+        images = torch.from_numpy(batch.image).to(device)
+        joints = torch.from_numpy(batch.joints).to(device)
+        actions = torch.from_numpy(batch.actions).to(device)
+        q_taken = self.online[mode](images, joints).gather(2, actions.unsqueeze(2)).squeeze(2)
+        errors = functional.huber_loss(q_taken, self.targets(batch), delta=self.config.huber_delta, reduction="none")
+        loss = (errors * self._loss_weights).mean()
+        optimizer = self.optimizers[mode]
+        optimizer.zero_grad(set_to_none=True)
+        loss.backward()  # type: ignore[no-untyped-call]
+        optimizer.step()
+        soft_update(self.target[mode], self.online[mode], self.config.target_update)
+        self.updates += 1
+        return float(loss.item())
+
+    @torch.no_grad()
+    def targets(self, batch: Batch) -> Tensor:
+        """y per sample and head: joint heads from r_ext, the switcher head from r_int."""
+        device = self.device
+        extrinsic = torch.from_numpy(batch.reward).to(device, torch.float32).unsqueeze(1)
+        intrinsic = torch.from_numpy(batch.intrinsic).to(device, torch.float32).unsqueeze(1)
+        rewards = torch.where(self._intrinsic_heads, intrinsic, extrinsic)
+        terminated = torch.from_numpy(batch.terminated).to(device)
+        return td_target(rewards, self.bootstrap_values(batch), terminated, self._gammas)
+
+    @torch.no_grad()
+    def bootstrap_values(self, batch: Batch) -> Tensor:
+        """max_a' Q_target(x', a') per sample and head, each sample under the target network of
+        the mode it switched to: every target network runs once, on its share of the batch."""
+        next_mode = batch.next_mode
+        values = torch.empty((len(next_mode), self.layout.n_heads), device=self.device)
+        for index, mode in enumerate(self.modes):  # at most two modes, never a loop over agents
+            rows = np.flatnonzero(next_mode == index)
+            if rows.size == 0:
+                continue
+            images = torch.from_numpy(batch.next_image[rows]).to(self.device)
+            joints = torch.from_numpy(batch.next_joints[rows]).to(self.device)
+            values[torch.from_numpy(rows).to(self.device)] = self.target[mode](images, joints).max(dim=2).values
+        return values
+
+    # -- checkpointing ------------------------------------------------------------------------
+    def state_dict(self) -> dict[str, Any]:
+        return {
+            "modes": list(self.modes),
+            "online": {mode: net.state_dict() for mode, net in self.online.items()},
+            "target": {mode: net.state_dict() for mode, net in self.target.items()},
+            "optimizers": {mode: opt.state_dict() for mode, opt in self.optimizers.items()},
+            "buffers": {mode: buffer.state_dict() for mode, buffer in self.buffers.items()},
+            "rng": self.rng.bit_generator.state,
+            "updates": self.updates,
+            "pending": dict(self._pending),
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.load_weights(state)
+        for mode in self.modes:
+            self.optimizers[mode].load_state_dict(state["optimizers"][mode])
+            self.buffers[mode].load_state_dict(state["buffers"][mode])
+        self.rng.bit_generator.state = state["rng"]
+        self.updates = int(state["updates"])
+        self._pending = {mode: int(state["pending"][mode]) for mode in self.modes}
+
+    def load_weights(self, state: dict[str, Any]) -> None:
+        """Networks and targets only (``--init-from``): optimisers, buffers and counters start fresh."""
+        saved = list(state["modes"])
+        if saved != list(self.modes):
+            raise ValueError(f"checkpoint has networks for modes {saved}, this learner needs {list(self.modes)}")
+        for mode in self.modes:
+            self.online[mode].load_state_dict(state["online"][mode])
+            self.target[mode].load_state_dict(state["target"][mode])

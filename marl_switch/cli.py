@@ -1,0 +1,145 @@
+"""The ``marl-switch`` command: train, evaluate.
+
+    marl-switch train                                  # the default switching agent
+    marl-switch train --agent head --episodes 300 --seed 1 --learner.learning_rate 0.0005
+    marl-switch train --run-dir runs/switching-seed0 --resume
+    marl-switch evaluate runs/switching-seed0 --episodes 20
+
+Every field of the training config is a flag (``--env.cube.model static``,
+``--network.head_hidden 512,100``); ``--config FILE`` starts from a saved config.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from marl_switch.train import config_io
+from marl_switch.train.checkpoint import CheckpointError, atomic_write_text
+from marl_switch.train.config import TrainConfig
+from marl_switch.train.trainer import CHECKPOINT, evaluate, load_run_config, train
+
+
+def _add_config_flags(parser: argparse.ArgumentParser) -> None:
+    group = parser.add_argument_group("config fields (any TrainConfig field, dotted for nested ones)")
+    defaults = config_io.to_dict(TrainConfig())
+    for dotted, _ in config_io.flat_fields(TrainConfig):
+        default: Any = defaults
+        for part in dotted.split("."):
+            default = default[part]
+        group.add_argument(f"--{dotted}", dest=f"field:{dotted}", metavar="VALUE", help=f"default: {default}")
+
+
+def _config_from(args: argparse.Namespace) -> TrainConfig:
+    base = TrainConfig()
+    if args.config is not None:
+        base = config_io.from_dict(TrainConfig, json.loads(Path(args.config).read_text()))
+    kinds = dict(config_io.flat_fields(TrainConfig))
+    overrides = {
+        dest.removeprefix("field:"): config_io.parse_text(kinds[dest.removeprefix("field:")], text, dest[6:])
+        for dest, text in vars(args).items()
+        if dest.startswith("field:") and text is not None
+    }
+    return config_io.apply_overrides(base, overrides)
+
+
+def summary_table(rows: Sequence[dict[str, Any]], blocks: int = 10) -> str:
+    """Per-block means of the main metrics, as a fixed-width table."""
+    columns = ("return_ext", "tracking_error", "success", "hand_fraction", "loss", "epsilon")
+    size = max(1, -(-len(rows) // blocks))
+    lines = [f"{'episodes':>11} " + " ".join(f"{name:>14}" for name in columns)]
+    for start in range(0, len(rows), size):
+        chunk = rows[start : start + size]
+
+        def mean(name: str, chunk: Sequence[dict[str, Any]] = chunk) -> str:
+            values = [float(row[name]) for row in chunk if row[name] == row[name]]  # skip nan
+            return f"{statistics.fmean(values):>14.4f}" if values else f"{'-':>14}"
+
+        lines.append(f"{start:>5}-{start + len(chunk) - 1:<5} " + " ".join(mean(name) for name in columns))
+    return "\n".join(lines)
+
+
+def _train(args: argparse.Namespace) -> int:
+    if args.resume:
+        if args.run_dir is None:
+            raise SystemExit("--resume needs --run-dir (the run folder to continue)")
+        config = load_run_config(Path(args.run_dir))
+        changed = {k for k, v in vars(args).items() if k.startswith("field:") and v is not None} - {"field:episodes"}
+        if changed or args.config:
+            raise SystemExit("--resume continues the saved config; only --episodes may change")
+        if args.__dict__.get("field:episodes") is not None:
+            config = config_io.apply_overrides(config, {"episodes": int(args.__dict__["field:episodes"])})
+    else:
+        config = _config_from(args)
+    run_dir = Path(args.run_dir) if args.run_dir else Path("runs") / f"{config.agent}-seed{config.seed}"
+    result = train(
+        config,
+        run_dir,
+        resume=args.resume,
+        init_from=Path(args.init_from) if args.init_from else None,
+        progress=not args.no_progress,
+    )
+    print(summary_table(result.rows))
+    print(f"metrics: {run_dir / 'metrics.csv'}")
+    print(f"plot:    {result.plot}")
+    return 0
+
+
+def _evaluate(args: argparse.Namespace) -> int:
+    target = Path(args.checkpoint)
+    checkpoint = target / CHECKPOINT if target.is_dir() else target
+    result = evaluate(checkpoint, episodes=args.episodes, progress=not args.no_progress)
+    report = {
+        "checkpoint": str(checkpoint),
+        "episodes": result.episodes,
+        "mean_return": result.mean_return,
+        "mean_tracking_error": result.mean_tracking_error,
+        "success_rate": result.success_rate,
+    }
+    print(
+        f"{result.episodes} greedy episodes: mean reward {result.mean_return:+.4f} m, "
+        f"tracking error {result.mean_tracking_error:.5f}, success rate {result.success_rate:.3f}"
+    )
+    if args.json:
+        atomic_write_text(Path(args.json), json.dumps(report, indent=2) + "\n")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="marl-switch", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    commands = parser.add_subparsers(dest="command", required=True)
+    train_parser = commands.add_parser("train", help="train an agent (Algorithm 1, a baseline, or random)")
+    train_parser.add_argument("--config", help="start from this config.json")
+    train_parser.add_argument("--run-dir", help="results folder (default: runs/AGENT-seedSEED)")
+    train_parser.add_argument("--resume", action="store_true", help="continue the run in --run-dir from its checkpoint")
+    train_parser.add_argument("--init-from", metavar="CHECKPOINT", help="start from these network weights")
+    train_parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    _add_config_flags(train_parser)
+    train_parser.set_defaults(handler=_train)
+    eval_parser = commands.add_parser("evaluate", help="run a checkpoint greedily on held-out episodes")
+    eval_parser.add_argument("checkpoint", help="a checkpoint file or a run folder")
+    eval_parser.add_argument("--episodes", type=int, default=20)
+    eval_parser.add_argument("--json", help="also write the summary here")
+    eval_parser.add_argument("--no-progress", action="store_true")
+    eval_parser.set_defaults(handler=_evaluate)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.handler(args))
+    except (CheckpointError, ValueError, TypeError, FileNotFoundError) as error:
+        print(f"marl-switch {args.command}: error: {error}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,92 @@
+"""What a training run is: the agent kind, its budget, the env, network and learner configs."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Literal, get_args
+
+from marl_switch.agents.config import LearnerConfig, NetworkConfig
+from marl_switch.envs.config import SawyerSwitchConfig, SensorMode
+
+EVALUATION_SEED = 1_000_000
+"""Run seed of the held-out evaluation episodes, shared by every run so that agents are
+compared on the same episodes; training run seeds are kept below it."""
+
+AgentKind = Literal["switching", "head", "hand", "both", "random"]
+AGENT_KINDS: tuple[str, ...] = get_args(AgentKind)
+
+SENSOR_MODE_OF: dict[str, SensorMode] = {
+    "switching": "switch",
+    "head": "head",
+    "hand": "hand",
+    "both": "both",
+    "random": "switch",
+}
+"""The env's sensor mode for each agent kind (the random policy switches at random)."""
+
+MODES_OF: dict[str, tuple[str, ...]] = {
+    "switching": ("head", "hand"),
+    "head": ("head",),
+    "hand": ("hand",),
+    "both": ("both",),
+    "random": (),
+}
+"""The learner's modes (one Q-network and buffer each) for each agent kind."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class TrainConfig:
+    """A training run. Saved as ``config.json`` beside its results."""
+
+    agent: AgentKind = "switching"
+    """``switching``: Algorithm 1 with head and hand networks and a switcher; ``head`` / ``hand``:
+    one network on that camera only (the paper's baselines); ``both``: one network seeing both
+    images; ``random``: uniform random actions, no learning."""
+    episodes: int = 100
+    """Training episodes."""
+    seed: int = 0
+    """Seeds the networks, exploration, replay sampling and each episode's env reset."""
+    env: SawyerSwitchConfig = field(default_factory=SawyerSwitchConfig)
+    """The env. The trainer sets sensor_mode from ``agent`` and the learner's observation
+    format (dict layout, uint8 channels-last images, binary switcher, no agent id)."""
+    network: NetworkConfig = field(default_factory=NetworkConfig)
+    learner: LearnerConfig = field(default_factory=LearnerConfig)
+    checkpoint_every: int = 25
+    """Episodes between checkpoints (one is always written at the end)."""
+    tensorboard: bool = True
+    """Also write the per-episode metrics as TensorBoard scalars."""
+
+    def __post_init__(self) -> None:
+        if self.agent not in AGENT_KINDS:
+            raise ValueError(f"TrainConfig.agent must be one of {AGENT_KINDS}, got {self.agent!r}")
+        for name in ("episodes", "checkpoint_every"):
+            value = getattr(self, name)
+            if not (isinstance(value, int) and value >= 1):
+                raise ValueError(f"TrainConfig.{name} must be an integer >= 1, got {value!r}")
+        if not (isinstance(self.seed, int) and 0 <= self.seed < EVALUATION_SEED):
+            raise ValueError(
+                f"TrainConfig.seed must be an integer in [0, {EVALUATION_SEED}) (above are evaluation seeds), "
+                f"got {self.seed!r}"
+            )
+        env = self.env
+        if env.sensor_mode not in ("switch", SENSOR_MODE_OF[self.agent]):
+            raise ValueError(
+                f"TrainConfig.env.sensor_mode={env.sensor_mode!r} conflicts with agent={self.agent!r}; "
+                "choose the agent kind instead (it sets the sensor mode)"
+            )
+        for name, wanted in (("obs_layout", "dict"), ("channels_first", False), ("float_images", False)):
+            if getattr(env, name) != wanted:
+                raise ValueError(
+                    f"TrainConfig.env.{name}={getattr(env, name)!r}: the learner reads the {wanted!r} format"
+                )
+
+    def env_config(self) -> SawyerSwitchConfig:
+        """The env exactly as the trainer builds it for this agent kind."""
+        return dataclasses.replace(
+            self.env, sensor_mode=SENSOR_MODE_OF[self.agent], switcher_actions="binary", agent_id=False
+        )
+
+    @property
+    def modes(self) -> tuple[str, ...]:
+        return MODES_OF[self.agent]

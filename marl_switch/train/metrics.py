@@ -1,0 +1,103 @@
+"""Per-episode metrics: one CSV row each (the record of a run), mirrored to TensorBoard.
+
+The CSV holds only quantities that follow from the seed and config, never wall-clock
+times, so two runs with the same seed and config write the same file byte for byte.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+from typing import Any
+
+from marl_switch.train.checkpoint import atomic_write_text
+
+
+@dataclass(frozen=True, kw_only=True)
+class EpisodeMetrics:
+    """What one episode did."""
+
+    episode: int
+    env_seed: int
+    steps: int
+    return_ext: float
+    """Sum of the extrinsic reward (the same for every joint agent): d_0 - d_final."""
+    return_int: float
+    """Sum of the intrinsic reward the switcher head learned from (nan for the random policy)."""
+    tracking_error: float
+    """The paper's eq. 15."""
+    success: int
+    final_distance: float
+    min_distance: float
+    switches: int
+    """Camera changes during the episode."""
+    hand_fraction: float
+    """Fraction of steps observing the hand camera (nan in ``both`` mode)."""
+    head_visible: float
+    """Fraction of steps in which the cube was visible to the head camera."""
+    hand_visible: float
+    loss: float
+    """Mean loss of this episode's updates (nan when none ran)."""
+    updates: int
+    epsilon: float
+    total_steps: int
+
+
+COLUMNS: tuple[str, ...] = tuple(field.name for field in fields(EpisodeMetrics))
+
+
+def format_value(value: Any) -> str:
+    if isinstance(value, float):
+        return "nan" if math.isnan(value) else repr(value)
+    return str(value)
+
+
+def rows_to_csv(rows: Iterable[dict[str, Any]]) -> str:
+    out = io.StringIO()
+    writer = csv.writer(out, lineterminator="\n")
+    writer.writerow(COLUMNS)
+    for row in rows:
+        writer.writerow([format_value(row[name]) for name in COLUMNS])
+    return out.getvalue()
+
+
+def read_csv(path: Path) -> list[dict[str, float]]:
+    """Metric rows as floats (ints and nan included)."""
+    with open(path, newline="") as file:
+        return [{key: float(value) for key, value in row.items()} for row in csv.DictReader(file)]
+
+
+class MetricsLog:
+    """Appends rows to ``metrics.csv`` (flushed each episode) and to TensorBoard."""
+
+    def __init__(self, path: Path, rows: Sequence[dict[str, Any]], tensorboard_dir: Path | None) -> None:
+        self.path = path
+        self.rows: list[dict[str, Any]] = list(rows)
+        atomic_write_text(path, rows_to_csv(self.rows))  # a resumed run drops rows after its checkpoint
+        self._file = open(path, "a", newline="")  # noqa: SIM115 (kept open for the run)
+        self._writer = csv.writer(self._file, lineterminator="\n")
+        self._board: Any = None
+        if tensorboard_dir is not None:
+            from torch.utils.tensorboard import SummaryWriter
+
+            self._board = SummaryWriter(str(tensorboard_dir), purge_step=len(self.rows))
+
+    def append(self, metrics: EpisodeMetrics, extra_scalars: dict[str, float] | None = None) -> None:
+        row = asdict(metrics)
+        self.rows.append(row)
+        self._writer.writerow([format_value(row[name]) for name in COLUMNS])
+        self._file.flush()
+        if self._board is not None:
+            for name in COLUMNS[2:]:
+                self._board.add_scalar(f"episode/{name}", row[name], metrics.episode)
+            for name, value in (extra_scalars or {}).items():
+                self._board.add_scalar(f"speed/{name}", value, metrics.episode)
+
+    def close(self) -> None:
+        self._file.close()
+        if self._board is not None:
+            self._board.close()

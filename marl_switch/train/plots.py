@@ -1,0 +1,51 @@
+"""Training curves of one run, from its metric rows (matplotlib, headless)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+
+def moving_average(values: Sequence[float], window: int) -> np.ndarray:
+    """Trailing mean over up to ``window`` values (shorter at the start), nan-aware."""
+    array = np.asarray(values, dtype=np.float64)
+    out = np.empty_like(array)
+    for index in range(len(array)):
+        chunk = array[max(0, index - window + 1) : index + 1]
+        out[index] = np.nanmean(chunk) if np.isfinite(chunk).any() else np.nan
+    return out
+
+
+def plot_training(rows: Sequence[dict[str, Any]], path: Path, *, title: str, window: int = 10) -> Path:
+    """Return, tracking error, success and camera use over episodes; saved as PNG."""
+    episodes = [row["episode"] for row in rows]
+    panels = (
+        ("return_ext", "cumulative extrinsic reward (m)"),
+        ("tracking_error", "tracking error (eq. 15)"),
+        ("success", "success rate"),
+        ("hand_fraction", "fraction of steps on the hand camera"),
+    )
+    figure, axes = plt.subplots(2, 2, figsize=(10, 6.5), sharex=True)
+    for axis, (column, label) in zip(axes.flat, panels, strict=True):
+        values = [row[column] for row in rows]
+        if column != "success":
+            axis.plot(episodes, values, color="0.75", linewidth=0.8, label="per episode")
+        axis.plot(episodes, moving_average(values, window), color="C1", linewidth=1.8, label=f"mean of {window}")
+        axis.set_ylabel(label)
+        axis.grid(alpha=0.3)
+    for axis in axes[1]:
+        axis.set_xlabel("episode")
+    axes[0, 0].legend(loc="best", fontsize=8)
+    figure.suptitle(title)
+    figure.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    figure.savefig(path, dpi=110)
+    plt.close(figure)
+    return path

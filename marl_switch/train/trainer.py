@@ -1,0 +1,239 @@
+"""The training loop, top to bottom: build, (resume,) run episodes, log, checkpoint, plot.
+
+A run lives in one folder:
+
+    RUN_DIR/config.json          the TrainConfig, as used
+    RUN_DIR/metrics.csv          one row per episode (see EpisodeMetrics)
+    RUN_DIR/tensorboard/         the same metrics as TensorBoard scalars
+    RUN_DIR/checkpoints/last.pt  everything needed to continue exactly (atomic writes)
+    RUN_DIR/training.png         the training curves
+"""
+
+from __future__ import annotations
+
+import json
+import statistics
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from tqdm import tqdm
+
+import marl_switch
+from marl_switch.agents.exploration import epsilon_at
+from marl_switch.agents.networks import HeadLayout
+from marl_switch.agents.switching_dqn import SwitchingDQN
+from marl_switch.envs import sawyer_switch_v0
+from marl_switch.envs.actions import SWITCHER
+from marl_switch.envs.sawyer_switch import SawyerSwitchEnv
+from marl_switch.train import config_io
+from marl_switch.train.checkpoint import (
+    CheckpointError,
+    atomic_write_text,
+    config_differences,
+    load_checkpoint,
+    save_checkpoint,
+)
+from marl_switch.train.config import TrainConfig
+from marl_switch.train.episode import EVALUATION_SEED, LoopTimer, episode_seed, run_episode
+
+__all__ = ["CHECKPOINT", "RunResult", "build_env", "build_learner", "evaluate", "run_episode", "train"]
+from marl_switch.train.metrics import MetricsLog
+from marl_switch.train.plots import plot_training
+
+CHECKPOINT = Path("checkpoints") / "last.pt"
+
+
+@dataclass(frozen=True, kw_only=True)
+class RunResult:
+    run_dir: Path
+    rows: list[dict[str, Any]]
+    plot: Path
+
+
+def build_env(config: TrainConfig) -> SawyerSwitchEnv:
+    return sawyer_switch_v0.parallel_env(config.env_config())
+
+
+def build_learner(config: TrainConfig, env: SawyerSwitchEnv) -> SwitchingDQN | None:
+    """The learner for ``config.agent`` with heads and shapes read off the env's spaces."""
+    if not config.modes:
+        return None
+    agents = env.possible_agents
+    space = env.observation_space(agents[0])
+    assert isinstance(space, spaces.Dict), "the trainer builds the env with the dict layout"
+    joints = space["joints"]
+    assert isinstance(joints, spaces.Box)
+    height, width, channels = space["image"].shape or ()
+    image_shape = (int(height), int(width), int(channels))
+    switcher = agents.index(SWITCHER) if SWITCHER in agents else None
+    layout = HeadLayout(
+        image_shape=image_shape,
+        joint_low=tuple(float(v) for v in joints.low),
+        joint_high=tuple(float(v) for v in joints.high),
+        head_actions=tuple(int(env.action_space(agent).n) for agent in agents),
+        sigmoid_heads=tuple(agent == SWITCHER and config.network.switcher_output == "sigmoid" for agent in agents),
+        sigmoid_scale=1.0 / (1.0 - config.learner.switcher_gamma),
+    )
+    return SwitchingDQN(
+        layout,
+        config.modes,
+        switcher_head=switcher,
+        network=config.network,
+        learner=config.learner,
+        seed=config.seed,
+    )
+
+
+def train(
+    config: TrainConfig,
+    run_dir: Path,
+    *,
+    resume: bool = False,
+    init_from: Path | None = None,
+    progress: bool = True,
+    timer: LoopTimer | None = None,
+) -> RunResult:
+    """Train (or continue training) ``config`` in ``run_dir``; returns the metric rows."""
+    run_dir.mkdir(parents=True, exist_ok=True)
+    checkpoint_path = run_dir / CHECKPOINT
+    env = build_env(config)
+    learner = build_learner(config, env)
+    rng = np.random.default_rng(config.seed)  # the random policy's actions
+    start, total_steps, rows = 0, 0, []
+
+    if resume:
+        payload = load_checkpoint(checkpoint_path)
+        check_same_run(payload, config, checkpoint_path)
+        if learner is not None:
+            learner.load_state_dict(payload["learner"])
+        rng.bit_generator.state = payload["rng"]
+        start, total_steps, rows = int(payload["episode"]), int(payload["total_steps"]), list(payload["rows"])
+    elif checkpoint_path.exists():
+        raise CheckpointError(
+            f"{run_dir} already holds a run; pass --resume to continue it or choose another --run-dir"
+        )
+    elif init_from is not None:
+        if learner is None:
+            raise ValueError("--init-from needs a learning agent, not the random policy")
+        learner.load_weights(load_checkpoint(init_from)["learner"])
+    atomic_write_text(run_dir / "config.json", config_io.save_json(config))
+
+    log = MetricsLog(run_dir / "metrics.csv", rows, run_dir / "tensorboard" if config.tensorboard else None)
+    timer = timer or LoopTimer()
+    bar = tqdm(
+        range(start, config.episodes),
+        initial=start,
+        total=config.episodes,
+        desc=f"train {config.agent}",
+        unit="ep",
+        disable=not progress,
+    )
+    try:
+        for episode in bar:
+            metrics = run_episode(
+                env,
+                learner,
+                rng,
+                episode=episode,
+                env_seed=episode_seed(config.seed, episode),
+                epsilon=epsilon_at(
+                    episode, config.learner.epsilon_start, config.learner.epsilon_decay, config.learner.epsilon_min
+                ),
+                learn=True,
+                total_steps=total_steps,
+                timer=timer,
+            )
+            total_steps = metrics.total_steps
+            log.append(metrics, {"env_steps_per_second": total_steps / max(sum(timer.totals.values()), 1e-9)})
+            recent = log.rows[-10:]
+            bar.set_postfix(
+                reward=f"{statistics.fmean(r['return_ext'] for r in recent):+.3f}",
+                success=f"{statistics.fmean(r['success'] for r in recent):.2f}",
+            )
+            if (episode + 1) % config.checkpoint_every == 0 or episode + 1 == config.episodes:
+                save_checkpoint(
+                    checkpoint_path,
+                    {
+                        "config": config_io.to_dict(config),
+                        "package_version": marl_switch.__version__,
+                        "episode": episode + 1,
+                        "total_steps": total_steps,
+                        "rows": log.rows,
+                        "rng": rng.bit_generator.state,
+                        "learner": learner.state_dict() if learner is not None else {},
+                    },
+                )
+    finally:
+        bar.close()
+        log.close()
+        env.close()
+    plot = plot_training(log.rows, run_dir / "training.png", title=f"{config.agent} (seed {config.seed})")
+    return RunResult(run_dir=run_dir, rows=log.rows, plot=plot)
+
+
+def check_same_run(payload: dict[str, Any], config: TrainConfig, path: Path) -> None:
+    """Refuse to resume a checkpoint written for a different config (episodes may grow)."""
+    saved = dict(payload["config"])
+    current = config_io.to_dict(config)
+    saved.pop("episodes", None)
+    current.pop("episodes", None)
+    differences = config_differences(saved, current)
+    if differences:
+        raise CheckpointError(f"checkpoint {path} was written by a different config: " + "; ".join(differences))
+    if int(payload["episode"]) > config.episodes:
+        raise CheckpointError(
+            f"checkpoint {path} is at episode {payload['episode']}, beyond this run's {config.episodes} episodes"
+        )
+
+
+def load_run_config(run_dir: Path) -> TrainConfig:
+    path = run_dir / "config.json"
+    if not path.is_file():
+        raise FileNotFoundError(f"no config.json in {run_dir}: is it a marl-switch run folder?")
+    return config_io.from_dict(TrainConfig, json.loads(path.read_text()))
+
+
+@dataclass(frozen=True, kw_only=True)
+class Evaluation:
+    episodes: int
+    mean_return: float
+    mean_tracking_error: float
+    success_rate: float
+    rows: list[dict[str, Any]]
+
+
+def evaluate(
+    checkpoint: Path, *, episodes: int, progress: bool = True, config: TrainConfig | None = None
+) -> Evaluation:
+    """Run a checkpoint greedily (epsilon 0, no learning) on held-out env seeds."""
+    payload = load_checkpoint(checkpoint)
+    config = config or config_io.from_dict(TrainConfig, payload["config"])
+    env = build_env(config)
+    learner = build_learner(config, env)
+    if learner is not None:
+        learner.load_weights(payload["learner"])
+    rng = np.random.default_rng(EVALUATION_SEED + config.seed)  # the random policy's actions
+    rows = []
+    for index in tqdm(range(episodes), desc="evaluate", unit="ep", disable=not progress):
+        metrics = run_episode(
+            env,
+            learner,
+            rng,
+            episode=index,
+            env_seed=episode_seed(EVALUATION_SEED, index),
+            epsilon=0.0,
+            learn=False,
+            total_steps=0,
+        )
+        rows.append(asdict(metrics))
+    env.close()
+    return Evaluation(
+        episodes=episodes,
+        mean_return=statistics.fmean(r["return_ext"] for r in rows),
+        mean_tracking_error=statistics.fmean(r["tracking_error"] for r in rows),
+        success_rate=statistics.fmean(r["success"] for r in rows),
+        rows=rows,
+    )

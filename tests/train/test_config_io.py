@@ -1,0 +1,72 @@
+"""Configs to JSON and back, and from command-line flags."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from marl_switch.train import config_io
+from marl_switch.train.config import TrainConfig
+from tests.train.helpers import FAST
+
+
+def test_json_round_trip_is_exact():
+    text = config_io.save_json(FAST)
+    assert config_io.from_dict(TrainConfig, json.loads(text)) == FAST
+
+
+def test_every_leaf_field_has_a_dotted_name():
+    names = dict(config_io.flat_fields(TrainConfig))
+    assert {"agent", "episodes", "env.cube.model", "env.sim.substeps", "learner.gamma", "network.head_hidden"} <= set(
+        names
+    )
+
+
+@pytest.mark.parametrize(
+    ("dotted", "text", "expected"),
+    [
+        ("episodes", "12", 12),
+        ("learner.learning_rate", "5e-4", 5e-4),
+        ("learner.gamma", "1", 1.0),
+        ("env.cube.model", "static", "static"),
+        ("network.head_hidden", "256,64", (256, 64)),
+        ("network.head_hidden", "[32]", (32,)),
+        ("tensorboard", "false", False),
+        ("env.image_size", "64,48", (64, 48)),
+    ],
+)
+def test_command_line_text_is_parsed_by_field_type(dotted, text, expected):
+    kind = dict(config_io.flat_fields(TrainConfig))[dotted]
+    assert config_io.parse_text(kind, text, dotted) == expected
+
+
+def test_overrides_reach_nested_fields_and_are_validated():
+    config = config_io.apply_overrides(TrainConfig(), {"env.cube.model": "bounce", "learner.batch_size": 16})
+    assert config.env.cube.model == "bounce" and config.learner.batch_size == 16
+    with pytest.raises(ValueError, match="batch_size must be an integer >= 1"):
+        config_io.apply_overrides(TrainConfig(), {"learner.batch_size": 0})
+
+
+@pytest.mark.parametrize(
+    ("data", "message"),
+    [
+        ({"episodes": "ten"}, "episodes must be an integer"),
+        ({"agent": "genius"}, r"agent must be one of"),
+        ({"learner": {"gamma": True}}, "learner.gamma must be a number"),
+        ({"env": {"cube": {"speed": 1}}}, r"unknown field\(s\) \['env.cube.speed'\]"),
+        ({"network": {"head_hidden": [1, "x"]}}, r"network.head_hidden\[1\] must be an integer"),
+    ],
+)
+def test_bad_json_names_the_field(data, message):
+    with pytest.raises((TypeError, ValueError), match=message):
+        config_io.from_dict(TrainConfig, data)
+
+
+def test_train_config_refuses_conflicting_env_settings():
+    with pytest.raises(ValueError, match=r"env.sensor_mode='hand' conflicts with agent='head'"):
+        config_io.apply_overrides(TrainConfig(agent="head"), {"env.sensor_mode": "hand"})
+    with pytest.raises(ValueError, match=r"env.obs_layout='flat': the learner reads the 'dict' format"):
+        config_io.apply_overrides(TrainConfig(), {"env.obs_layout": "flat"})
+    with pytest.raises(ValueError, match="seed must be an integer in"):
+        TrainConfig(seed=2_000_000)

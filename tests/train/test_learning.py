@@ -1,0 +1,58 @@
+"""Learning happens: short runs beat the random policy on the same held-out episodes.
+
+A simpler setting than the default keeps this in test time: a static cube, 40 x 40
+images, kinematic joints and smaller heads. Runs are seeded, so the outcome is fixed
+for a given platform; the margins below are several times the spread seen over seeds
+0-2 while choosing them.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import pytest
+
+from marl_switch.agents.config import LearnerConfig, NetworkConfig
+from marl_switch.envs.config import SawyerSwitchConfig
+from marl_switch.sim.cube_motion import CubeMotionConfig
+from marl_switch.sim.world import SimConfig
+from marl_switch.train import TrainConfig, evaluate, train
+from marl_switch.train.config import AgentKind
+from marl_switch.train.trainer import CHECKPOINT, Evaluation
+
+SIMPLE = TrainConfig(
+    episodes=100,
+    seed=0,
+    tensorboard=False,
+    checkpoint_every=1000,
+    env=SawyerSwitchConfig(
+        image_size=(40, 40), cube=CubeMotionConfig(model="static"), sim=SimConfig(control="kinematic")
+    ),
+    network=NetworkConfig(head_hidden=(64, 32)),
+    learner=LearnerConfig(epsilon_decay=0.97),
+)
+EPISODES = 10
+
+
+def trained(agent: AgentKind, episodes: int, folder: Path) -> Evaluation:
+    config = dataclasses.replace(SIMPLE, agent=agent, episodes=episodes)
+    train(config, folder, progress=False)
+    return evaluate(folder / CHECKPOINT, episodes=EPISODES, progress=False)
+
+
+@pytest.fixture(scope="module")
+def random_policy(tmp_path_factory) -> Evaluation:
+    return trained("random", 1, tmp_path_factory.mktemp("random"))
+
+
+def test_single_camera_dqn_earns_clearly_more_reward_than_random(tmp_path, random_policy):
+    learned = trained("head", 100, tmp_path)  # 5000 steps
+    assert learned.mean_return > random_policy.mean_return + 0.15
+    assert learned.mean_return > 0.05  # it really brings the flange closer
+
+
+def test_switching_dqn_tracks_the_cube_clearly_better_than_random(tmp_path, random_policy):
+    learned = trained("switching", 150, tmp_path)  # 7500 steps
+    assert learned.mean_tracking_error < 0.8 * random_policy.mean_tracking_error
+    assert learned.mean_return > random_policy.mean_return

@@ -1,0 +1,168 @@
+"""The training loop: files, determinism, exact resume, safe checkpoints, the CLI."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+import torch
+
+from marl_switch import cli
+from marl_switch.train import evaluate, train
+from marl_switch.train import trainer as trainer_module
+from marl_switch.train.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from marl_switch.train.metrics import COLUMNS, read_csv
+from marl_switch.train.trainer import CHECKPOINT
+from tests.train.helpers import FAST, fast
+
+
+def test_a_run_writes_config_metrics_checkpoint_and_plot(tmp_path):
+    result = train(FAST, tmp_path, progress=False)
+    assert json.loads((tmp_path / "config.json").read_text())["seed"] == FAST.seed
+    rows = read_csv(tmp_path / "metrics.csv")
+    assert len(rows) == FAST.episodes and list(rows[0]) == list(COLUMNS)
+    assert [row["episode"] for row in rows] == [0, 1, 2, 3]
+    assert all(row["steps"] == FAST.env.max_cycles or row["success"] for row in rows)
+    buffers = load_checkpoint(tmp_path / CHECKPOINT)["learner"]["buffers"]
+    assert sum(buffer["added"] for buffer in buffers.values()) == sum(row["steps"] for row in rows)
+    expected_updates = sum(buffer["added"] // FAST.learner.batch_size for buffer in buffers.values())
+    assert sum(row["updates"] for row in rows) == expected_updates  # one update per D new transitions per mode
+    assert result.plot.stat().st_size > 10_000
+    assert (tmp_path / CHECKPOINT).is_file()
+    assert not list(tmp_path.rglob("*.tmp"))  # atomic writes leave no temporary files
+
+
+def test_same_seed_and_config_give_the_same_metrics_file(tmp_path):
+    train(FAST, tmp_path / "a", progress=False)
+    train(FAST, tmp_path / "b", progress=False)
+    assert (tmp_path / "a" / "metrics.csv").read_bytes() == (tmp_path / "b" / "metrics.csv").read_bytes()
+    other = train(fast(seed=4), tmp_path / "c", progress=False)
+    assert other.rows != read_csv(tmp_path / "a" / "metrics.csv")
+
+
+@pytest.mark.parametrize("agent", ["switching", "head", "both", "random"])
+def test_resume_continues_exactly_where_it_stopped(tmp_path, agent):
+    config = fast(agent=agent, episodes=6, checkpoint_every=2)
+    train(config, tmp_path / "whole", progress=False)
+    train(
+        fast(agent=agent, episodes=3, checkpoint_every=2), tmp_path / "split", progress=False
+    )  # checkpoint at 2 and 3
+    train(config, tmp_path / "split", resume=True, progress=False)
+    assert (tmp_path / "whole" / "metrics.csv").read_bytes() == (tmp_path / "split" / "metrics.csv").read_bytes()
+
+
+def test_an_interrupted_run_resumes_from_its_last_checkpoint(tmp_path, monkeypatch):
+    config = fast(episodes=5, checkpoint_every=2)
+    train(config, tmp_path / "whole", progress=False)
+    real = trainer_module.run_episode
+    calls = {"n": 0}
+
+    def crash_in_episode_four(*args, **kwargs):
+        calls["n"] += 1
+        if calls["n"] == 4:
+            raise KeyboardInterrupt
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(trainer_module, "run_episode", crash_in_episode_four)
+    with pytest.raises(KeyboardInterrupt):
+        train(config, tmp_path / "split", progress=False)
+    assert len(read_csv(tmp_path / "split" / "metrics.csv")) == 3  # rows are flushed as they come
+    monkeypatch.setattr(trainer_module, "run_episode", real)
+    train(config, tmp_path / "split", resume=True, progress=False)  # back to the checkpoint at episode 2
+    assert (tmp_path / "whole" / "metrics.csv").read_bytes() == (tmp_path / "split" / "metrics.csv").read_bytes()
+
+
+def test_checkpoints_are_loaded_safely_and_refused_clearly(tmp_path):
+    train(FAST, tmp_path / "run", progress=False)
+    path = tmp_path / "run" / CHECKPOINT
+    payload = load_checkpoint(path)
+    assert payload["episode"] == FAST.episodes
+    assert set(payload["learner"]["online"]) == {"head", "hand"}
+    corrupt = tmp_path / "corrupt.pt"
+    corrupt.write_bytes(path.read_bytes()[:1000])
+    with pytest.raises(CheckpointError, match="is corrupt or not a torch checkpoint"):
+        load_checkpoint(corrupt)
+    foreign = tmp_path / "foreign.pt"
+    torch.save({"weights": torch.zeros(3)}, foreign)
+    with pytest.raises(CheckpointError, match="is not a marl-switch checkpoint"):
+        load_checkpoint(foreign)
+    with pytest.raises(CheckpointError, match="no checkpoint at"):
+        load_checkpoint(tmp_path / "missing.pt")
+    future = tmp_path / "future.pt"
+    save_checkpoint(future, {})
+    data = torch.load(future, weights_only=True)
+    data["version"] = 99
+    torch.save(data, future)
+    with pytest.raises(CheckpointError, match="format version 99"):
+        load_checkpoint(future)
+
+
+def test_resume_refuses_a_different_config_and_fresh_runs_refuse_an_old_folder(tmp_path):
+    train(FAST, tmp_path, progress=False)
+    with pytest.raises(CheckpointError, match=r"different config: learner.gamma: checkpoint 0.9 vs now 0.5"):
+        train(fast(learner=FAST.learner.__class__(batch_size=8, buffer_capacity=64, gamma=0.5)), tmp_path, resume=True)
+    with pytest.raises(CheckpointError, match="already holds a run; pass --resume"):
+        train(FAST, tmp_path, progress=False)
+
+
+def test_init_from_starts_with_saved_weights_but_fresh_buffers(tmp_path):
+    train(FAST, tmp_path / "source", progress=False)
+    source = load_checkpoint(tmp_path / "source" / CHECKPOINT)["learner"]
+    train(fast(episodes=1, seed=9), tmp_path / "tuned", init_from=tmp_path / "source" / CHECKPOINT, progress=False)
+    tuned_rows = read_csv(tmp_path / "tuned" / "metrics.csv")
+    assert tuned_rows[0]["total_steps"] == tuned_rows[0]["steps"]  # counters restart
+    tuned = load_checkpoint(tmp_path / "tuned" / CHECKPOINT)["learner"]
+    assert tuned["buffers"]["head"]["size"] + tuned["buffers"]["hand"]["size"] == tuned_rows[0]["steps"]
+    fresh = trainer_module.build_learner(fast(seed=9), trainer_module.build_env(fast(seed=9)))
+    assert fresh is not None
+    for mode in ("head", "hand"):
+        same = all(torch.equal(source["online"][mode][k], tuned["online"][mode][k]) for k in source["online"][mode])
+        updated = tuned["buffers"][mode]["added"] >= FAST.learner.batch_size
+        assert same != updated  # loaded weights: unchanged unless this mode was updated since
+        fresh_weights = fresh.online[mode].state_dict()
+        assert not all(torch.equal(fresh_weights[k], tuned["online"][mode][k]) for k in fresh_weights)
+
+
+def test_evaluate_is_greedy_and_on_held_out_episodes(tmp_path):
+    train(FAST, tmp_path, progress=False)
+    first = evaluate(tmp_path / CHECKPOINT, episodes=2, progress=False)
+    second = evaluate(tmp_path / CHECKPOINT, episodes=2, progress=False)
+    assert first.rows == second.rows  # no exploration noise
+    assert all(row["epsilon"] == 0.0 and row["updates"] == 0 for row in first.rows)
+    trained_seeds = {row["env_seed"] for row in read_csv(tmp_path / "metrics.csv")}
+    assert not trained_seeds & {row["env_seed"] for row in first.rows}
+    assert first.mean_return == pytest.approx(sum(r["return_ext"] for r in first.rows) / 2)
+
+
+def test_cli_train_then_evaluate(tmp_path, capsys):
+    config_file = tmp_path / "base.json"
+    config_file.write_text(json.dumps({"episodes": 2, "tensorboard": False, "env": {"image_size": [24, 24]}}))
+    run_dir = tmp_path / "cli-run"
+    code = cli.main(
+        [
+            "train", "--config", str(config_file), "--run-dir", str(run_dir), "--no-progress",
+            "--env.max_cycles", "5", "--env.sim.control", "kinematic", "--network.head_hidden", "16,8",
+            "--network.conv_channels", "4,4", "--network.kernel_sizes", "3,3", "--learner.batch_size", "4",
+        ]
+    )  # fmt: skip
+    assert code == 0
+    out = capsys.readouterr().out
+    assert "return_ext" in out and f"plot:    {run_dir / 'training.png'}" in out
+    saved = json.loads((run_dir / "config.json").read_text())
+    assert saved["env"]["max_cycles"] == 5 and saved["network"]["head_hidden"] == [16, 8]
+    assert (
+        cli.main(["evaluate", str(run_dir), "--episodes", "1", "--json", str(tmp_path / "eval.json"), "--no-progress"])
+        == 0
+    )
+    report = json.loads((tmp_path / "eval.json").read_text())
+    assert report["episodes"] == 1 and math.isfinite(report["mean_return"])
+    assert cli.main(["train", "--run-dir", str(run_dir), "--resume", "--episodes", "3", "--no-progress"]) == 0
+    assert len(read_csv(run_dir / "metrics.csv")) == 3
+
+
+def test_cli_errors_are_clear(tmp_path, capsys):
+    assert cli.main(["train", "--learner.gamma", "2", "--run-dir", str(tmp_path)]) == 2
+    assert "LearnerConfig.gamma must be in [0, 1), got 2.0" in capsys.readouterr().err
+    assert cli.main(["evaluate", str(tmp_path / "nothing")]) == 2
+    assert "no checkpoint at" in capsys.readouterr().err
