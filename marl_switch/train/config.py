@@ -43,8 +43,8 @@ class TrainConfig:
     """``switching``: Algorithm 1 with head and hand networks and a switcher; ``head`` / ``hand``:
     one network on that camera only (the paper's baselines); ``both``: one network seeing both
     images; ``random``: uniform random actions, no learning."""
-    episodes: int = 100
-    """Training episodes."""
+    episodes: int = 150
+    """Training episodes (150 x 50 steps: about a minute and a half on 2 CPU cores)."""
     seed: int = 0
     """Seeds the networks, exploration, replay sampling and each episode's env reset."""
     env: SawyerSwitchConfig = field(default_factory=SawyerSwitchConfig)
