@@ -12,10 +12,12 @@ import dataclasses
 from dataclasses import dataclass, field
 from typing import Any, Literal, get_args
 
-from marl_switch.sim.cameras import CAMERA_NAMES, CameraName
+from marl_switch.envs.domain import DomainConfig
+from marl_switch.sim.bullet import Light
+from marl_switch.sim.cameras import CAMERA_NAMES, CameraName, CameraOffset
 from marl_switch.sim.cube_motion import CubeMotionConfig, Workspace
 from marl_switch.sim.sawyer import ARM_JOINT_LIMITS, ARM_VELOCITY_LIMITS, MAX_FLANGE_DISTANCE, NAMED_POSES
-from marl_switch.sim.scene import CUBE_SIZE, TABLE_CENTER_XY, TABLE_SIZE
+from marl_switch.sim.scene import CUBE_SIZE, TABLE_CENTER_XY, TABLE_SIZE, SceneColors
 from marl_switch.sim.world import SimConfig
 
 SensorMode = Literal["switch", "head", "hand", "both"]
@@ -76,7 +78,9 @@ class SawyerSwitchConfig:
     cube: CubeMotionConfig = field(default_factory=CubeMotionConfig)
     """How the cube moves during an episode."""
     sim: SimConfig = field(default_factory=SimConfig)
-    """Physics, control and appearance."""
+    """Physics, control, appearance and camera mounting."""
+    domain: DomainConfig = field(default_factory=DomainConfig)
+    """Image blur and noise, joint actuation noise and lag (all off by default)."""
     render_all_cameras: bool = False
     """Render both cameras every step (for the cube visibility of both from segmentation
     masks); otherwise only the camera the agents observe is rendered."""
@@ -106,7 +110,12 @@ class SawyerSwitchConfig:
             raise ValueError(
                 f"SawyerSwitchConfig.initial_camera must be one of {CAMERA_NAMES}, got {self.initial_camera!r}"
             )
-        for name, kind in (("workspace", Workspace), ("cube", CubeMotionConfig), ("sim", SimConfig)):
+        for name, kind in (
+            ("workspace", Workspace),
+            ("cube", CubeMotionConfig),
+            ("sim", SimConfig),
+            ("domain", DomainConfig),
+        ):
             if not isinstance(getattr(self, name), kind):
                 raise TypeError(f"SawyerSwitchConfig.{name} must be a {kind.__name__}, got {getattr(self, name)!r}")
 
@@ -206,3 +215,31 @@ def make_config(config: SawyerSwitchConfig | None = None, **overrides: Any) -> S
     if not isinstance(base, SawyerSwitchConfig):
         raise TypeError(f"config must be a SawyerSwitchConfig, got {type(base).__name__}")
     return dataclasses.replace(base, **overrides) if overrides else base
+
+
+SHIFTED_LIGHT = Light(direction=(-0.3, 0.5, 0.8), ambient=0.45, diffuse=0.5, specular=0.1)
+SHIFTED_COLORS = SceneColors(table=(0.58, 0.52, 0.44, 1.0), cube=(0.12, 0.12, 0.14, 1.0), floor=(0.6, 0.62, 0.66, 1.0))
+SHIFTED_HEAD_OFFSET = CameraOffset(translation=(0.01, -0.01, 0.0), rotation_deg=(2.0, -1.5, 1.0))
+SHIFTED_HAND_OFFSET = CameraOffset(translation=(0.005, 0.005, 0.0), rotation_deg=(1.5, 2.0, 0.0))
+SHIFTED_DOMAIN = DomainConfig(image_blur=0.8, image_noise=6.0, actuation_noise=0.005, actuation_delay=1)
+SHIFTED_CUBE = CubeMotionConfig(model="bounce", max_speed=0.04)
+
+
+def shifted_domain(config: SawyerSwitchConfig | None = None) -> SawyerSwitchConfig:
+    """The stand-in for the paper's real robot: ``config`` moved to a shifted domain.
+
+    It changes what a real setup changes: other lighting (from the side, dimmer) and
+    colours (a black cube, as in the paper's real experiment, on a lighter table), image
+    blur (0.8 px) and noise (6 gray levels), cameras mounted 1-2 deg and 5-10 mm off,
+    joint increments 1 step late and with 5 mrad noise, and a cube that glides at 4 cm/s
+    and bounces instead of wandering.
+    """
+    base = config if config is not None else SawyerSwitchConfig()
+    sim = dataclasses.replace(
+        base.sim,
+        light=SHIFTED_LIGHT,
+        colors=SHIFTED_COLORS,
+        head_camera_offset=SHIFTED_HEAD_OFFSET,
+        hand_camera_offset=SHIFTED_HAND_OFFSET,
+    )
+    return dataclasses.replace(base, sim=sim, domain=SHIFTED_DOMAIN, cube=SHIFTED_CUBE)

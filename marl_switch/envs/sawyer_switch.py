@@ -80,6 +80,7 @@ from pettingzoo import ParallelEnv
 
 from marl_switch.envs import actions as act
 from marl_switch.envs.config import SawyerSwitchConfig
+from marl_switch.envs.domain import Actuation, degrade_image
 from marl_switch.envs.errors import EpisodeStateError, MissingActionError, UnknownAgentError
 from marl_switch.envs.observations import Observation, ObservationBuilder, has_camera_field
 from marl_switch.envs.rendering import HumanViewer, compose_frame, display_available
@@ -133,6 +134,7 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
         }
         self.state_space = self._make_state_space()
         self._cube_motion = CubeMotion(config.cube, config.workspace)
+        self._actuation = Actuation(config.domain, len(self._world.joint_lower))
         self._rng = np.random.default_rng()
         self._viewer: HumanViewer | None = None
         self._started = False
@@ -172,6 +174,7 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
         joints, cube_xy, camera = self._start_from(options or {})
         self._world.reset(joints, cube_xy)
         self._cube_motion.reset(self._rng, cube_xy)
+        self._actuation.reset()
         self._camera = camera
         self._steps = 0
         self._distances = []
@@ -244,7 +247,7 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
             parsed, self._camera, self.config.switcher_actions, self.config.joint_step
         )
         cube_xy = self._cube_motion.step(self._rng, self.config.sim.control_period)
-        self._world.advance(deltas, cube_xy)
+        self._world.advance(self._actuation(deltas, self._rng), cube_xy)
         self._camera = next_camera
         self._steps += 1
 
@@ -310,11 +313,13 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
         height, width = self.config.image_size
         captures = {name: self._world.capture(name, height=height, width=width) for name in self._rendered_cameras()}
         pixels = {name: shot.target_pixels for name, shot in captures.items()}
-        if self.config.sensor_mode == "both":
-            frame = np.stack([captures["head"].gray, captures["hand"].gray], axis=-1)
-        else:
-            frame = captures[CAMERA_NAMES[self._camera]].gray[:, :, None]
-        return frame, pixels
+        observed: tuple[CameraName, ...] = (
+            CAMERA_NAMES if self.config.sensor_mode == "both" else (CAMERA_NAMES[self._camera],)
+        )
+        images = [captures[name].gray for name in observed]
+        if self.config.domain.touches_images:
+            images = [degrade_image(image, self.config.domain, self._rng) for image in images]
+        return np.stack(images, axis=-1), pixels
 
     def _info(self, pixels: dict[CameraName, int], end_effector: FloatArray, cube: FloatArray) -> dict[str, Any]:
         height, width = self.config.image_size

@@ -53,6 +53,40 @@ class CameraPose:
 
 
 @dataclass(frozen=True, kw_only=True)
+class CameraOffset:
+    """A fixed error in a camera's mounting, expressed in its own (optical) frame.
+
+    Real cameras are never exactly where the URDF says: this shifts and turns the
+    rendered view without moving the frame the robot's kinematics use.
+    """
+
+    translation: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    """Shift (m) along the camera's x (image right), y (image down), z (view) axes."""
+    rotation_deg: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    """Turn (degrees) about the camera's x, y, z axes, applied in that order."""
+
+    def __post_init__(self) -> None:
+        if len(self.translation) != 3 or max(abs(t) for t in self.translation) > 0.1:
+            raise ValueError(f"CameraOffset.translation must be 3 values within 0.1 m, got {self.translation}")
+        if len(self.rotation_deg) != 3 or max(abs(r) for r in self.rotation_deg) > 30:
+            raise ValueError(f"CameraOffset.rotation_deg must be 3 values within 30 deg, got {self.rotation_deg}")
+
+    @property
+    def is_zero(self) -> bool:
+        return not any(self.translation) and not any(self.rotation_deg)
+
+    def apply(self, pose: CameraPose) -> CameraPose:
+        roll, pitch, yaw = (math.radians(angle) for angle in self.rotation_deg)
+        rx = np.array([[1, 0, 0], [0, math.cos(roll), -math.sin(roll)], [0, math.sin(roll), math.cos(roll)]])
+        ry = np.array([[math.cos(pitch), 0, math.sin(pitch)], [0, 1, 0], [-math.sin(pitch), 0, math.cos(pitch)]])
+        rz = np.array([[math.cos(yaw), -math.sin(yaw), 0], [math.sin(yaw), math.cos(yaw), 0], [0, 0, 1]])
+        return CameraPose(
+            eye=pose.eye + pose.rotation @ np.asarray(self.translation),
+            rotation=pose.rotation @ rx @ ry @ rz,
+        )
+
+
+@dataclass(frozen=True, kw_only=True)
 class Capture:
     """One rendered frame: the grayscale image and how many pixels show the target."""
 

@@ -16,6 +16,7 @@ from marl_switch.sim.bullet import BulletSim, FloatArray, Light
 from marl_switch.sim.cameras import (
     CAMERAS,
     CameraName,
+    CameraOffset,
     CameraPose,
     Capture,
     capture,
@@ -47,6 +48,10 @@ class SimConfig:
     """Fixed head_pan angle (rad); the head also turns with right_j0, as on the robot."""
     colors: SceneColors = field(default_factory=SceneColors)
     light: Light = field(default_factory=Light)
+    head_camera_offset: CameraOffset = field(default_factory=CameraOffset)
+    """Mounting error of the head camera (rendering only)."""
+    hand_camera_offset: CameraOffset = field(default_factory=CameraOffset)
+    """Mounting error of the wrist camera (rendering only)."""
 
     def __post_init__(self) -> None:
         if not 0 < self.timestep <= 0.05:
@@ -83,6 +88,7 @@ class SawyerWorld:
         self._sim.disable_collisions(SawyerArm.BODY, Scene.CUBE)
         self._cube_id = self._scene.cube_body_id()
         self._camera_links = {name: self._sim.link_index(SawyerArm.BODY, spec.link) for name, spec in CAMERAS.items()}
+        self._camera_offsets = {"head": config.head_camera_offset, "hand": config.hand_camera_offset}
         self._initial_state = self._sim.save_state()
 
     @property
@@ -127,8 +133,11 @@ class SawyerWorld:
         return self._scene.cube_position()
 
     def camera_pose(self, camera: CameraName) -> CameraPose:
+        """Where the camera renders from: its URDF frame, moved by its mounting offset."""
         eye, rotation = self._sim.link_frame(SawyerArm.BODY, self._camera_links[camera])
-        return CameraPose(eye=eye, rotation=rotation)
+        pose = CameraPose(eye=eye, rotation=rotation)
+        offset = self._camera_offsets[camera]
+        return pose if offset.is_zero else offset.apply(pose)
 
     def capture(self, camera: CameraName, *, height: int, width: int) -> Capture:
         """The grayscale image the camera sees now, and the cube's pixel count in it."""
