@@ -4,6 +4,9 @@
     marl-switch train --agent head --episodes 300 --seed 1 --learner.learning_rate 0.0005
     marl-switch train --run-dir runs/switching-seed0 --resume
     marl-switch evaluate runs/switching-seed0 --episodes 20
+    marl-switch compare results/quick --profile quick    # all agents x 3 seeds, figures, table
+    marl-switch transfer results/quick --profile quick   # fine-tune in a shifted domain vs scratch
+    marl-switch plot results/quick                       # figures and tables from the CSVs alone
 
 Every field of the training config is a flag (``--env.cube.model static``,
 ``--network.head_hidden 512,100``); ``--config FILE`` starts from a saved config.json.
@@ -19,6 +22,10 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from marl_switch.experiments.compare import run_comparison, timing_report
+from marl_switch.experiments.figures import plot_all
+from marl_switch.experiments.profiles import AGENTS, PROFILES
+from marl_switch.experiments.transfer import run_transfer
 from marl_switch.train import config_io
 from marl_switch.train.checkpoint import CheckpointError, atomic_write_text
 from marl_switch.train.config import TrainConfig
@@ -110,6 +117,64 @@ def _evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _experiment_args(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("results", help="results folder (created; rerunning resumes it)")
+    parser.add_argument("--profile", choices=sorted(PROFILES), default="quick", help="budget (default: quick)")
+    parser.add_argument("--seeds", type=int, help="number of seeds (default: the profile's)")
+    parser.add_argument("--workers", type=int, help="parallel runs (default: one per CPU core)")
+    parser.add_argument("--no-progress", action="store_true")
+
+
+def _compare(args: argparse.Namespace) -> int:
+    profile = PROFILES[args.profile]
+    results = Path(args.results)
+    seeds = list(range(args.seeds)) if args.seeds else None
+    agents = args.agents.split(",") if args.agents else list(AGENTS)
+    written = run_comparison(
+        results,
+        profile,
+        agents=agents,
+        seeds=seeds,
+        base=_config_from(args),
+        workers=args.workers,
+        progress=not args.no_progress,
+    )
+    timing = timing_report(results, [PROFILES["quick"], PROFILES["paper"]])
+    if timing:
+        atomic_write_text(results / "timing.md", timing)
+        print(timing)
+    print((results / "summary.md").read_text())
+    print("\n".join(f"wrote {path}" for path in written))
+    return 0
+
+
+def _transfer(args: argparse.Namespace) -> int:
+    profile = PROFILES[args.profile]
+    seeds = list(range(args.seeds)) if args.seeds else None
+    written = run_transfer(
+        Path(args.results),
+        profile,
+        seeds=seeds,
+        base=_config_from(args),
+        workers=args.workers,
+        progress=not args.no_progress,
+    )
+    print((Path(args.results) / "transfer" / "transfer_summary.md").read_text())
+    print("\n".join(f"wrote {path}" for path in written))
+    return 0
+
+
+def _plot(args: argparse.Namespace) -> int:
+    results = Path(args.results)
+    if not results.is_dir():
+        raise FileNotFoundError(f"no results folder {results}")
+    written = plot_all(results)
+    if not written:
+        raise FileNotFoundError(f"{results} holds no runs (expected runs/AGENT-seedS/metrics.csv)")
+    print("\n".join(f"wrote {path}" for path in written))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="marl-switch", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -129,6 +194,20 @@ def build_parser() -> argparse.ArgumentParser:
     eval_parser.add_argument("--json", help="also write the summary here")
     eval_parser.add_argument("--no-progress", action="store_true")
     eval_parser.set_defaults(handler=_evaluate)
+    compare_parser = commands.add_parser("compare", help="switching vs single-sensor agents (the paper's Figs. 5, 7)")
+    _experiment_args(compare_parser)
+    compare_parser.add_argument("--agents", help=f"comma-separated subset of {','.join(AGENTS)}")
+    compare_parser.add_argument("--config", help="base config.json (agent, seed, episodes come from the profile)")
+    _add_config_flags(compare_parser)
+    compare_parser.set_defaults(handler=_compare)
+    transfer_parser = commands.add_parser("transfer", help="fine-tune in a shifted domain vs from scratch (Figs. 4, 6)")
+    _experiment_args(transfer_parser)
+    transfer_parser.add_argument("--config", help="base config.json")
+    _add_config_flags(transfer_parser)
+    transfer_parser.set_defaults(handler=_transfer)
+    plot_parser = commands.add_parser("plot", help="regenerate every figure and table from a results folder's CSVs")
+    plot_parser.add_argument("results")
+    plot_parser.set_defaults(handler=_plot)
     return parser
 
 

@@ -61,8 +61,13 @@ def run_episode(
     learn: bool,
     total_steps: int,
     timer: LoopTimer | None = None,
+    step_log: list[dict[str, Any]] | None = None,
 ) -> EpisodeMetrics:
-    """Play one episode; with ``learner=None`` every agent acts uniformly at random."""
+    """Play one episode; with ``learner=None`` every agent acts uniformly at random.
+
+    ``step_log`` collects, for every observation acted on, the camera, the distance and
+    the cube's visibility in each camera (for camera-usage analysis).
+    """
     timer = timer or LoopTimer()
     agents = list(env.possible_agents)
     timer.restart()
@@ -79,6 +84,17 @@ def run_episode(
     losses: list[float] = []
     distances = [info["distance"]]
     while env.agents:
+        if step_log is not None:
+            step_log.append(
+                {
+                    "episode": episode,
+                    "step": steps,
+                    "camera": info["camera"],
+                    "distance": info["distance"],
+                    "head_visible": int(info["cube_visible"]["head"]),
+                    "hand_visible": int(info["cube_visible"]["hand"]),
+                }
+            )
         hand_steps += info["camera"] == "hand"
         head_seen += info["cube_visible"]["head"]
         hand_seen += info["cube_visible"]["hand"]

@@ -206,9 +206,17 @@ class Evaluation:
 
 
 def evaluate(
-    checkpoint: Path, *, episodes: int, progress: bool = True, config: TrainConfig | None = None
+    checkpoint: Path,
+    *,
+    episodes: int,
+    progress: bool = True,
+    config: TrainConfig | None = None,
+    step_log: list[dict[str, Any]] | None = None,
 ) -> Evaluation:
-    """Run a checkpoint greedily (epsilon 0, no learning) on held-out env seeds."""
+    """Run a checkpoint greedily (epsilon 0, no learning) on held-out env seeds.
+
+    ``config`` overrides the checkpoint's (e.g. to evaluate in a shifted domain).
+    """
     payload = load_checkpoint(checkpoint)
     config = config or config_io.from_dict(TrainConfig, payload["config"])
     env = build_env(config)
@@ -227,6 +235,7 @@ def evaluate(
             epsilon=0.0,
             learn=False,
             total_steps=0,
+            step_log=step_log,
         )
         rows.append(asdict(metrics))
     env.close()

@@ -1,0 +1,132 @@
+"""``marl-switch compare``: every agent, several seeds, the same budget; then figures and tables."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import subprocess
+import sys
+from collections.abc import Callable, Sequence
+from concurrent.futures import Future
+from pathlib import Path
+from typing import Any
+
+import marl_switch
+from marl_switch.experiments.figures import plot_all
+from marl_switch.experiments.profiles import AGENTS, Profile
+from marl_switch.experiments.runs import RunSpec, default_workers, run_all
+from marl_switch.train import config_io
+from marl_switch.train.checkpoint import atomic_write_text
+from marl_switch.train.config import AGENT_KINDS, TrainConfig
+from marl_switch.train.trainer import CHECKPOINT
+
+
+def git_commit() -> str:
+    """The source tree's commit, or 'unknown' outside a git checkout."""
+    try:
+        result = subprocess.run(
+            ["git", "rev-parse", "HEAD"],
+            cwd=Path(marl_switch.__file__).parent,
+            capture_output=True,
+            text=True,
+            check=True,
+            timeout=10,
+        )
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    return result.stdout.strip()
+
+
+def write_manifest(results: Path, kind: str, profile: Profile, **fields: Any) -> None:
+    manifest = {
+        "kind": kind,
+        "profile": dataclasses.asdict(profile),
+        "package_version": marl_switch.__version__,
+        "git_commit": git_commit(),
+        "command": " ".join(["marl-switch", *sys.argv[1:]]) if sys.argv else "",
+        **fields,
+    }
+    atomic_write_text(results / "experiment.json", json.dumps(manifest, indent=2) + "\n")
+
+
+def comparison_specs(
+    results: Path, profile: Profile, agents: Sequence[str], seeds: Sequence[int], base: TrainConfig, threads: int
+) -> list[RunSpec]:
+    unknown = sorted(set(agents) - set(AGENT_KINDS))
+    if unknown:
+        raise ValueError(f"unknown agent(s) {unknown}; choose from {list(AGENT_KINDS)}")
+    specs = []
+    for agent in agents:
+        for seed in seeds:
+            config = dataclasses.replace(
+                base,
+                agent=agent,  # type: ignore[arg-type]  # checked against AGENT_KINDS above
+                seed=seed,
+                episodes=profile.episodes,
+                checkpoint_every=profile.checkpoint_every,
+            )
+            specs.append(
+                RunSpec(
+                    name=f"{agent}-seed{seed}",
+                    config=config_io.to_dict(config),
+                    run_dir=str(results / "runs" / f"{agent}-seed{seed}"),
+                    evaluation_episodes=profile.evaluation_episodes,
+                    threads=threads,
+                )
+            )
+    # learning runs take longest: start them first so the pool stays busy to the end
+    return sorted(specs, key=lambda spec: spec.config["agent"] == "random")
+
+
+def run_comparison(
+    results: Path,
+    profile: Profile,
+    *,
+    agents: Sequence[str] = AGENTS,
+    seeds: Sequence[int] | None = None,
+    base: TrainConfig | None = None,
+    workers: int | None = None,
+    progress: bool = True,
+    submit: Callable[[RunSpec], Future[dict[str, Any]]] | None = None,
+) -> list[Path]:
+    """Train and evaluate every (agent, seed) run, resuming finished work; returns the figure paths."""
+    workers = workers or default_workers()
+    seeds = list(seeds) if seeds is not None else list(range(profile.seeds))
+    threads = max(1, default_workers() // workers)
+    specs = comparison_specs(results, profile, agents, seeds, base or TrainConfig(), threads)
+    results.mkdir(parents=True, exist_ok=True)
+    write_manifest(results, "compare", profile, agents=list(agents), seeds=seeds, workers=workers)
+    run_all(specs, workers=workers, progress=progress, submit=submit)
+    return plot_all(results)
+
+
+def source_checkpoint(results: Path, seed: int) -> Path:
+    return results / "runs" / f"switching-seed{seed}" / CHECKPOINT
+
+
+def timing_report(results: Path, profiles: Sequence[Profile]) -> str:
+    """Measured seconds per training episode per agent, and what each profile would take."""
+    per_agent: dict[str, list[float]] = {}
+    for timing in sorted((results / "runs").glob("*-seed*/timing.json")):
+        data = json.loads(timing.read_text())
+        if data["episodes"] > 0:
+            per_agent.setdefault(timing.parent.name.split("-seed")[0], []).append(data["seconds"] / data["episodes"])
+    if not per_agent:
+        return ""
+    lines = ["| agent | seconds per training episode (measured, one worker) |", "|---|---|"]
+    for agent, values in sorted(per_agent.items()):
+        lines.append(f"| {agent} | {sum(values) / len(values):.3f} |")
+    manifest = json.loads((results / "experiment.json").read_text())
+    workers = int(manifest.get("workers", 1))
+    lines += [
+        "",
+        f"| profile | episodes per run | runs | estimated wall time with {workers} workers |",
+        "|---|---|---|---|",
+    ]
+    for profile in profiles:
+        seconds = sum(
+            profile.seeds * profile.episodes * sum(values) / len(values) for values in per_agent.values()
+        ) / max(workers, 1)
+        runs = profile.seeds * len(per_agent)
+        lines.append(f"| {profile.name} | {profile.episodes} | {runs} | {seconds / 3600:.1f} h |")
+    return "\n".join(lines) + "\n"

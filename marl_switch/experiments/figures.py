@@ -1,0 +1,347 @@
+"""Every figure and table of an experiment, regenerated from its CSV files alone.
+
+    RESULTS/runs/AGENT-seedS/metrics.csv           training curves
+    RESULTS/runs/AGENT-seedS/evaluation.csv        greedy held-out episodes
+    RESULTS/runs/AGENT-seedS/evaluation_steps.csv  per-step camera, distance, visibility
+    RESULTS/transfer/{finetune,scratch}/...        the transfer experiment, same layout
+
+Each figure is written with the data it plots (``figures/NAME.csv``), so what a plot
+shows can be checked without reading pixels.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import re
+import statistics
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+from marl_switch.experiments.stats import Interval, mean_ci, welch
+from marl_switch.train.checkpoint import atomic_write_bytes, atomic_write_text
+from marl_switch.train.metrics import read_csv
+from marl_switch.train.plots import moving_average
+
+COLORS = {"switching": "C1", "head": "C0", "hand": "C2", "both": "C4", "random": "0.5"}
+LABELS = {
+    "switching": "state switching",
+    "head": "head camera only",
+    "hand": "hand camera only",
+    "both": "both cameras",
+    "random": "random policy",
+    "finetune": "fine-tuned from the default domain",
+    "scratch": "trained from scratch",
+}
+RUN_NAME = re.compile(r"^(?P<agent>[a-z]+)-seed(?P<seed>\d+)$")
+SINGLE_SENSOR = ("head", "hand")
+
+
+@dataclass(frozen=True, kw_only=True)
+class Run:
+    agent: str
+    seed: int
+    metrics: list[dict[str, float]]
+    evaluation: list[dict[str, float]]
+    steps: list[dict[str, str]]
+
+
+def load_runs(folder: Path) -> dict[str, list[Run]]:
+    """Runs under ``folder`` grouped by agent, seeds in order."""
+    runs: dict[str, list[Run]] = {}
+    for run_dir in sorted(folder.iterdir()) if folder.is_dir() else []:
+        match = RUN_NAME.match(run_dir.name)
+        if not match or not (run_dir / "metrics.csv").is_file():
+            continue
+        steps_file = run_dir / "evaluation_steps.csv"
+        with open(steps_file, newline="") if steps_file.is_file() else io.StringIO("") as file:
+            steps = list(csv.DictReader(file))
+        evaluation_file = run_dir / "evaluation.csv"
+        runs.setdefault(match["agent"], []).append(
+            Run(
+                agent=match["agent"],
+                seed=int(match["seed"]),
+                metrics=read_csv(run_dir / "metrics.csv"),
+                evaluation=read_csv(evaluation_file) if evaluation_file.is_file() else [],
+                steps=steps,
+            )
+        )
+    for group in runs.values():
+        group.sort(key=lambda run: run.seed)
+    return runs
+
+
+def _ordered(groups: dict[str, list[Run]]) -> list[str]:
+    order = [*COLORS, "finetune", "scratch"]
+    return sorted(groups, key=lambda name: order.index(name) if name in order else len(order))
+
+
+def _csv_text(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
+    out = io.StringIO()
+    writer = csv.writer(out, lineterminator="\n")
+    writer.writerow(header)
+    for row in rows:
+        writer.writerow([f"{value:.6g}" if isinstance(value, float) else value for value in row])
+    return out.getvalue()
+
+
+def _save(figure: Any, path: Path) -> None:
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format="png", dpi=110)
+    plt.close(figure)
+    atomic_write_bytes(path, buffer.getvalue())
+
+
+def curve_bands(runs: Sequence[Run], column: str, window: int) -> tuple[np.ndarray, list[Interval]]:
+    """Per episode: mean over seeds of each seed's moving average, with a 95 % CI."""
+    length = min(len(run.metrics) for run in runs)
+    smoothed = [moving_average([row[column] for row in run.metrics[:length]], window) for run in runs]
+    episodes = np.arange(length)
+    return episodes, [mean_ci([curve[i] for curve in smoothed]) for i in range(length)]
+
+
+def plot_curves(
+    groups: dict[str, list[Run]], column: str, ylabel: str, title: str, path: Path, *, reference: float | None = None
+) -> Path:
+    """One line per group with its 95 % band over seeds (the paper's Figs. 4-7 style)."""
+    length = min(len(run.metrics) for runs in groups.values() for run in runs)
+    window = max(1, length // 20)
+    figure, axis = plt.subplots(figsize=(7.5, 4.5))
+    rows = []
+    for name in _ordered(groups):
+        episodes, bands = curve_bands(groups[name], column, window)
+        means = np.array([band.mean for band in bands])
+        axis.plot(
+            episodes,
+            means,
+            color=COLORS.get(name, "C3" if name == "finetune" else "C9"),
+            linewidth=1.8,
+            label=f"{LABELS.get(name, name)} ({len(groups[name])} seeds)",
+        )
+        axis.fill_between(
+            episodes,
+            [band.low for band in bands],
+            [band.high for band in bands],
+            alpha=0.2,
+            color=COLORS.get(name, "C3" if name == "finetune" else "C9"),
+            linewidth=0,
+        )
+        rows += [(int(e), name, b.mean, b.low, b.high, b.n) for e, b in zip(episodes, bands, strict=True)]
+    if reference is not None:
+        axis.axhline(reference, color="k", linestyle="--", linewidth=1, label="before transfer (default domain)")
+    axis.set_xlabel("episode")
+    axis.set_ylabel(f"{ylabel} (mean of {window} episodes)")
+    axis.set_title(title)
+    axis.grid(alpha=0.3)
+    axis.legend(fontsize=8)
+    figure.tight_layout()
+    _save(figure, path)
+    atomic_write_text(path.with_suffix(".csv"), _csv_text(("episode", "agent", "mean", "low", "high", "seeds"), rows))
+    return path
+
+
+def plot_camera_usage(runs: Sequence[Run], path: Path) -> Path | None:
+    """How often the switching agent looks through the hand camera, by distance and visibility."""
+    steps = [step for run in runs for step in run.steps]
+    if not steps:
+        return None
+    distances = np.array([float(step["distance"]) for step in steps])
+    hand = np.array([step["camera"] == "hand" for step in steps])
+    edges = np.quantile(distances, np.linspace(0, 1, 7))
+    bins = np.clip(np.searchsorted(edges, distances, side="right") - 1, 0, len(edges) - 2)
+    categories = [("neither", 0, 0), ("head only", 1, 0), ("hand only", 0, 1), ("both", 1, 1)]
+    figure, (left, right) = plt.subplots(1, 2, figsize=(10, 4))
+    rows = []
+    centers, shares = [], []
+    for index in range(len(edges) - 1):
+        chosen = bins == index
+        centers.append(f"{edges[index]:.2f}-{edges[index + 1]:.2f}")
+        shares.append(float(hand[chosen].mean()) if chosen.any() else math.nan)
+        rows.append(("distance", centers[-1], shares[-1], int(chosen.sum())))
+    left.bar(range(len(centers)), shares, color=COLORS["switching"])
+    left.set_xticks(range(len(centers)), centers, rotation=30, fontsize=8)
+    left.set_xlabel("flange-to-cube distance (m)")
+    left.set_ylabel("share of steps on the hand camera")
+    left.set_ylim(0, 1)
+    names, values = [], []
+    for label, head_visible, hand_visible in categories:
+        chosen = np.array(
+            [int(s["head_visible"]) == head_visible and int(s["hand_visible"]) == hand_visible for s in steps]
+        )
+        names.append(f"{label}\n(n={int(chosen.sum())})")
+        values.append(float(hand[chosen].mean()) if chosen.any() else math.nan)
+        rows.append(("visible to", label, values[-1], int(chosen.sum())))
+    right.bar(range(len(names)), values, color=COLORS["switching"])
+    right.set_xticks(range(len(names)), names, fontsize=8)
+    right.set_xlabel("cameras that can see the cube")
+    right.set_ylim(0, 1)
+    figure.suptitle(f"Camera use of the state switching agent (greedy, {len(runs)} seeds, {len(steps)} steps)")
+    figure.tight_layout()
+    _save(figure, path)
+    atomic_write_text(path.with_suffix(".csv"), _csv_text(("by", "group", "hand_share", "steps"), rows))
+    return path
+
+
+def _seed_scores(runs: Sequence[Run], column: str) -> list[float]:
+    return [statistics.fmean(row[column] for row in run.evaluation) for run in runs if run.evaluation]
+
+
+def _fmt(interval: Interval, digits: int) -> str:
+    return f"{interval.mean:.{digits}f} [{interval.low:.{digits}f}, {interval.high:.{digits}f}]"
+
+
+def summary(groups: dict[str, list[Run]]) -> tuple[str, str]:
+    """The summary table as Markdown and CSV: greedy held-out scores, 95 % CIs over seeds,
+    and Welch tests of switching against each single-sensor agent."""
+    metrics = (("return_ext", "reward (m)", 3), ("tracking_error", "tracking error", 4), ("success", "success rate", 2))
+    lines = [
+        "| agent | seeds | episodes | " + " | ".join(label for _, label, _ in metrics) + " |",
+        "|---|---|---|" + "---|" * len(metrics),
+    ]
+    rows: list[tuple[str, str, float, float, float, float]] = []
+    for name in _ordered(groups):
+        runs = [run for run in groups[name] if run.evaluation]
+        if not runs:
+            continue
+        cells = []
+        for column, _, digits in metrics:
+            interval = mean_ci(_seed_scores(runs, column))
+            cells.append(_fmt(interval, digits))
+            rows.append((name, column, interval.mean, interval.low, interval.high, interval.n))
+        episodes = sum(len(run.evaluation) for run in runs)
+        lines.append(f"| {LABELS.get(name, name)} | {len(runs)} | {episodes} | " + " | ".join(cells) + " |")
+    tests = []
+    if "switching" in groups:
+        for other in SINGLE_SENSOR:
+            if other not in groups:
+                continue
+            for column, label, digits in metrics:
+                a, b = _seed_scores(groups["switching"], column), _seed_scores(groups[other], column)
+                if len(a) < 2 or len(b) < 2:
+                    continue
+                result = welch(a, b)
+                verdict = "yes" if result.clear() else "no"
+                tests.append(
+                    f"| switching - {other} | {label} | {result.difference:+.{digits}f} "
+                    f"[{result.low:+.{digits}f}, {result.high:+.{digits}f}] | {result.p_value:.3f} | {verdict} |"
+                )
+                rows.append((f"switching-{other}", column, result.difference, result.low, result.high, result.p_value))
+    text = "\n".join(lines)
+    if tests:
+        text += (
+            "\n\nWelch's t-test over seeds (each seed's mean over its evaluation episodes), "
+            "difference with its 95 % interval; 'clear' means p < 0.05.\n\n"
+            "| comparison | metric | difference | p | clear |\n|---|---|---|---|---|\n" + "\n".join(tests)
+        )
+    return text + "\n", _csv_text(("group", "metric", "value", "low", "high", "n_or_p"), rows)
+
+
+def plot_all(results: Path) -> list[Path]:
+    """Regenerate every figure and table under ``results`` from its CSVs."""
+    written: list[Path] = []
+    figures = results / "figures"
+    groups = load_runs(results / "runs")
+    if groups:
+        written.append(
+            plot_curves(
+                groups,
+                "return_ext",
+                "cumulative extrinsic reward (m)",
+                "Averaged cumulative reward (cf. the paper's Fig. 5)",
+                figures / "reward.png",
+            )
+        )
+        written.append(
+            plot_curves(
+                groups,
+                "tracking_error",
+                "tracking error (eq. 15)",
+                "Averaged tracking error (cf. Fig. 7)",
+                figures / "tracking_error.png",
+            )
+        )
+        usage = plot_camera_usage(groups.get("switching", []), figures / "camera_usage.png")
+        if usage is not None:
+            written.append(usage)
+        markdown, table = summary(groups)
+        atomic_write_text(results / "summary.md", markdown)
+        atomic_write_text(results / "summary.csv", table)
+        written += [results / "summary.md", results / "summary.csv"]
+    transfer = results / "transfer"
+    if transfer.is_dir():
+        written += plot_transfer(transfer)
+    return written
+
+
+def plot_transfer(transfer: Path) -> list[Path]:
+    """Fine-tuning vs training from scratch in the shifted domain (cf. the paper's Figs. 4 and 6)."""
+    groups = {name: load_runs(transfer / name).get("switching", []) for name in ("finetune", "scratch")}
+    groups = {name: runs for name, runs in groups.items() if runs}
+    if not groups:
+        return []
+    # the source runs: trained here, or the comparison's switching runs beside this folder
+    sources = load_runs(transfer / "source" / "runs").get("switching", []) or load_runs(transfer.parent / "runs").get(
+        "switching", []
+    )
+    reference = None
+    if sources and all(run.evaluation for run in sources):
+        reference = statistics.fmean(_seed_scores(sources, "return_ext"))
+    figures = transfer / "figures"
+    written = [
+        plot_curves(
+            groups,
+            "return_ext",
+            "cumulative extrinsic reward (m)",
+            "Shifted domain: reward (cf. the paper's Fig. 4)",
+            figures / "transfer_reward.png",
+            reference=reference,
+        ),
+        plot_curves(
+            groups,
+            "tracking_error",
+            "tracking error (eq. 15)",
+            "Shifted domain: tracking error (cf. Fig. 6)",
+            figures / "transfer_tracking_error.png",
+        ),
+    ]
+    atomic_write_text(transfer / "transfer_summary.md", transfer_summary(groups, sources))
+    written.append(transfer / "transfer_summary.md")
+    return written
+
+
+def transfer_summary(groups: dict[str, list[Run]], sources: Sequence[Run]) -> str:
+    """Initial drop and recovery of fine-tuning against training from scratch."""
+    lines = [
+        "| runs | seeds | first 10 episodes: reward (m) | last 10 episodes: reward (m) "
+        "| greedy evaluation: reward (m) | tracking error |",
+        "|---|---|---|---|---|---|",
+    ]
+    if sources:
+        lines.append(
+            f"| source, default domain | {len(sources)} | - | "
+            f"{_fmt(mean_ci([statistics.fmean(r['return_ext'] for r in run.metrics[-10:]) for run in sources]), 3)} | "
+            f"{_fmt(mean_ci(_seed_scores(sources, 'return_ext')), 3)} | "
+            f"{_fmt(mean_ci(_seed_scores(sources, 'tracking_error')), 4)} |"
+        )
+    for name in ("finetune", "scratch"):
+        runs = groups.get(name, [])
+        if not runs:
+            continue
+        first = mean_ci([statistics.fmean(r["return_ext"] for r in run.metrics[:10]) for run in runs])
+        last = mean_ci([statistics.fmean(r["return_ext"] for r in run.metrics[-10:]) for run in runs])
+        evaluated = [run for run in runs if run.evaluation]
+        evaluation = _fmt(mean_ci(_seed_scores(evaluated, "return_ext")), 3) if evaluated else "-"
+        tracking = _fmt(mean_ci(_seed_scores(evaluated, "tracking_error")), 4) if evaluated else "-"
+        lines.append(
+            f"| {LABELS[name]} | {len(runs)} | {_fmt(first, 3)} | {_fmt(last, 3)} | {evaluation} | {tracking} |"
+        )
+    return "\n".join(lines) + "\n"

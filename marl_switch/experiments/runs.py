@@ -1,0 +1,143 @@
+"""One experiment run as a picklable spec, and running many of them in parallel.
+
+A run trains (or continues, or skips when complete), then evaluates greedily on
+held-out episodes and writes ``evaluation.csv`` and ``evaluation_steps.csv`` beside its
+metrics. Runs are independent processes, so a crash or interruption loses at most the
+episodes since each run's last checkpoint: rerunning the same command resumes them.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import multiprocessing
+import os
+import time
+from collections.abc import Callable, Sequence
+from concurrent.futures import Future, ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from tqdm import tqdm
+
+from marl_switch.train import config_io
+from marl_switch.train.checkpoint import atomic_write_text, load_checkpoint
+from marl_switch.train.config import TrainConfig
+from marl_switch.train.metrics import rows_to_csv
+from marl_switch.train.trainer import CHECKPOINT, evaluate, train
+
+STEP_COLUMNS = ("episode", "step", "camera", "distance", "head_visible", "hand_visible")
+
+
+@dataclass(frozen=True, kw_only=True)
+class RunSpec:
+    """What one worker does: train ``config`` in ``run_dir``, then evaluate it."""
+
+    name: str
+    config: dict[str, Any]
+    """The TrainConfig as a dict (so the spec pickles and travels to other machines)."""
+    run_dir: str
+    evaluation_episodes: int
+    init_from: str | None = None
+    threads: int = 1
+
+    @property
+    def train_config(self) -> TrainConfig:
+        return config_io.from_dict(TrainConfig, self.config)
+
+
+def _steps_csv(rows: Sequence[dict[str, Any]]) -> str:
+    out = io.StringIO()
+    writer = csv.writer(out, lineterminator="\n")
+    writer.writerow(STEP_COLUMNS)
+    for row in rows:
+        writer.writerow([repr(row[c]) if isinstance(row[c], float) else row[c] for c in STEP_COLUMNS])
+    return out.getvalue()
+
+
+def finished_episodes(run_dir: Path) -> int:
+    """Episodes covered by the run's checkpoint (0 without one)."""
+    path = run_dir / CHECKPOINT
+    return int(load_checkpoint(path)["episode"]) if path.is_file() else 0
+
+
+def execute_run(spec: RunSpec) -> dict[str, Any]:
+    """Train (fresh, resumed or skipped when complete), then evaluate; returns timings."""
+    import torch
+
+    torch.set_num_threads(max(1, spec.threads))
+    config = spec.train_config
+    run_dir = Path(spec.run_dir)
+    done = finished_episodes(run_dir)
+    started = time.perf_counter()
+    if done < config.episodes:
+        train(
+            config,
+            run_dir,
+            resume=done > 0,
+            init_from=Path(spec.init_from) if spec.init_from and done == 0 else None,
+            progress=False,
+        )
+        seconds = time.perf_counter() - started
+        atomic_write_text(
+            run_dir / "timing.json",
+            json.dumps({"episodes": config.episodes - done, "seconds": seconds}, indent=2) + "\n",
+        )
+    evaluation_file = run_dir / "evaluation.csv"
+    if not evaluation_file.is_file() or _count_rows(evaluation_file) != spec.evaluation_episodes:
+        steps: list[dict[str, Any]] = []
+        result = evaluate(run_dir / CHECKPOINT, episodes=spec.evaluation_episodes, progress=False, step_log=steps)
+        atomic_write_text(run_dir / "evaluation_steps.csv", _steps_csv(steps))
+        atomic_write_text(evaluation_file, rows_to_csv(result.rows))
+    return {"name": spec.name, "run_dir": spec.run_dir}
+
+
+def _count_rows(path: Path) -> int:
+    with open(path) as file:
+        return max(0, sum(1 for _ in file) - 1)
+
+
+def _progress(specs: Sequence[RunSpec]) -> tuple[int, int]:
+    """Episodes done so far over all runs (from their metrics files) and the total."""
+    done = 0
+    for spec in specs:
+        metrics = Path(spec.run_dir) / "metrics.csv"
+        if metrics.is_file():
+            done += _count_rows(metrics)
+    return done, sum(spec.train_config.episodes for spec in specs)
+
+
+def run_all(
+    specs: Sequence[RunSpec],
+    *,
+    workers: int,
+    progress: bool = True,
+    submit: Callable[[RunSpec], Future[dict[str, Any]]] | None = None,
+) -> list[dict[str, Any]]:
+    """Run every spec, ``workers`` at a time in local processes (or through ``submit``).
+
+    A progress bar counts training episodes over all runs, with rate and ETA.
+    """
+    executor: ProcessPoolExecutor | None = None
+    if submit is None:
+        executor = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"))
+        submit = lambda spec: executor.submit(execute_run, spec)  # noqa: E731
+    try:
+        futures = [submit(spec) for spec in specs]
+        done, total = _progress(specs)
+        bar = tqdm(total=total, initial=done, desc="experiment", unit="ep", disable=not progress)
+        while not all(future.done() for future in futures):
+            time.sleep(2.0)
+            bar.update(_progress(specs)[0] - bar.n)
+        bar.update(_progress(specs)[0] - bar.n)
+        bar.close()
+        return [future.result() for future in futures]  # re-raises a failed run's error
+    finally:
+        if executor is not None:
+            executor.shutdown(cancel_futures=True)
+
+
+def default_workers() -> int:
+    return max(1, os.cpu_count() or 1)

@@ -1,0 +1,77 @@
+"""Confidence intervals and significance tests for comparing agents over seeds.
+
+The unit of replication is a training run (one seed): an agent's score is one number
+per seed (e.g. its mean greedy evaluation return), and agents are compared on those.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import stats
+
+
+@dataclass(frozen=True, kw_only=True)
+class Interval:
+    mean: float
+    low: float
+    high: float
+    n: int
+
+
+def mean_ci(values: Sequence[float], confidence: float = 0.95) -> Interval:
+    """Mean and Student-t confidence interval; a single value has an interval of itself."""
+    data = np.asarray(values, dtype=np.float64)
+    if data.size == 0:
+        raise ValueError("mean_ci needs at least one value")
+    mean = float(data.mean())
+    if data.size == 1:
+        return Interval(mean=mean, low=mean, high=mean, n=1)
+    half = float(stats.t.ppf(0.5 + confidence / 2, data.size - 1) * data.std(ddof=1) / math.sqrt(data.size))
+    return Interval(mean=mean, low=mean - half, high=mean + half, n=int(data.size))
+
+
+@dataclass(frozen=True, kw_only=True)
+class Comparison:
+    """Welch's unequal-variance t-test of a - b."""
+
+    difference: float
+    t: float
+    dof: float
+    p_value: float
+    low: float
+    high: float
+    """Welch confidence interval of the difference of means."""
+
+    def clear(self, alpha: float = 0.05) -> bool:
+        return self.p_value < alpha
+
+
+def welch(a: Sequence[float], b: Sequence[float], confidence: float = 0.95) -> Comparison:
+    """Welch's t-test and interval for mean(a) - mean(b); needs two values per group."""
+    x, y = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+    if x.size < 2 or y.size < 2:
+        raise ValueError(f"Welch's test needs at least 2 values per group, got {x.size} and {y.size}")
+    var_x, var_y = x.var(ddof=1) / x.size, y.var(ddof=1) / y.size
+    difference = float(x.mean() - y.mean())
+    standard_error = math.sqrt(var_x + var_y)
+    if standard_error == 0:
+        p = 0.0 if difference != 0 else 1.0
+        return Comparison(
+            difference=difference,
+            t=math.copysign(math.inf, difference) if difference else 0.0,
+            dof=float(x.size + y.size - 2),
+            p_value=p,
+            low=difference,
+            high=difference,
+        )
+    dof = (var_x + var_y) ** 2 / (var_x**2 / (x.size - 1) + var_y**2 / (y.size - 1))
+    t = difference / standard_error
+    p = float(2 * stats.t.sf(abs(t), dof))
+    half = float(stats.t.ppf(0.5 + confidence / 2, dof) * standard_error)
+    return Comparison(
+        difference=difference, t=float(t), dof=float(dof), p_value=p, low=difference - half, high=difference + half
+    )

@@ -1,0 +1,94 @@
+"""``marl-switch transfer``: from the default domain to a shifted one (the paper's sim-to-real).
+
+For each seed, a state switching agent trained in the default domain (the source) is
+fine-tuned in the shifted domain (``--init-from``), and another is trained there from
+scratch with the same budget. The sources are the comparison's switching runs when one
+is given, else they are trained here first.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from concurrent.futures import Future
+from pathlib import Path
+from typing import Any
+
+from marl_switch.envs.config import shifted_domain
+from marl_switch.experiments.compare import source_checkpoint, write_manifest
+from marl_switch.experiments.figures import plot_transfer
+from marl_switch.experiments.profiles import Profile
+from marl_switch.experiments.runs import RunSpec, default_workers, run_all
+from marl_switch.train import config_io
+from marl_switch.train.config import TrainConfig
+
+
+def transfer_specs(
+    folder: Path, profile: Profile, seeds: list[int], base: TrainConfig, sources: Path, threads: int
+) -> tuple[list[RunSpec], list[RunSpec]]:
+    """(source runs still to train here, fine-tune and scratch runs)."""
+    shifted = dataclasses.replace(
+        base,
+        agent="switching",
+        env=shifted_domain(base.env),
+        episodes=profile.transfer_episodes,
+        checkpoint_every=min(profile.checkpoint_every, profile.transfer_episodes),
+    )
+    source_config = dataclasses.replace(
+        base, agent="switching", episodes=profile.episodes, checkpoint_every=profile.checkpoint_every
+    )
+    source_specs, target_specs = [], []
+    for seed in seeds:
+        checkpoint = source_checkpoint(sources, seed)
+        if sources == folder / "source":
+            source_specs.append(
+                RunSpec(
+                    name=f"source-seed{seed}",
+                    config=config_io.to_dict(dataclasses.replace(source_config, seed=seed)),
+                    run_dir=str(sources / "runs" / f"switching-seed{seed}"),
+                    evaluation_episodes=profile.evaluation_episodes,
+                    threads=threads,
+                )
+            )
+        for kind in ("finetune", "scratch"):
+            target_specs.append(
+                RunSpec(
+                    name=f"{kind}-seed{seed}",
+                    config=config_io.to_dict(dataclasses.replace(shifted, seed=seed)),
+                    run_dir=str(folder / kind / f"switching-seed{seed}"),
+                    evaluation_episodes=profile.evaluation_episodes,
+                    init_from=str(checkpoint) if kind == "finetune" else None,
+                    threads=threads,
+                )
+            )
+    return source_specs, target_specs
+
+
+def run_transfer(
+    results: Path,
+    profile: Profile,
+    *,
+    seeds: list[int] | None = None,
+    base: TrainConfig | None = None,
+    workers: int | None = None,
+    progress: bool = True,
+    submit: Callable[[RunSpec], Future[dict[str, Any]]] | None = None,
+) -> list[Path]:
+    """Run the transfer experiment into ``results/transfer``; returns its figure paths.
+
+    Sources come from ``results/runs/switching-seedS`` when a comparison is there.
+    """
+    workers = workers or default_workers()
+    seeds = seeds if seeds is not None else list(range(profile.seeds))
+    base = base or TrainConfig()
+    folder = results / "transfer"
+    folder.mkdir(parents=True, exist_ok=True)
+    have_comparison = all(source_checkpoint(results, seed).is_file() for seed in seeds)
+    sources = results if have_comparison else folder / "source"
+    threads = max(1, default_workers() // workers)
+    source_specs, target_specs = transfer_specs(folder, profile, seeds, base, sources, threads)
+    write_manifest(folder, "transfer", profile, seeds=seeds, sources=str(sources), workers=workers)
+    if source_specs:
+        run_all(source_specs, workers=workers, progress=progress, submit=submit)
+    run_all(target_specs, workers=workers, progress=progress, submit=submit)
+    return plot_transfer(folder)

@@ -1,0 +1,92 @@
+"""The comparison and transfer commands end to end at a tiny budget, and plot reproducibility."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import pytest
+
+from marl_switch import cli
+from marl_switch.experiments import PROFILES, plot_all, run_comparison, run_transfer
+from marl_switch.experiments.profiles import AGENTS
+from tests.train.helpers import FAST
+
+TINY = PROFILES["tiny"]
+
+
+def plotted_series(path) -> set[str]:
+    with open(path, newline="") as file:
+        return {row["agent"] for row in csv.DictReader(file)}
+
+
+@pytest.fixture(scope="module")
+def results(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("compare")
+    run_comparison(folder, TINY, base=FAST, workers=2, progress=False)
+    return folder
+
+
+def test_comparison_trains_and_evaluates_every_agent_and_seed(results):
+    for agent in AGENTS:
+        for seed in range(TINY.seeds):
+            run = results / "runs" / f"{agent}-seed{seed}"
+            assert len((run / "metrics.csv").read_text().splitlines()) == TINY.episodes + 1
+            assert len((run / "evaluation.csv").read_text().splitlines()) == TINY.evaluation_episodes + 1
+            assert (run / "evaluation_steps.csv").is_file() and (run / "config.json").is_file()
+    manifest = json.loads((results / "experiment.json").read_text())
+    assert manifest["kind"] == "compare" and manifest["package_version"] and manifest["git_commit"]
+
+
+def test_figures_have_one_line_per_agent(results):
+    for name in ("reward", "tracking_error"):
+        assert (results / "figures" / f"{name}.png").stat().st_size > 5_000
+        assert plotted_series(results / "figures" / f"{name}.csv") == set(AGENTS)
+    assert (results / "figures" / "camera_usage.png").is_file()
+
+
+def test_summary_has_every_agent_and_the_significance_tests(results):
+    summary = (results / "summary.md").read_text()
+    for label in ("state switching", "head camera only", "hand camera only", "both cameras", "random policy"):
+        assert f"| {label} | 2 | 4 |" in summary
+    assert "| switching - head | reward (m) |" in summary and "| switching - hand | tracking error |" in summary
+
+
+def test_plot_regenerates_the_table_exactly_from_the_csvs(results):
+    before = {name: (results / name).read_bytes() for name in ("summary.md", "summary.csv")}
+    figure_data = (results / "figures" / "reward.csv").read_bytes()
+    for name in before:
+        (results / name).unlink()
+    assert cli.main(["plot", str(results)]) == 0
+    assert {name: (results / name).read_bytes() for name in before} == before
+    assert (results / "figures" / "reward.csv").read_bytes() == figure_data
+
+
+def test_rerunning_the_comparison_resumes_instead_of_retraining(results):
+    metrics = (results / "runs" / "head-seed0" / "metrics.csv").read_bytes()
+    checkpoint_time = (results / "runs" / "head-seed0" / "checkpoints" / "last.pt").stat().st_mtime_ns
+    run_comparison(results, TINY, base=FAST, workers=2, progress=False)
+    assert (results / "runs" / "head-seed0" / "metrics.csv").read_bytes() == metrics
+    assert (results / "runs" / "head-seed0" / "checkpoints" / "last.pt").stat().st_mtime_ns == checkpoint_time
+
+
+def test_transfer_fine_tunes_the_comparison_sources_and_trains_from_scratch(results):
+    run_transfer(results, TINY, base=FAST, workers=2, progress=False)
+    transfer = results / "transfer"
+    for kind in ("finetune", "scratch"):
+        for seed in range(TINY.seeds):
+            run = transfer / kind / f"switching-seed{seed}"
+            config = json.loads((run / "config.json").read_text())
+            assert config["env"]["domain"]["image_noise"] > 0  # the shifted domain
+            assert len((run / "metrics.csv").read_text().splitlines()) == TINY.transfer_episodes + 1
+    assert json.loads((transfer / "experiment.json").read_text())["sources"] == str(results)
+    for name in ("transfer_reward", "transfer_tracking_error"):
+        assert plotted_series(transfer / "figures" / f"{name}.csv") == {"finetune", "scratch"}
+    summary = (transfer / "transfer_summary.md").read_text()
+    assert "| source, default domain | 2 |" in summary and "| fine-tuned from the default domain | 2 |" in summary
+
+
+def test_plot_refuses_a_folder_without_runs(tmp_path, capsys):
+    assert cli.main(["plot", str(tmp_path)]) == 2
+    assert "holds no runs" in capsys.readouterr().err
+    assert plot_all(tmp_path) == []
