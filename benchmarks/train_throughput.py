@@ -32,7 +32,7 @@ def env_only_rate(config: TrainConfig, steps: int) -> float:
     for _ in range(steps):
         if not env.agents:
             env.reset()
-        env.step({agent: int(rng.integers(env.action_space(agent).n)) for agent in env.agents})
+        env.step({agent: int(rng.integers(int(env.action_space(agent).n))) for agent in env.agents})
     elapsed = time.perf_counter() - start
     env.close()
     return steps / elapsed

@@ -39,7 +39,7 @@ def rollout(
         last = episode == episodes - 1  # only the last episode is pictured
         frames = [render(env)] if last else []
         while env.agents:
-            actions = {agent: int(rng.integers(env.action_space(agent).n)) for agent in env.agents}
+            actions = {agent: int(rng.integers(int(env.action_space(agent).n))) for agent in env.agents}
             _, rewards, _, _, infos = env.step(actions)
             info = infos["joint_0"]
             total += rewards["joint_0"]

@@ -17,9 +17,12 @@ except PackageNotFoundError:  # running from a source tree that was not installe
 
 ENV_ID = "marl_switch/SawyerSwitch-v0"
 
-for _kind, _entry in (("parallel", "parallel_env"), ("aec", "env")):
-    _registry = pettingzoo.parallel_registry if _kind == "parallel" else pettingzoo.aec_registry
-    if ENV_ID not in _registry:
-        pettingzoo.register(_kind, ENV_ID, entry_point=f"marl_switch.envs.sawyer_switch_v0:{_entry}")
+# PettingZoo's registry (pettingzoo.make / register) arrived in PettingZoo 1.27; with older
+# versions use the module style, marl_switch.envs.sawyer_switch_v0.parallel_env().
+if hasattr(pettingzoo, "register"):
+    for _kind, _entry in (("parallel", "parallel_env"), ("aec", "env")):
+        _registry = pettingzoo.parallel_registry if _kind == "parallel" else pettingzoo.aec_registry
+        if ENV_ID not in _registry:
+            pettingzoo.register(_kind, ENV_ID, entry_point=f"marl_switch.envs.sawyer_switch_v0:{_entry}")
 
 __all__ = ["ENV_ID", "__version__"]

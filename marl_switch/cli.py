@@ -122,7 +122,16 @@ def _experiment_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--profile", choices=sorted(PROFILES), default="quick", help="budget (default: quick)")
     parser.add_argument("--seeds", type=int, help="number of seeds (default: the profile's)")
     parser.add_argument("--workers", type=int, help="parallel runs (default: one per CPU core)")
+    parser.add_argument("--ray-address", help="run on this Ray cluster (e.g. ray://head:10001 or auto) instead")
     parser.add_argument("--no-progress", action="store_true")
+
+
+def _submitter(args: argparse.Namespace) -> Any:
+    if not args.ray_address:
+        return None
+    from marl_switch.experiments.ray_backend import ray_submitter
+
+    return ray_submitter(args.ray_address)
 
 
 def _compare(args: argparse.Namespace) -> int:
@@ -138,6 +147,7 @@ def _compare(args: argparse.Namespace) -> int:
         base=_config_from(args),
         workers=args.workers,
         progress=not args.no_progress,
+        submit=_submitter(args),
     )
     timing = timing_report(results, [PROFILES["quick"], PROFILES["paper"]])
     if timing:
@@ -158,6 +168,7 @@ def _transfer(args: argparse.Namespace) -> int:
         base=_config_from(args),
         workers=args.workers,
         progress=not args.no_progress,
+        submit=_submitter(args),
     )
     print((Path(args.results) / "transfer" / "transfer_summary.md").read_text())
     print("\n".join(f"wrote {path}" for path in written))

@@ -28,4 +28,4 @@ def make_env() -> Iterator[Callable[..., SawyerSwitchEnv]]:
 
 
 def random_actions(env: SawyerSwitchEnv, rng: np.random.Generator) -> dict[str, int]:
-    return {agent: int(rng.integers(env.action_space(agent).n)) for agent in env.agents}
+    return {agent: int(rng.integers(int(env.action_space(agent).n))) for agent in env.agents}

@@ -25,6 +25,7 @@ SwitcherActions = Literal["ternary", "binary"]
 ObsLayout = Literal["dict", "flat", "image"]
 MissingActions = Literal["error", "noop"]
 SwitcherReward = Literal["extrinsic", "none"]
+InfoFormat = Literal["rich", "numeric"]
 
 MAX_EXTRINSIC_REWARD = 1.0
 """The paper restricts |r_ext| <= 1 m per step (section 3.2); configs must respect it."""
@@ -91,6 +92,10 @@ class SawyerSwitchConfig:
     """Reward the env gives the switcher: ``extrinsic`` (the joints' reward) or ``none`` (0).
     The paper's intrinsic reward is the learner's business, computed from its Q-values."""
 
+    info_format: InfoFormat = "rich"
+    """``rich``: nested, readable infos; ``numeric``: flat numbers with fixed keys from the first
+    reset on (TorchRL and BenchMARL build tensor specs from the reset's infos)."""
+
     def __post_init__(self) -> None:
         if isinstance(self.image_size, int):
             object.__setattr__(self, "image_size", (self.image_size, self.image_size))
@@ -106,6 +111,7 @@ class SawyerSwitchConfig:
         _choice("obs_layout", self.obs_layout, ObsLayout)
         _choice("missing_actions", self.missing_actions, MissingActions)
         _choice("switcher_reward", self.switcher_reward, SwitcherReward)
+        _choice("info_format", self.info_format, InfoFormat)
         if self.initial_camera not in CAMERA_NAMES:
             raise ValueError(
                 f"SawyerSwitchConfig.initial_camera must be one of {CAMERA_NAMES}, got {self.initial_camera!r}"

@@ -110,7 +110,7 @@ class ObservationBuilder:
         for entry in entries.values():
             if isinstance(entry, spaces.Discrete):
                 lows.append(np.zeros(1, np.float32))
-                highs.append(np.full(1, entry.n - 1, np.float32))
+                highs.append(np.full(1, int(entry.n) - 1, np.float32))
             else:
                 assert isinstance(entry, spaces.Box)
                 lows.append(entry.low.astype(np.float32).ravel())

@@ -57,6 +57,8 @@ camera of this observation: "head", "hand" or "both"), `cube_visible` per camera
 the segmentation mask of each camera rendered this step, else a render-free ray test),
 `cube_pixels` per rendered camera, `is_success`, `step`, the agent's applied `action`
 (after reset: none), and at episode end `tracking_error`, the paper's eq. 15.
+`info_format="numeric"` flattens these into fixed numeric keys for libraries that turn
+infos into tensors (TorchRL, BenchMARL).
 
 ### Arguments
 `sawyer_switch_v0.parallel_env(config=None, render_mode=None, **overrides)`: `config` is
@@ -82,6 +84,7 @@ from marl_switch.envs import actions as act
 from marl_switch.envs.config import SawyerSwitchConfig
 from marl_switch.envs.domain import Actuation, degrade_image
 from marl_switch.envs.errors import EpisodeStateError, MissingActionError, UnknownAgentError
+from marl_switch.envs.infos import numeric_info
 from marl_switch.envs.observations import Observation, ObservationBuilder, has_camera_field
 from marl_switch.envs.rendering import HumanViewer, compose_frame, display_available
 from marl_switch.envs.task import distance, extrinsic_reward, is_success, tracking_error
@@ -185,7 +188,7 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
         frame, pixels = self._capture()
         observations = self._builder.reset(frame, self._world.joint_angles(), self._camera)
         info = self._info(pixels, end_effector, cube)
-        return observations, {agent: dict(info) for agent in self.agents}
+        return observations, {agent: self._format_info(dict(info)) for agent in self.agents}
 
     def _start_from(self, options: Mapping[str, Any]) -> tuple[FloatArray, FloatArray, int]:
         config = self.config
@@ -267,7 +270,7 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
         agents = self.agents
         switcher_reward = reward if self.config.switcher_reward == "extrinsic" else 0.0
         rewards = {agent: switcher_reward if agent == act.SWITCHER else reward for agent in agents}
-        infos = {agent: {**info, "action": parsed[agent]} for agent in agents}
+        infos = {agent: self._format_info({**info, "action": parsed[agent]}) for agent in agents}
         terminations = dict.fromkeys(agents, terminated)
         truncations = dict.fromkeys(agents, truncated)
         if terminated or truncated:
@@ -340,6 +343,9 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
             "is_success": is_success(current, self.config.success_radius),
             "step": self._steps,
         }
+
+    def _format_info(self, info: dict[str, Any]) -> dict[str, Any]:
+        return numeric_info(info) if self.config.info_format == "numeric" else info
 
     def state(self) -> NDArray[np.float32]:
         if not self._started:

@@ -101,7 +101,7 @@ def run_episode(
         if learner is not None and q is not None:
             actions = learner.act(q, epsilon)
         else:
-            actions = np.array([rng.integers(env.action_space(agent).n) for agent in agents])
+            actions = np.array([rng.integers(int(env.action_space(agent).n)) for agent in agents])
         timer.lap("act")
 
         next_observations, rewards, terminations, _, next_infos = env.step(

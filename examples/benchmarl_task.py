@@ -1,0 +1,55 @@
+"""BenchMARL IPPO on the Sawyer task, with BenchMARL's CNN model on the image.
+
+BenchMARL pins its own TorchRL and torch: install it in an environment of its own
+(docs/integrations.md). The task is ``marl_switch.integrations.benchmarl.SawyerSwitchTask``.
+
+    python examples/benchmarl_task.py --frames 2000
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+
+from benchmarl.algorithms import IppoConfig
+from benchmarl.experiment import Experiment, ExperimentConfig
+from benchmarl.models import CnnConfig, MlpConfig, SequenceModelConfig
+
+from marl_switch.integrations.benchmarl import SawyerSwitchTask
+
+
+def make_experiment(frames: int, folder: str, max_cycles: int = 50) -> Experiment:
+    config = ExperimentConfig.get_from_yaml()
+    config.max_n_frames = frames
+    config.on_policy_collected_frames_per_batch = max(100, frames // 4)
+    config.on_policy_n_minibatch_iters = 1
+    config.on_policy_minibatch_size = 50
+    config.evaluation = False
+    config.loggers = []
+    config.save_folder = folder
+    config.train_device = config.sampling_device = "cpu"
+    model = SequenceModelConfig(
+        model_configs=[CnnConfig.get_from_yaml(), MlpConfig.get_from_yaml()], intermediate_sizes=[64]
+    )
+    return Experiment(
+        task=SawyerSwitchTask.SWITCH.get_task(config={"max_cycles": max_cycles}),
+        algorithm_config=IppoConfig.get_from_yaml(),
+        model_config=model,
+        critic_model_config=model,
+        seed=0,
+        config=config,
+    )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--frames", type=int, default=2000)
+    args = parser.parse_args()
+    with tempfile.TemporaryDirectory() as folder:
+        experiment = make_experiment(args.frames, folder)
+        experiment.run()
+        print(f"trained {experiment.total_frames} frames of IPPO on the Sawyer task")
+
+
+if __name__ == "__main__":
+    main()

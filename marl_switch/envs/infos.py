@@ -1,0 +1,34 @@
+"""The two shapes of ``infos``: rich (nested, readable) and numeric (flat, fixed keys).
+
+Rich infos suit people and most libraries. Libraries that turn infos into tensors with
+a spec fixed at reset (TorchRL, BenchMARL) need every value numeric and every key
+present from the first reset on: ``info_format="numeric"`` gives that, with
+``action = -1`` after reset and ``tracking_error = nan`` until the episode ends.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+CAMERA_CODES = {"head": 0, "hand": 1, "both": 2}
+"""Numeric ``camera`` codes: the observed camera, or 2 in ``both`` mode."""
+
+
+def numeric_info(rich: dict[str, Any]) -> dict[str, Any]:
+    """The rich info of one agent as flat numbers (same meaning, fixed keys)."""
+    return {
+        "distance": float(rich["distance"]),
+        "end_effector": np.asarray(rich["end_effector"], dtype=np.float64),
+        "cube": np.asarray(rich["cube"], dtype=np.float64),
+        "camera": CAMERA_CODES[rich["camera"]],
+        "cube_visible_head": bool(rich["cube_visible"]["head"]),
+        "cube_visible_hand": bool(rich["cube_visible"]["hand"]),
+        "cube_pixels": int(sum(rich["cube_pixels"].values())),
+        "is_success": bool(rich["is_success"]),
+        "step": int(rich["step"]),
+        "action": int(rich.get("action", -1)),
+        "tracking_error": float(rich.get("tracking_error", math.nan)),
+    }

@@ -1,0 +1,39 @@
+"""AgileRL IPPO with channels-first images (skips unless AgileRL is installed: it needs its own env)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip(
+    "agilerl", reason="AgileRL is not installed: it pins tensordict 0.13 and pettingzoo<1.27, see docs/integrations.md"
+)
+
+from examples import agilerl_ippo
+
+
+@pytest.fixture
+def vec_env():
+    env = agilerl_ippo.make_vec_env(2, max_cycles=6)
+    yield env
+    env.close()
+
+
+def test_ippo_groups_agents_by_prefix_and_learns(vec_env):
+    agent = agilerl_ippo.make_agent(vec_env, learn_step=16)
+    assert vec_env.single_observation_space("joint_0").shape == (1, 80, 80)  # channels first
+    losses = agilerl_ippo.train(agent, vec_env, rollouts=1)
+    assert set(losses[0]) == {"joint", "switcher"}  # one shared network for the joints
+    assert all(math.isfinite(value) for value in losses[0].values())
+
+
+def test_actions_reach_the_env_and_rewards_come_back(vec_env):
+    agent = agilerl_ippo.make_agent(vec_env, learn_step=16)
+    observations, infos = vec_env.reset(seed=1)
+    action, *_ = agent.get_action(obs=observations, infos=infos)
+    _, rewards, _, _, infos = vec_env.step(action)
+    for agent_id in ("joint_0", "joint_6", "switcher"):
+        assert np.array_equal(np.asarray(infos[agent_id]["action"]).ravel(), np.asarray(action[agent_id]).ravel())
+    assert np.allclose(rewards["joint_0"], rewards["switcher"]) and np.any(np.asarray(rewards["joint_0"]) != 0)

@@ -1,0 +1,42 @@
+"""TorchRL: specs check out for both groupings, actions and rewards flow, worker processes."""
+
+from __future__ import annotations
+
+import pytest
+
+pytest.importorskip("torchrl", reason="install marl-switch[torchrl] for the TorchRL integration")
+import torch
+from torchrl.envs.utils import check_env_specs
+
+from examples import torchrl_rollout
+
+
+@pytest.mark.parametrize("one_group", [False, True])
+def test_specs_check_out(one_group):
+    env = torchrl_rollout.make_env(one_group=one_group, max_cycles=6)
+    expected = {"agents": 8} if one_group else {"joint": 7, "switcher": 1}
+    assert {group: len(agents) for group, agents in env.group_map.items()} == expected
+    check_env_specs(env)
+    env.close()
+
+
+def test_actions_reach_the_env_and_rewards_come_back():
+    env = torchrl_rollout.make_env(max_cycles=6)
+    state = env.reset()
+    state["joint", "action"] = torch.tensor([[0], [1], [2], [0], [1], [2], [0]]).squeeze(-1)
+    state["switcher", "action"] = torch.tensor([1])
+    after = env.step(state)["next"]
+    assert after["joint", "info", "action"].flatten().tolist() == [0, 1, 2, 0, 1, 2, 0]
+    assert after["switcher", "info", "camera"].item() == 1  # the switcher's choice: the hand camera
+    rewards = after["joint", "reward"].flatten()
+    assert torch.allclose(rewards, rewards[0]) and rewards[0] != 0
+    distance_drop = state["joint", "info", "distance"][0] - after["joint", "info", "distance"][0]
+    assert rewards[0].item() == pytest.approx(distance_drop.item(), abs=1e-5)
+    env.close()
+
+
+def test_rollout_in_worker_processes():
+    rollout = torchrl_rollout.parallel_rollout(2, 5, max_cycles=5)
+    assert rollout["next", "joint", "reward"].shape == (2, 5, 7, 1)
+    assert rollout["next", "joint", "observation", "image"].shape == (2, 5, 7, 80, 80, 1)
+    assert bool(rollout["next", "done"][:, -1].all())
