@@ -90,3 +90,29 @@ def test_plot_refuses_a_folder_without_runs(tmp_path, capsys):
     assert cli.main(["plot", str(tmp_path)]) == 2
     assert "holds no runs" in capsys.readouterr().err
     assert plot_all(tmp_path) == []
+
+
+def test_plot_reproduces_the_committed_quick_tables_exactly(tmp_path):
+    """The committed results: regenerating from their CSVs gives the committed tables byte for byte."""
+    import shutil
+    from pathlib import Path
+
+    committed = Path(__file__).resolve().parents[2] / "results" / "quick"
+    if not (committed / "summary.md").is_file():
+        pytest.skip("no committed quick results in this checkout")
+    copy = tmp_path / "quick"
+    shutil.copytree(committed, copy, ignore=shutil.ignore_patterns("checkpoints", "tensorboard", "*.png"))
+    tables = [
+        "summary.md",
+        "summary.csv",
+        "transfer/transfer_summary.md",
+        "figures/reward.csv",
+        "figures/tracking_error.csv",
+        "figures/camera_usage.csv",
+        "transfer/figures/transfer_reward.csv",
+    ]
+    for name in tables:
+        (copy / name).unlink()
+    plot_all(copy)
+    for name in tables:
+        assert (copy / name).read_bytes() == (committed / name).read_bytes(), name
