@@ -106,6 +106,23 @@ def to_gray(rgba: NDArray[np.uint8]) -> NDArray[np.uint8]:
     return gray
 
 
+def _render(
+    sim: BulletSim, spec: CameraSpec, pose: CameraPose, *, height: int, width: int, light: Light
+) -> tuple[NDArray[np.uint8], NDArray[np.int32]]:
+    """RGBA and segmentation of the camera's view: the eye at the frame, looking along +z, -y up."""
+    return sim.render(
+        eye=pose.eye,
+        forward=pose.rotation[:, 2],
+        up=-pose.rotation[:, 1],
+        vertical_fov_deg=spec.vertical_fov_deg,
+        near=spec.near,
+        far=spec.far,
+        width=width,
+        height=height,
+        light=light,
+    )
+
+
 def capture(
     sim: BulletSim,
     spec: CameraSpec,
@@ -117,17 +134,7 @@ def capture(
     target_body: int,
 ) -> Capture:
     """Render one grayscale frame and count the pixels the target body covers."""
-    rgba, mask = sim.render(
-        eye=pose.eye,
-        forward=pose.rotation[:, 2],
-        up=-pose.rotation[:, 1],
-        vertical_fov_deg=spec.vertical_fov_deg,
-        near=spec.near,
-        far=spec.far,
-        width=width,
-        height=height,
-        light=light,
-    )
+    rgba, mask = _render(sim, spec, pose, height=height, width=width, light=light)
     return Capture(gray=to_gray(rgba), target_pixels=int(np.count_nonzero(mask == target_body)))
 
 
@@ -135,17 +142,7 @@ def render_rgb(
     sim: BulletSim, spec: CameraSpec, pose: CameraPose, *, height: int, width: int, light: Light
 ) -> NDArray[np.uint8]:
     """A colour frame (H, W, 3) from the camera (for pictures; agents see ``capture``'s gray)."""
-    rgba, _ = sim.render(
-        eye=pose.eye,
-        forward=pose.rotation[:, 2],
-        up=-pose.rotation[:, 1],
-        vertical_fov_deg=spec.vertical_fov_deg,
-        near=spec.near,
-        far=spec.far,
-        width=width,
-        height=height,
-        light=light,
-    )
+    rgba, _ = _render(sim, spec, pose, height=height, width=width, light=light)
     return rgba[:, :, :3].copy()
 
 
