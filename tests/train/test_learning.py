@@ -1,9 +1,16 @@
 """Learning happens: short runs beat the random policy on the same held-out episodes.
 
 A simpler setting than the default keeps this in test time: a static cube, 40 x 40
-images, kinematic joints and smaller heads. Runs are seeded, so the outcome is fixed
-for a given platform; the margins below are several times the spread seen over seeds
-0-2 while choosing them.
+images, kinematic joints and smaller heads. Runs are seeded, but float rounding differs
+between CPUs and a few thousand DQN updates amplify it, so a run's outcome is fixed only
+per platform: the budgets and margins below hold for every seed tried. Measured while
+choosing them (greedy evaluation, 10 held-out episodes; random policy: return -0.24 m,
+tracking error 0.018):
+
+- head-only, 250 episodes, seeds 0-6: return 0.16 to 0.41 m;
+- switching, 500 episodes, seeds 0-5: tracking error 0.0043 to 0.0093 (0.24 to 0.52 of
+  random's). Its greedy return still varies widely at this budget (-0.20 to 0.40 m), so
+  the reward claim is the head-only test's, and this one asserts the paper's eq. 15.
 """
 
 from __future__ import annotations
@@ -47,12 +54,11 @@ def random_policy(tmp_path_factory) -> Evaluation:
 
 
 def test_single_camera_dqn_earns_clearly_more_reward_than_random(tmp_path, random_policy):
-    learned = trained("head", 100, tmp_path)  # 5000 steps
-    assert learned.mean_return > random_policy.mean_return + 0.15
+    learned = trained("head", 250, tmp_path)  # 12500 steps
+    assert learned.mean_return > random_policy.mean_return + 0.25
     assert learned.mean_return > 0.05  # it really brings the flange closer
 
 
 def test_switching_dqn_tracks_the_cube_clearly_better_than_random(tmp_path, random_policy):
-    learned = trained("switching", 150, tmp_path)  # 7500 steps
-    assert learned.mean_tracking_error < 0.8 * random_policy.mean_tracking_error
-    assert learned.mean_return > random_policy.mean_return
+    learned = trained("switching", 500, tmp_path)  # 25000 steps
+    assert learned.mean_tracking_error < 0.7 * random_policy.mean_tracking_error
