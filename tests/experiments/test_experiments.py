@@ -100,6 +100,8 @@ def test_plot_reproduces_the_committed_quick_tables_exactly(tmp_path):
     committed = Path(__file__).resolve().parents[2] / "results" / "quick"
     if not (committed / "summary.md").is_file():
         pytest.skip("no committed quick results in this checkout")
+    runs = sorted(path.parent.name for path in (committed / "runs").glob("*/metrics.csv"))
+    assert len(runs) == 15, f"results/quick/runs must hold the 15 committed runs' CSVs, found {runs}"
     copy = tmp_path / "quick"
     shutil.copytree(committed, copy, ignore=shutil.ignore_patterns("checkpoints", "tensorboard", "*.png"))
     tables = [
