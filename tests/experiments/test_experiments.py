@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import csv
 import json
+import shutil
+from pathlib import Path
 
 import pytest
 
@@ -94,9 +96,6 @@ def test_plot_refuses_a_folder_without_runs(tmp_path, capsys):
 
 def test_plot_reproduces_the_committed_quick_tables_exactly(tmp_path):
     """The committed results: regenerating from their CSVs gives the committed tables byte for byte."""
-    import shutil
-    from pathlib import Path
-
     committed = Path(__file__).resolve().parents[2] / "results" / "quick"
     if not (committed / "summary.md").is_file():
         pytest.skip("no committed quick results in this checkout")
