@@ -10,6 +10,7 @@ import pytest
 pytest.importorskip(
     "agilerl", reason="AgileRL is not installed: it pins tensordict 0.13 and pettingzoo<1.27, see docs/integrations.md"
 )
+pytest.importorskip("peft", reason="AgileRL 2.58 imports peft without declaring it: pip install peft beside it")
 
 from examples import agilerl_ippo
 
