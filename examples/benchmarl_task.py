@@ -9,6 +9,7 @@ BenchMARL pins its own TorchRL and torch: install it in an environment of its ow
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import tempfile
 
 from benchmarl.algorithms import IppoConfig
@@ -28,9 +29,12 @@ def make_experiment(frames: int, folder: str, max_cycles: int = 50) -> Experimen
     config.loggers = []
     config.save_folder = folder
     config.train_device = config.sampling_device = "cpu"
-    model = SequenceModelConfig(
-        model_configs=[CnnConfig.get_from_yaml(), MlpConfig.get_from_yaml()], intermediate_sizes=[64]
+    # BenchMARL's default CNN (three 3x3 stride-1 layers) keeps 74 x 74 x 32 features of an
+    # 80 x 80 image; strided layers (80 -> 19 -> 8 -> 6 pixels) make it about 20x faster here.
+    cnn = dataclasses.replace(
+        CnnConfig.get_from_yaml(), cnn_num_cells=[16, 32, 32], cnn_kernel_sizes=[8, 4, 3], cnn_strides=[4, 2, 1]
     )
+    model = SequenceModelConfig(model_configs=[cnn, MlpConfig.get_from_yaml()], intermediate_sizes=[64])
     return Experiment(
         task=SawyerSwitchTask.SWITCH.get_task(config={"max_cycles": max_cycles}),
         algorithm_config=IppoConfig.get_from_yaml(),
