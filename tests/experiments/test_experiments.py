@@ -111,6 +111,7 @@ def test_plot_reproduces_the_committed_quick_tables_exactly(tmp_path):
         "figures/tracking_error.csv",
         "figures/camera_usage.csv",
         "transfer/figures/transfer_reward.csv",
+        "transfer/figures/transfer_tracking_error.csv",
     ]
     for name in tables:
         (copy / name).unlink()
