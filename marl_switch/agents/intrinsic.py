@@ -11,6 +11,8 @@ the joint networks are decisive.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -31,6 +33,25 @@ def normalized_entropy_gap(q_values: NDArray[np.floating], temperature: float) -
     return clipped
 
 
-def intrinsic_reward(joint_q_values: NDArray[np.floating], temperature: float) -> float:
-    """The switcher's reward: the mean entropy gap over the joint heads' Q-values (heads x actions)."""
-    return float(normalized_entropy_gap(joint_q_values, temperature).mean())
+def intrinsic_reward(
+    joint_q_values: NDArray[np.floating], temperature: float, actions: Sequence[int] | None = None
+) -> float:
+    """The switcher's reward: the mean entropy gap over the joint heads' Q-values (heads x actions).
+
+    ``actions`` gives each head's number of valid actions when rows are padded (a network
+    pads every head to the largest head's width): each head's gap is taken over its first
+    ``actions[h]`` Q-values and normalised by log(actions[h]). Without it every column counts.
+    """
+    q = np.asarray(joint_q_values, dtype=np.float64)
+    if actions is None:
+        return float(normalized_entropy_gap(q, temperature).mean())
+    counts = np.asarray(actions)
+    if counts.shape != (q.shape[0],) or counts.min() < 1 or counts.max() > q.shape[1]:
+        raise ValueError(
+            f"actions must give 1..{q.shape[1]} valid actions for each of {q.shape[0]} heads, got {actions}"
+        )
+    gaps = np.empty(q.shape[0])
+    for n in np.unique(counts):  # heads of equal width in one call (all joint heads have 3)
+        rows = counts == n
+        gaps[rows] = normalized_entropy_gap(q[rows, :n], temperature)
+    return float(gaps.mean())

@@ -110,6 +110,7 @@ class SwitchingDQN:
             self._intrinsic_heads, torch.tensor(learner.switcher_loss_weight), torch.tensor(1.0)
         ).to(self.device)
         self._joint_heads = np.array([not row for row in intrinsic_rows])
+        self._joint_actions = tuple(n for n, row in zip(layout.head_actions, intrinsic_rows, strict=True) if not row)
         self._valid = np.array([[a < n for a in range(layout.max_actions)] for n in layout.head_actions])
         self.updates = 0
         self._pending = dict.fromkeys(self.modes, 0)
@@ -131,9 +132,12 @@ class SwitchingDQN:
         return epsilon_greedy(greedy, self.layout.head_actions, epsilon, self.rng, joint=joint)
 
     def intrinsic(self, q_values: NDArray[np.float32]) -> float:
-        """r_int from the joint heads' Q-values (their valid actions: all joint heads have 3)."""
-        joint_q = q_values[self._joint_heads][:, : min(self.layout.head_actions)]
-        return intrinsic_reward(joint_q, self.config.intrinsic_temperature)
+        """r_int from the joint heads' Q-values, each head over its own valid actions.
+
+        Rows are padded to the widest head (-inf beyond a head's actions), so each joint head's
+        gap is taken over its own ``layout.head_actions`` entries, never a width shared with the
+        switcher (a binary switcher would otherwise cut every joint's third action)."""
+        return intrinsic_reward(q_values[self._joint_heads], self.config.intrinsic_temperature, self._joint_actions)
 
     # -- learning ----------------------------------------------------------------------------
     def store(self, mode: str, transition: Transition) -> float | None:

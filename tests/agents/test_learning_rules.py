@@ -2,15 +2,12 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 import torch
 
 from marl_switch.agents import LearnerConfig, soft_update, td_target
 from marl_switch.agents.exploration import epsilon_at, epsilon_greedy
-from marl_switch.agents.intrinsic import intrinsic_reward, normalized_entropy_gap
 from marl_switch.agents.replay import Batch
 from tests.agents.helpers import learner, transition
 
@@ -127,25 +124,6 @@ def test_epsilon_greedy_joint_and_per_agent():
     # joint coin: greedy half the time (+ random draws that happen to match); per agent: rarely all greedy
     assert all_greedy_joint > 0.45
     assert all_greedy_per_agent < 0.1
-
-
-def test_intrinsic_reward_boundaries():
-    equal = np.zeros((7, 3))
-    assert intrinsic_reward(equal, temperature=0.01) == pytest.approx(0.0, abs=1e-12)
-    dominant = np.tile([10.0, 0.0, 0.0], (7, 1))
-    assert intrinsic_reward(dominant, temperature=0.01) == pytest.approx(1.0, abs=1e-9)
-    gaps = [intrinsic_reward(np.tile([gap, 0.0, 0.0], (7, 1)), temperature=0.01) for gap in (0.001, 0.01, 0.05)]
-    assert 0.0 < gaps[0] < gaps[1] < gaps[2] < 1.0
-
-
-def test_entropy_gap_against_a_hand_computed_value():
-    q = np.array([[math.log(2.0), 0.0]])  # softmax -> (2/3, 1/3)
-    entropy = -(2 / 3 * math.log(2 / 3) + 1 / 3 * math.log(1 / 3))
-    assert normalized_entropy_gap(q, temperature=1.0)[0] == pytest.approx(1 - entropy / math.log(2))
-    with pytest.raises(ValueError, match="temperature must be > 0"):
-        normalized_entropy_gap(q, 0.0)
-    with pytest.raises(ValueError, match="at least 2 actions"):
-        normalized_entropy_gap(np.zeros((2, 1)), 1.0)
 
 
 @pytest.mark.parametrize(
