@@ -16,6 +16,7 @@ from typing import Literal, get_args
 SwitcherOutput = Literal["sigmoid", "linear"]
 Exploration = Literal["joint", "per_agent"]
 IntrinsicState = Literal["next", "current"]
+EpsilonSchedule = Literal["episode", "budget"]
 
 
 def _positive_ints(name: str, values: tuple[int, ...], length: int | None = None) -> None:
@@ -87,8 +88,16 @@ class LearnerConfig:
     """Huber loss threshold (the paper's 'slightly modified' squared error)."""
     epsilon_start: float = 0.1
     """Exploration rate in the first episode (paper: 0.1)."""
+    epsilon_schedule: EpsilonSchedule = "episode"
+    """``episode``: exponential decay by a fixed factor per episode, epsilon_e = max(min,
+    start * decay^e), whatever the budget (the paper's 'decaying exponentially'); ``budget``:
+    linear from ``epsilon_start`` to ``epsilon_min`` over the first ``epsilon_decay_fraction``
+    of the run's training episodes, then ``epsilon_min``, so a longer run explores longer.
+    A resumed run that is given more episodes stretches the rest of a ``budget`` schedule."""
     epsilon_decay: float = 0.99
-    """Per-episode factor of the exponential decay: epsilon_e = start * decay^e."""
+    """Per-episode factor of the ``episode`` schedule's exponential decay."""
+    epsilon_decay_fraction: float = 0.5
+    """Share of the training episodes over which the ``budget`` schedule decays."""
     epsilon_min: float = 0.01
     """Floor of the decayed exploration rate."""
     exploration: Exploration = "joint"
@@ -119,6 +128,7 @@ class LearnerConfig:
             ("huber_delta", self.huber_delta > 0, "> 0"),
             ("epsilon_start", 0 <= self.epsilon_start <= 1, "[0, 1]"),
             ("epsilon_decay", 0 < self.epsilon_decay <= 1, "(0, 1]"),
+            ("epsilon_decay_fraction", 0 < self.epsilon_decay_fraction <= 1, "(0, 1]"),
             ("epsilon_min", 0 <= self.epsilon_min <= self.epsilon_start, "[0, epsilon_start]"),
             ("intrinsic_temperature", self.intrinsic_temperature > 0, "> 0"),
         )
@@ -136,6 +146,11 @@ class LearnerConfig:
         if self.exploration not in get_args(Exploration):
             raise ValueError(
                 f"LearnerConfig.exploration must be one of {get_args(Exploration)}, got {self.exploration!r}"
+            )
+        if self.epsilon_schedule not in get_args(EpsilonSchedule):
+            raise ValueError(
+                f"LearnerConfig.epsilon_schedule must be one of {get_args(EpsilonSchedule)}, "
+                f"got {self.epsilon_schedule!r}"
             )
         if self.intrinsic_state not in get_args(IntrinsicState):
             raise ValueError(

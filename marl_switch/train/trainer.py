@@ -22,7 +22,7 @@ from gymnasium import spaces
 from tqdm import tqdm
 
 import marl_switch
-from marl_switch.agents.exploration import epsilon_at
+from marl_switch.agents.exploration import epsilon_schedule
 from marl_switch.agents.networks import HeadLayout
 from marl_switch.agents.switching_dqn import SwitchingDQN
 from marl_switch.envs import sawyer_switch_v0
@@ -139,9 +139,7 @@ def train(
                 rng,
                 episode=episode,
                 env_seed=episode_seed(config.seed, episode),
-                epsilon=epsilon_at(
-                    episode, config.learner.epsilon_start, config.learner.epsilon_decay, config.learner.epsilon_min
-                ),
+                epsilon=epsilon_schedule(config.learner, episode, config.episodes),
                 learn=True,
                 total_steps=total_steps,
                 timer=timer,
