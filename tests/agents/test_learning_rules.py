@@ -21,6 +21,7 @@ from marl_switch.agents import switching_dqn as switching_dqn_module
 from marl_switch.agents.exploration import epsilon_at, epsilon_greedy, epsilon_linear, epsilon_schedule
 from marl_switch.agents.networks import HeadLayout
 from marl_switch.agents.replay import Batch, Transition
+from marl_switch.agents.switching_dqn import SwitchingDQN
 from marl_switch.train.episode import run_episode
 from marl_switch.train.metrics import read_csv
 from marl_switch.train.trainer import build_env, build_learner, train
@@ -65,9 +66,9 @@ class AnalyticQ(nn.Module):
         return torch.from_numpy(q.astype(np.float32))
 
 
-def with_analytic_targets(dqn):
+def with_analytic_targets(dqn: SwitchingDQN) -> SwitchingDQN:
     for mode in dqn.modes:
-        dqn.target[mode] = AnalyticQ(MODE_SCALE[mode], dqn.layout.head_actions)
+        dqn.target[mode] = AnalyticQ(MODE_SCALE[mode], dqn.layout.head_actions)  # type: ignore[assignment]
     return dqn
 
 
@@ -163,6 +164,8 @@ class TableQ(nn.Module):
 
     Initialised to theta[h, a] = 0.1 a; actions past a head's count are -inf, as QNetwork's."""
 
+    valid: Tensor
+
     def __init__(self, layout: HeadLayout, config: object) -> None:
         super().__init__()
         self.theta = nn.Parameter(0.1 * torch.arange(layout.max_actions, dtype=torch.float32).repeat(layout.n_heads, 1))
@@ -173,6 +176,11 @@ class TableQ(nn.Module):
     def forward(self, images: Tensor, joints: Tensor) -> Tensor:
         q = self.theta.unsqueeze(0).expand(len(images), -1, -1)
         return q.masked_fill(~self.valid, float("-inf"))
+
+
+def theta(net: nn.Module) -> Tensor:
+    assert isinstance(net, TableQ)
+    return net.theta.detach()
 
 
 def test_one_update_loss_and_parameter_change_hand_worked(monkeypatch):
@@ -203,8 +211,8 @@ def test_one_update_loss_and_parameter_change_hand_worked(monkeypatch):
     second = dataclasses.replace(
         transition(rng, reward=2.0, intrinsic=0.9, terminated=True), actions=np.array([2] * 7 + [0])
     )
-    theta_before = dqn.online["head"].theta.detach().clone()
-    target_before = dqn.target["head"].theta.detach().clone()
+    theta_before = theta(dqn.online["head"]).clone()
+    target_before = theta(dqn.target["head"]).clone()
     loss = dqn.update("head", stacked([first, second]))
     assert loss == pytest.approx(0.6178125, rel=1e-6)
 
@@ -213,12 +221,12 @@ def test_one_update_loss_and_parameter_change_hand_worked(monkeypatch):
     gradient[7, 1], gradient[7, 0] = -0.5 * 0.3 / 16, -0.5 * 0.9 / 16
     rho, lr, eps = dqn.config.rms_rho, dqn.config.learning_rate, dqn.config.rms_eps
     change = -lr * gradient / (torch.sqrt((1 - rho) * gradient**2) + eps)
-    theta_after = dqn.online["head"].theta.detach()
+    theta_after = theta(dqn.online["head"])
     assert torch.allclose(theta_after - theta_before, change, atol=1e-9)
     assert torch.equal(theta_after[:7, 1], theta_before[:7, 1]) and torch.equal(theta_after[7, 2], theta_before[7, 2])
-    assert torch.allclose(dqn.target["head"].theta, 0.1 * theta_after + 0.9 * target_before, atol=1e-9)
-    assert torch.equal(dqn.online["hand"].theta, theta_before)  # the other mode is untouched
-    assert torch.equal(dqn.target["hand"].theta, target_before)
+    assert torch.allclose(theta(dqn.target["head"]), 0.1 * theta_after + 0.9 * target_before, atol=1e-9)
+    assert torch.equal(theta(dqn.online["hand"]), theta_before)  # the other mode is untouched
+    assert torch.equal(theta(dqn.target["hand"]), target_before)
 
 
 def test_soft_update_moves_the_target_a_tenth_of_the_way():
@@ -267,9 +275,24 @@ def recorded_episode(config, monkeypatch, *, env_seed: int = 11):
     dqn = build_learner(config, env)
     assert dqn is not None
     stored: list[tuple[str, Transition]] = []
+
     # no learning, so the networks stay fixed; copies, as env observations may share memory
-    copy = lambda t: Transition(**{name: np.array(getattr(t, name)) for name in Transition.__dataclass_fields__})  # noqa: E731
-    monkeypatch.setattr(dqn, "store", lambda mode, t: stored.append((mode, copy(t))))
+    def store(mode: str, t: Transition) -> None:
+        stored.append(
+            (
+                mode,
+                dataclasses.replace(
+                    t,
+                    image=np.array(t.image),
+                    joints=np.array(t.joints),
+                    actions=np.array(t.actions),
+                    next_image=np.array(t.next_image),
+                    next_joints=np.array(t.next_joints),
+                ),
+            )
+        )
+
+    monkeypatch.setattr(dqn, "store", store)
     cameras: list[str] = []
     real_step = env.step
 
@@ -325,7 +348,7 @@ def test_run_episode_takes_r_int_from_the_configured_network_and_state(monkeypat
     dqn, stored, _, _ = recorded_episode(config, monkeypatch)
 
     def r_int(mode: str, image, joints) -> float:
-        return dqn.intrinsic(dqn.q_values(mode, image, joints))
+        return float(dqn.intrinsic(dqn.q_values(mode, image, joints)))
 
     candidates = [
         {
