@@ -2,6 +2,7 @@
 
     marl-switch train                                  # the default switching agent
     marl-switch train --agent head --episodes 300 --seed 1 --learner.learning_rate 0.0005
+    marl-switch train --agent blind                    # joint angles only: the baseline cameras must beat
     marl-switch train --run-dir runs/switching-seed0 --resume
     marl-switch evaluate runs/switching-seed0 --episodes 20
     marl-switch compare results/quick --profile quick    # all agents x 3 seeds, figures, table
@@ -20,7 +21,7 @@ import statistics
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal, get_args, get_origin
 
 from marl_switch.experiments.compare import run_comparison, timing_report
 from marl_switch.experiments.figures import plot_all
@@ -35,11 +36,12 @@ from marl_switch.train.trainer import CHECKPOINT, evaluate, load_run_config, tra
 def _add_config_flags(parser: argparse.ArgumentParser) -> None:
     group = parser.add_argument_group("config fields (any TrainConfig field, dotted for nested ones)")
     defaults = config_io.to_dict(TrainConfig())
-    for dotted, _ in config_io.flat_fields(TrainConfig):
+    for dotted, kind in config_io.flat_fields(TrainConfig):
         default: Any = defaults
         for part in dotted.split("."):
             default = default[part]
-        group.add_argument(f"--{dotted}", dest=f"field:{dotted}", metavar="VALUE", help=f"default: {default}")
+        choices = f"one of {', '.join(map(str, get_args(kind)))}; " if get_origin(kind) is Literal else ""
+        group.add_argument(f"--{dotted}", dest=f"field:{dotted}", metavar="VALUE", help=f"{choices}default: {default}")
 
 
 def _config_from(args: argparse.Namespace) -> TrainConfig:

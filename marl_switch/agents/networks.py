@@ -36,6 +36,8 @@ class HeadLayout:
     sigmoid_heads: tuple[bool, ...]
     """Which heads squash their outputs with a (scaled) sigmoid."""
     sigmoid_scale: float = 1.0
+    image_input: bool = True
+    """False: the network reads the joint angles only (no CNN trunk): the blind baseline."""
 
     @property
     def n_heads(self) -> int:
@@ -78,24 +80,15 @@ class QNetwork(nn.Module):
     joint_half: Tensor
     valid_actions: Tensor
     sigmoid_rows: Tensor
+    trunk: nn.Sequential | None
 
     def __init__(self, layout: HeadLayout, config: NetworkConfig) -> None:
         super().__init__()
         self.layout = layout
-        channels = layout.image_shape[2]
-        blocks: list[nn.Module] = []
-        for out_channels, kernel in zip(config.conv_channels, config.kernel_sizes, strict=True):
-            # max-pool then ReLU equals ReLU then max-pool (both monotone), on a quarter of the data
-            blocks += [
-                nn.Conv2d(channels, out_channels, kernel, padding=kernel // 2),
-                nn.MaxPool2d(config.pool),
-                nn.ReLU(inplace=True),
-            ]
-            channels = out_channels
-        self.trunk = nn.Sequential(*blocks, nn.Flatten())
-        self.trunk.to(memory_format=torch.channels_last)  # type: ignore[call-overload]
+        self.trunk = self._trunk(layout, config) if layout.image_input else None
         n_joints = len(layout.joint_low)
-        widths = (flattened_size(layout, config) + n_joints, *config.head_hidden)
+        image_features = flattened_size(layout, config) if layout.image_input else 0
+        widths = (image_features + n_joints, *config.head_hidden)
         self.hidden = nn.ModuleList(HeadStack(layout.n_heads, a, b) for a, b in itertools.pairwise(widths))
         self.output = HeadStack(layout.n_heads, widths[-1], layout.max_actions)
         low = torch.tensor(layout.joint_low, dtype=torch.float32)
@@ -108,12 +101,30 @@ class QNetwork(nn.Module):
         self.sigmoid_scale = layout.sigmoid_scale
         self.any_sigmoid = any(layout.sigmoid_heads)
 
+    @staticmethod
+    def _trunk(layout: HeadLayout, config: NetworkConfig) -> nn.Sequential:
+        channels = layout.image_shape[2]
+        blocks: list[nn.Module] = []
+        for out_channels, kernel in zip(config.conv_channels, config.kernel_sizes, strict=True):
+            # max-pool then ReLU equals ReLU then max-pool (both monotone), on a quarter of the data
+            blocks += [
+                nn.Conv2d(channels, out_channels, kernel, padding=kernel // 2),
+                nn.MaxPool2d(config.pool),
+                nn.ReLU(inplace=True),
+            ]
+            channels = out_channels
+        trunk = nn.Sequential(*blocks, nn.Flatten())
+        trunk.to(memory_format=torch.channels_last)  # type: ignore[call-overload]
+        return trunk
+
     def forward(self, images: Tensor, joints: Tensor) -> Tensor:
-        """``images``: uint8 (B, H, W, C); ``joints``: (B, n_joints) in rad."""
-        pixels = images.permute(0, 3, 1, 2).float().mul_(1.0 / 255.0)  # a channels-last view, no copy
-        features = self.trunk(pixels)
+        """``images``: uint8 (B, H, W, C), not read without ``image_input``; ``joints``: (B, n_joints) in rad."""
         scaled_joints = (joints - self.joint_mid) / self.joint_half
-        x = torch.cat([features, scaled_joints], dim=1)
+        if self.trunk is None:
+            x = scaled_joints
+        else:
+            pixels = images.permute(0, 3, 1, 2).float().mul_(1.0 / 255.0)  # a channels-last view, no copy
+            x = torch.cat([self.trunk(pixels), scaled_joints], dim=1)
         x = x.unsqueeze(0).expand(self.layout.n_heads, -1, -1)
         for layer in self.hidden:
             x = torch.relu(layer(x))

@@ -32,18 +32,21 @@ from marl_switch.train.checkpoint import atomic_write_bytes, atomic_write_text
 from marl_switch.train.metrics import read_csv
 from marl_switch.train.plots import moving_average
 
-COLORS = {"switching": "C1", "head": "C0", "hand": "C2", "both": "C4", "random": "0.5"}
+COLORS = {"switching": "C1", "head": "C0", "hand": "C2", "both": "C4", "blind": "C5", "random": "0.5"}
 LABELS = {
     "switching": "state switching",
     "head": "head camera only",
     "hand": "hand camera only",
     "both": "both cameras",
+    "blind": "blind (joint angles only)",
     "random": "random policy",
     "finetune": "fine-tuned from the default domain",
     "scratch": "trained from scratch",
 }
 RUN_NAME = re.compile(r"^(?P<agent>[a-z]+)-seed(?P<seed>\d+)$")
 SINGLE_SENSOR = ("head", "hand")
+CAMERA_AGENTS = ("switching", "head", "hand", "both")
+"""Agents whose networks read images: each is tested against the blind baseline."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -201,7 +204,8 @@ def _fmt(interval: Interval, digits: int) -> str:
 
 def summary(groups: dict[str, list[Run]]) -> tuple[str, str]:
     """The summary table as Markdown and CSV: greedy held-out scores, 95 % CIs over seeds,
-    and Welch tests of switching against each single-sensor agent."""
+    and Welch tests of switching against each single-sensor agent and of every camera-using
+    agent against the blind baseline."""
     metrics = (("return_ext", "reward (m)", 3), ("tracking_error", "tracking error", 4), ("success", "success rate", 2))
     lines = [
         "| agent | seeds | episodes | " + " | ".join(label for _, label, _ in metrics) + " |",
@@ -220,21 +224,21 @@ def summary(groups: dict[str, list[Run]]) -> tuple[str, str]:
         episodes = sum(len(run.evaluation) for run in runs)
         lines.append(f"| {LABELS.get(name, name)} | {len(runs)} | {episodes} | " + " | ".join(cells) + " |")
     tests = []
-    if "switching" in groups:
-        for other in SINGLE_SENSOR:
-            if other not in groups:
+    pairs = [("switching", other) for other in SINGLE_SENSOR] + [(agent, "blind") for agent in CAMERA_AGENTS]
+    for first, other in pairs:
+        if first not in groups or other not in groups:
+            continue
+        for column, label, digits in metrics:
+            a, b = _seed_scores(groups[first], column), _seed_scores(groups[other], column)
+            if len(a) < 2 or len(b) < 2:
                 continue
-            for column, label, digits in metrics:
-                a, b = _seed_scores(groups["switching"], column), _seed_scores(groups[other], column)
-                if len(a) < 2 or len(b) < 2:
-                    continue
-                result = welch(a, b)
-                verdict = "yes" if result.clear() else "no"
-                tests.append(
-                    f"| switching - {other} | {label} | {result.difference:+.{digits}f} "
-                    f"[{result.low:+.{digits}f}, {result.high:+.{digits}f}] | {result.p_value:.3f} | {verdict} |"
-                )
-                rows.append((f"switching-{other}", column, result.difference, result.low, result.high, result.p_value))
+            result = welch(a, b)
+            verdict = "yes" if result.clear() else "no"
+            tests.append(
+                f"| {first} - {other} | {label} | {result.difference:+.{digits}f} "
+                f"[{result.low:+.{digits}f}, {result.high:+.{digits}f}] | {result.p_value:.3f} | {verdict} |"
+            )
+            rows.append((f"{first}-{other}", column, result.difference, result.low, result.high, result.p_value))
     text = "\n".join(lines)
     if tests:
         text += (

@@ -36,5 +36,6 @@ PROFILES: dict[str, Profile] = {
 """``paper``: 18000 simulated episodes as the paper (section 4) and 6000 of fine-tuning, as its
 real-robot phase; ``tiny``: the smallest end-to-end run, for tests."""
 
-AGENTS: tuple[str, ...] = ("switching", "head", "hand", "both", "random")
-"""Agents of the comparison: the paper's three, plus both cameras at once and random."""
+AGENTS: tuple[str, ...] = ("switching", "head", "hand", "both", "blind", "random")
+"""Agents of the comparison: the paper's three, plus both cameras at once, the blind baseline
+(joint angles only: what any camera must beat) and random."""

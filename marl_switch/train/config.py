@@ -13,7 +13,7 @@ EVALUATION_SEED = 1_000_000
 """Run seed of the held-out evaluation episodes, shared by every run so that agents are
 compared on the same episodes; training run seeds are kept below it."""
 
-AgentKind = Literal["switching", "head", "hand", "both", "random"]
+AgentKind = Literal["switching", "head", "hand", "both", "blind", "random"]
 AGENT_KINDS: tuple[str, ...] = get_args(AgentKind)
 
 SENSOR_MODE_OF: dict[str, SensorMode] = {
@@ -21,18 +21,24 @@ SENSOR_MODE_OF: dict[str, SensorMode] = {
     "head": "head",
     "hand": "hand",
     "both": "both",
+    "blind": "head",
     "random": "switch",
 }
-"""The env's sensor mode for each agent kind (the random policy switches at random)."""
+"""The env's sensor mode for each agent kind (the random policy switches at random; the blind
+agent's env still renders the head camera, whose image its network does not read)."""
 
 MODES_OF: dict[str, tuple[str, ...]] = {
     "switching": ("head", "hand"),
     "head": ("head",),
     "hand": ("hand",),
     "both": ("both",),
+    "blind": ("blind",),
     "random": (),
 }
 """The learner's modes (one Q-network and buffer each) for each agent kind."""
+
+BLIND_AGENTS: frozenset[str] = frozenset({"blind"})
+"""Agent kinds whose networks read the joint angles only, no image."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -42,7 +48,9 @@ class TrainConfig:
     agent: AgentKind = "switching"
     """``switching``: Algorithm 1 with head and hand networks and a switcher; ``head`` / ``hand``:
     one network on that camera only (the paper's baselines); ``both``: one network seeing both
-    images; ``random``: uniform random actions, no learning."""
+    images; ``blind``: the same learner and network without the image input (joint angles only),
+    the baseline a camera-using agent must beat for its cameras to count; ``random``: uniform
+    random actions, no learning."""
     episodes: int = 150
     """Training episodes (150 x 50 steps: about a minute and a half on 2 CPU cores)."""
     seed: int = 0
@@ -90,3 +98,8 @@ class TrainConfig:
     @property
     def modes(self) -> tuple[str, ...]:
         return MODES_OF[self.agent]
+
+    @property
+    def image_input(self) -> bool:
+        """Whether the agent's networks read the image (all learning agents but ``blind``)."""
+        return self.agent not in BLIND_AGENTS

@@ -76,6 +76,7 @@ def build_learner(config: TrainConfig, env: SawyerSwitchEnv) -> SwitchingDQN | N
         head_actions=tuple(int(env.action_space(agent).n) for agent in agents),
         sigmoid_heads=tuple(agent == SWITCHER and config.network.switcher_output == "sigmoid" for agent in agents),
         sigmoid_scale=1.0 / (1.0 - config.learner.switcher_gamma),
+        image_input=config.image_input,
     )
     return SwitchingDQN(
         layout,

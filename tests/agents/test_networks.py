@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 import torch
@@ -27,6 +29,7 @@ def test_output_shape_and_flattened_size_follow_the_config(image, network, switc
     batch = 5
     q = net(torch.zeros((batch, *image), dtype=torch.uint8), torch.zeros(batch, 7))
     assert q.shape == (batch, spec.n_heads, 3)
+    assert net.trunk is not None
     features = net.trunk(torch.zeros((1, image[2], image[0], image[1])))
     assert features.shape[1] == flattened_size(spec, network)
     first = net.hidden[0].weight
@@ -40,6 +43,7 @@ def test_default_network_matches_the_paper_heads():
     net = QNetwork(layout(image=(80, 80, 1)), NetworkConfig())
     assert [tuple(layer.weight.shape[1:]) for layer in net.hidden] == [(407, 512), (512, 100)]  # type: ignore[index]
     assert tuple(net.output.weight.shape) == (8, 100, 3)
+    assert net.trunk is not None
     pools = [m for m in net.trunk if isinstance(m, torch.nn.MaxPool2d)]
     assert len(pools) == 3
 
@@ -92,3 +96,16 @@ def test_too_small_images_are_refused():
 def test_bad_network_config_is_refused(fields, message):
     with pytest.raises(ValueError, match=message):
         NetworkConfig(**fields)
+
+
+def test_a_blind_network_reads_the_joint_angles_only():
+    """The blind baseline: no CNN trunk, heads fed the 7 scaled joint angles; images change nothing."""
+    spec = dataclasses.replace(layout(image=(16, 16, 1), switcher=False), image_input=False)
+    net = QNetwork(spec, NetworkConfig(head_hidden=(16, 8)))
+    assert net.trunk is None and not any(isinstance(m, torch.nn.Conv2d) for m in net.modules())
+    assert net.hidden[0].weight.shape == (7, 7, 16)
+    joints = torch.rand(4, 7)
+    dark = net(torch.zeros((4, 16, 16, 1), dtype=torch.uint8), joints)
+    bright = net(torch.full((4, 16, 16, 1), 255, dtype=torch.uint8), joints)
+    assert torch.equal(dark, bright)
+    assert not torch.equal(dark, net(torch.zeros((4, 16, 16, 1), dtype=torch.uint8), torch.rand(4, 7)))

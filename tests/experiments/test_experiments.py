@@ -49,9 +49,12 @@ def test_figures_have_one_line_per_agent(results):
 
 def test_summary_has_every_agent_and_the_significance_tests(results):
     summary = (results / "summary.md").read_text()
-    for label in ("state switching", "head camera only", "hand camera only", "both cameras", "random policy"):
+    labels = ("state switching", "head camera only", "hand camera only", "both cameras", "blind (joint angles only)")
+    for label in (*labels, "random policy"):
         assert f"| {label} | 2 | 4 |" in summary
     assert "| switching - head | reward (m) |" in summary and "| switching - hand | tracking error |" in summary
+    for camera_agent in ("switching", "head", "hand", "both"):  # every camera must beat the blind baseline
+        assert f"| {camera_agent} - blind | reward (m) |" in summary
 
 
 def test_plot_regenerates_the_table_exactly_from_the_csvs(results):

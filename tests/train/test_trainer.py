@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import pytest
 import torch
 
 from marl_switch import cli
-from marl_switch.train import evaluate, train
+from marl_switch.train import config_io, evaluate, train
 from marl_switch.train import trainer as trainer_module
 from marl_switch.train.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from marl_switch.train.metrics import COLUMNS, read_csv
@@ -41,7 +42,7 @@ def test_same_seed_and_config_give_the_same_metrics_file(tmp_path):
     assert other.rows != read_csv(tmp_path / "a" / "metrics.csv")
 
 
-@pytest.mark.parametrize("agent", ["switching", "head", "both", "random"])
+@pytest.mark.parametrize("agent", ["switching", "head", "both", "blind", "random"])
 def test_resume_continues_exactly_where_it_stopped(tmp_path, agent):
     config = fast(agent=agent, episodes=6, checkpoint_every=2)
     train(config, tmp_path / "whole", progress=False)
@@ -166,3 +167,20 @@ def test_cli_errors_are_clear(tmp_path, capsys):
     assert "LearnerConfig.gamma must be in [0, 1), got 2.0" in capsys.readouterr().err
     assert cli.main(["evaluate", str(tmp_path / "nothing")]) == 2
     assert "no checkpoint at" in capsys.readouterr().err
+
+
+def test_the_blind_agent_trains_and_evaluates_on_joint_angles_only(tmp_path, capsys):
+    assert cli.main(["train", "--agent", "blind", "--run-dir", str(tmp_path), "--no-progress",
+                     "--config", str(_fast_config_file(tmp_path))]) == 0  # fmt: skip
+    saved = load_checkpoint(tmp_path / CHECKPOINT)["learner"]
+    assert list(saved["online"]) == ["blind"]
+    assert not any(key.startswith("trunk.") for key in saved["online"]["blind"])  # no image input at all
+    assert saved["online"]["blind"]["hidden.0.weight"].shape[1] == 7  # the heads read the 7 joint angles
+    assert cli.main(["evaluate", str(tmp_path), "--episodes", "2", "--no-progress"]) == 0
+    assert "2 greedy episodes" in capsys.readouterr().out
+
+
+def _fast_config_file(folder: Path) -> Path:
+    path = folder.parent / f"{folder.name}-config.json"
+    path.write_text(config_io.save_json(FAST))
+    return path
