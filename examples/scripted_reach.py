@@ -3,15 +3,18 @@
 Each step it picks every joint's action by greedy coordinate descent on a kinematic copy
 of the arm: for joint 0..6 in turn, keep the action (decrease / keep / increase) whose
 predicted flange position is closest to the cube's true current position. It never
-looks at the images, so it bounds what a learner that must find the cube can reach.
+looks at the images, so it bounds what a learner that must find the cube can reach. It
+reacts to the cube at every step, so the closed-loop check (which ``--closed-loop`` runs
+on the same episodes and their twins) calls it closed-loop.
 
-    python examples/scripted_reach.py --episodes 20 --seed 0
+    python examples/scripted_reach.py --episodes 20 --seed 0 --closed-loop
 """
 
 from __future__ import annotations
 
 import argparse
 import statistics
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -21,6 +24,8 @@ from marl_switch.envs import sawyer_switch_v0
 from marl_switch.envs.actions import JOINT_AGENTS, SWITCHER, joint_actions_from_deltas
 from marl_switch.envs.sawyer_switch import SawyerSwitchEnv
 from marl_switch.sim.world import SawyerWorld, SimConfig
+from marl_switch.train.closed_loop import ClosedLoopFigures, pair_figures, play, summarize, twin_options
+from marl_switch.train.config import TWIN_SEED
 
 
 class GreedyReacher:
@@ -51,21 +56,35 @@ class GreedyReacher:
         self._model.close()
 
 
+class ScriptedPolicy:
+    """The reacher as a policy of every agent: (observations, infos) -> actions."""
+
+    def __init__(self, env: SawyerSwitchEnv) -> None:
+        self._reacher = GreedyReacher(env.config.joint_step)
+        self._joint_step = env.config.joint_step
+
+    def __call__(self, observations: Mapping[str, Any], infos: Mapping[str, Any]) -> dict[str, int]:
+        joints = np.asarray(observations[JOINT_AGENTS[0]]["joints"], dtype=np.float64)
+        deltas = self._reacher.deltas(joints, infos[JOINT_AGENTS[0]]["cube"])
+        actions = dict(zip(JOINT_AGENTS, joint_actions_from_deltas(deltas, self._joint_step), strict=True))
+        if SWITCHER in observations:
+            actions[SWITCHER] = 1  # keep the camera: the images are not used
+        return actions
+
+    def close(self) -> None:
+        self._reacher.close()
+
+
 def run(episodes: int, seed: int, **overrides: Any) -> list[dict[str, float]]:
     """Run the scripted policy; return per-episode success, tracking error, return."""
     env: SawyerSwitchEnv = sawyer_switch_v0.parallel_env(**overrides)
-    reacher = GreedyReacher(env.config.joint_step)
+    policy = ScriptedPolicy(env)
     results = []
     for episode in tqdm(range(episodes), desc="scripted reach", unit="episode"):
         observations, infos = env.reset(seed=seed + episode)
         total = 0.0
         while env.agents:
-            joints = np.asarray(observations[JOINT_AGENTS[0]]["joints"], dtype=np.float64)
-            deltas = reacher.deltas(joints, infos[JOINT_AGENTS[0]]["cube"])
-            actions = dict(zip(JOINT_AGENTS, joint_actions_from_deltas(deltas, env.config.joint_step), strict=True))
-            if SWITCHER in env.agents:
-                actions[SWITCHER] = 1  # keep the camera: the images are not used
-            observations, rewards, _, _, infos = env.step(actions)
+            observations, rewards, _, _, infos = env.step(policy(observations, infos))
             total += rewards[JOINT_AGENTS[0]]
         last = infos[JOINT_AGENTS[0]]
         results.append(
@@ -77,20 +96,37 @@ def run(episodes: int, seed: int, **overrides: Any) -> list[dict[str, float]]:
                 "final_distance": last["distance"],
             }
         )
-    reacher.close()
+    policy.close()
     env.close()
     return results
+
+
+def closed_loop_check(episodes: int, seed: int, **overrides: Any) -> ClosedLoopFigures:
+    """The closed-loop check of the scripted policy: each episode beside its twin."""
+    env: SawyerSwitchEnv = sawyer_switch_v0.parallel_env(**overrides)
+    policy = ScriptedPolicy(env)
+    rows = []
+    for episode in tqdm(range(episodes), desc="closed-loop check", unit="pair"):
+        trace = play(env, policy, seed=seed + episode)
+        twin = play(env, policy, seed=TWIN_SEED + seed + episode, options=twin_options(trace))
+        rows.append(pair_figures(trace, twin))
+    policy.close()
+    env.close()
+    return summarize(rows)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--episodes", type=int, default=20)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--closed-loop", action="store_true", help="also run the closed-loop check (twin episodes)")
     args = parser.parse_args()
     results = run(args.episodes, args.seed)
     for key in ("success", "tracking_error", "return", "steps", "final_distance"):
         values = [r[key] for r in results]
         print(f"{key:>15}: mean {statistics.fmean(values):.4f}  (min {min(values):.4f}, max {max(values):.4f})")
+    if args.closed_loop:
+        print(closed_loop_check(args.episodes, args.seed).describe())
 
 
 if __name__ == "__main__":

@@ -16,6 +16,7 @@ Every field of the training config is a flag (``--env.cube.model static``,
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import statistics
 import sys
@@ -30,6 +31,7 @@ from marl_switch.experiments.transfer import run_transfer
 from marl_switch.train import config_io
 from marl_switch.train.checkpoint import CheckpointError, atomic_write_text
 from marl_switch.train.config import TrainConfig
+from marl_switch.train.metrics import EVALUATION_COLUMNS, rows_to_csv
 from marl_switch.train.trainer import CHECKPOINT, evaluate, load_run_config, train
 
 
@@ -102,8 +104,10 @@ def _train(args: argparse.Namespace) -> int:
 def _evaluate(args: argparse.Namespace) -> int:
     target = Path(args.checkpoint)
     checkpoint = target / CHECKPOINT if target.is_dir() else target
-    result = evaluate(checkpoint, episodes=args.episodes, progress=not args.no_progress)
-    report = {
+    result = evaluate(
+        checkpoint, episodes=args.episodes, progress=not args.no_progress, closed_loop=not args.no_closed_loop
+    )
+    report: dict[str, Any] = {
         "checkpoint": str(checkpoint),
         "episodes": result.episodes,
         "mean_return": result.mean_return,
@@ -114,6 +118,11 @@ def _evaluate(args: argparse.Namespace) -> int:
         f"{result.episodes} greedy episodes: mean reward {result.mean_return:+.4f} m, "
         f"tracking error {result.mean_tracking_error:.5f}, success rate {result.success_rate:.3f}"
     )
+    if result.closed_loop is not None:
+        report["closed_loop"] = dataclasses.asdict(result.closed_loop)
+        print(result.closed_loop.describe())
+    if args.csv:
+        atomic_write_text(Path(args.csv), rows_to_csv(result.rows, EVALUATION_COLUMNS))
     if args.json:
         atomic_write_text(Path(args.json), json.dumps(report, indent=2) + "\n")
     return 0
@@ -205,6 +214,12 @@ def build_parser() -> argparse.ArgumentParser:
     eval_parser.add_argument("checkpoint", help="a checkpoint file or a run folder")
     eval_parser.add_argument("--episodes", type=int, default=20)
     eval_parser.add_argument("--json", help="also write the summary here")
+    eval_parser.add_argument(
+        "--csv", help="also write the per-episode rows here (evaluation.csv's columns, closed-loop figures included)"
+    )
+    eval_parser.add_argument(
+        "--no-closed-loop", action="store_true", help="skip the closed-loop check (it plays each episode's twin too)"
+    )
     eval_parser.add_argument("--no-progress", action="store_true")
     eval_parser.set_defaults(handler=_evaluate)
     compare_parser = commands.add_parser("compare", help="switching vs single-sensor agents (the paper's Figs. 5, 7)")

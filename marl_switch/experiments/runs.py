@@ -25,7 +25,7 @@ from tqdm import tqdm
 from marl_switch.train import config_io
 from marl_switch.train.checkpoint import atomic_write_text, load_checkpoint
 from marl_switch.train.config import TrainConfig
-from marl_switch.train.metrics import rows_to_csv
+from marl_switch.train.metrics import EVALUATION_COLUMNS, rows_to_csv
 from marl_switch.train.trainer import CHECKPOINT, evaluate, train
 
 STEP_COLUMNS = ("episode", "step", "camera", "distance", "head_visible", "hand_visible")
@@ -90,7 +90,7 @@ def execute_run(spec: RunSpec) -> dict[str, Any]:
         steps: list[dict[str, Any]] = []
         result = evaluate(run_dir / CHECKPOINT, episodes=spec.evaluation_episodes, progress=False, step_log=steps)
         atomic_write_text(run_dir / "evaluation_steps.csv", _steps_csv(steps))
-        atomic_write_text(evaluation_file, rows_to_csv(result.rows))
+        atomic_write_text(evaluation_file, rows_to_csv(result.rows, EVALUATION_COLUMNS))
     return {"name": spec.name, "run_dir": spec.run_dir}
 
 

@@ -13,6 +13,10 @@ EVALUATION_SEED = 1_000_000
 """Run seed of the held-out evaluation episodes, shared by every run so that agents are
 compared on the same episodes; training run seeds are kept below it."""
 
+TWIN_SEED = 2_000_000
+"""Run seed of the twins of the evaluation episodes (same start pose, another cube) that the
+closed-loop check plays."""
+
 AgentKind = Literal["switching", "head", "hand", "both", "blind", "random"]
 AGENT_KINDS: tuple[str, ...] = get_args(AgentKind)
 

@@ -15,7 +15,9 @@ import numpy as np
 
 from marl_switch.agents.replay import Transition
 from marl_switch.agents.switching_dqn import SwitchingDQN
+from marl_switch.envs.actions import JOINT_AGENTS
 from marl_switch.envs.sawyer_switch import SawyerSwitchEnv
+from marl_switch.train.closed_loop import EpisodeTrace
 from marl_switch.train.config import EVALUATION_SEED
 from marl_switch.train.metrics import EpisodeMetrics
 
@@ -62,16 +64,22 @@ def run_episode(
     total_steps: int,
     timer: LoopTimer | None = None,
     step_log: list[dict[str, Any]] | None = None,
+    trace: EpisodeTrace | None = None,
+    reset_options: dict[str, Any] | None = None,
 ) -> EpisodeMetrics:
     """Play one episode; with ``learner=None`` every agent acts uniformly at random.
 
     ``step_log`` collects, for every observation acted on, the camera, the distance and
-    the cube's visibility in each camera (for camera-usage analysis).
+    the cube's visibility in each camera (for camera-usage analysis); ``trace`` records
+    what the closed-loop check needs; ``reset_options`` go to the env's reset.
     """
     timer = timer or LoopTimer()
     agents = list(env.possible_agents)
+    joint_rows = [agents.index(agent) for agent in JOINT_AGENTS]
     timer.restart()
-    observations, infos = env.reset(seed=env_seed)
+    observations, infos = env.reset(seed=env_seed, options=reset_options)
+    if trace is not None:
+        trace.start(env.state())
     timer.lap("env")
     observation, info = observations[agents[0]], infos[agents[0]]
     modes = learner.modes if learner is not None else ()
@@ -111,6 +119,8 @@ def run_episode(
         next_observation, next_info = next_observations[agents[0]], next_infos[agents[0]]
         reward = rewards[agents[0]]
         switches += next_info["camera"] != info["camera"]
+        if trace is not None:
+            trace.record(actions[joint_rows].tolist(), info, next_info)
 
         if learner is not None and q is not None:
             next_mode = _mode_of(next_observation, modes)

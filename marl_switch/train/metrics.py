@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from marl_switch.train.checkpoint import atomic_write_text
+from marl_switch.train.closed_loop import EPISODE_COLUMNS
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -56,12 +57,16 @@ def format_value(value: Any) -> str:
     return str(value)
 
 
-def rows_to_csv(rows: Iterable[dict[str, Any]]) -> str:
+EVALUATION_COLUMNS: tuple[str, ...] = COLUMNS + EPISODE_COLUMNS
+"""Columns of ``evaluation.csv``: the episode metrics and the closed-loop check's figures."""
+
+
+def rows_to_csv(rows: Iterable[dict[str, Any]], columns: Sequence[str] = COLUMNS) -> str:
     out = io.StringIO()
     writer = csv.writer(out, lineterminator="\n")
-    writer.writerow(COLUMNS)
+    writer.writerow(columns)
     for row in rows:
-        writer.writerow([format_value(row[name]) for name in COLUMNS])
+        writer.writerow([format_value(row[name]) for name in columns])
     return out.getvalue()
 
 

@@ -36,7 +36,8 @@ from marl_switch.train.checkpoint import (
     load_checkpoint,
     save_checkpoint,
 )
-from marl_switch.train.config import TrainConfig
+from marl_switch.train.closed_loop import ClosedLoopFigures, EpisodeTrace, pair_figures, summarize, twin_options
+from marl_switch.train.config import TWIN_SEED, TrainConfig
 from marl_switch.train.episode import EVALUATION_SEED, LoopTimer, episode_seed, run_episode
 
 __all__ = ["CHECKPOINT", "RunResult", "build_env", "build_learner", "evaluate", "run_episode", "train"]
@@ -202,6 +203,9 @@ class Evaluation:
     mean_tracking_error: float
     success_rate: float
     rows: list[dict[str, Any]]
+    """One row per episode: EpisodeMetrics' fields, plus closed_loop.EPISODE_COLUMNS when checked."""
+    closed_loop: ClosedLoopFigures | None = None
+    """The closed-loop check over these episodes and their twins (None when not run)."""
 
 
 def evaluate(
@@ -211,10 +215,13 @@ def evaluate(
     progress: bool = True,
     config: TrainConfig | None = None,
     step_log: list[dict[str, Any]] | None = None,
+    closed_loop: bool = True,
 ) -> Evaluation:
     """Run a checkpoint greedily (epsilon 0, no learning) on held-out env seeds.
 
     ``config`` overrides the checkpoint's (e.g. to evaluate in a shifted domain).
+    ``closed_loop`` also runs every episode's twin (same start pose and policy randomness,
+    another cube; seeds from TWIN_SEED) for the closed-loop check (see closed_loop.py).
     """
     payload = load_checkpoint(checkpoint)
     config = config or config_io.from_dict(TrainConfig, payload["config"])
@@ -225,6 +232,8 @@ def evaluate(
     rng = np.random.default_rng(EVALUATION_SEED + config.seed)  # the random policy's actions
     rows = []
     for index in tqdm(range(episodes), desc="evaluate", unit="ep", disable=not progress):
+        policy_state = rng.bit_generator.state  # the twin replays the random policy's draws
+        trace = EpisodeTrace() if closed_loop else None
         metrics = run_episode(
             env,
             learner,
@@ -235,8 +244,27 @@ def evaluate(
             learn=False,
             total_steps=0,
             step_log=step_log,
+            trace=trace,
         )
-        rows.append(asdict(metrics))
+        row = asdict(metrics)
+        if trace is not None:
+            twin_rng = np.random.default_rng()
+            twin_rng.bit_generator.state = policy_state
+            twin = EpisodeTrace()
+            run_episode(
+                env,
+                learner,
+                twin_rng,
+                episode=index,
+                env_seed=episode_seed(TWIN_SEED, index),
+                epsilon=0.0,
+                learn=False,
+                total_steps=0,
+                trace=twin,
+                reset_options=twin_options(trace),
+            )
+            row.update(pair_figures(trace, twin))
+        rows.append(row)
     env.close()
     return Evaluation(
         episodes=episodes,
@@ -244,4 +272,5 @@ def evaluate(
         mean_tracking_error=statistics.fmean(r["tracking_error"] for r in rows),
         success_rate=statistics.fmean(r["success"] for r in rows),
         rows=rows,
+        closed_loop=summarize(rows) if closed_loop else None,
     )

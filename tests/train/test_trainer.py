@@ -152,12 +152,17 @@ def test_cli_train_then_evaluate(tmp_path, capsys):
     assert "return_ext" in out and f"plot:    {run_dir / 'training.png'}" in out
     saved = json.loads((run_dir / "config.json").read_text())
     assert saved["env"]["max_cycles"] == 5 and saved["network"]["head_hidden"] == [16, 8]
-    assert (
-        cli.main(["evaluate", str(run_dir), "--episodes", "1", "--json", str(tmp_path / "eval.json"), "--no-progress"])
-        == 0
-    )
-    report = json.loads((tmp_path / "eval.json").read_text())
+    capsys.readouterr()
+    evaluation_csv, report_json = tmp_path / "eval.csv", tmp_path / "eval.json"
+    arguments = ["--episodes", "1", "--json", str(report_json), "--csv", str(evaluation_csv), "--no-progress"]
+    assert cli.main(["evaluate", str(run_dir), *arguments]) == 0
+    report = json.loads(report_json.read_text())
     assert report["episodes"] == 1 and math.isfinite(report["mean_return"])
+    last = capsys.readouterr().out.strip().splitlines()[-1]
+    assert last == f"verdict: {report['closed_loop']['verdict']}"
+    assert report["closed_loop"]["verdict"] in ("closed-loop", "reactive", "open-loop")
+    rows = read_csv(evaluation_csv)
+    assert len(rows) == 1 and rows[0]["twin_shared_steps"] >= 1 and 0 <= rows[0]["twin_action_divergence"] <= 1
     assert cli.main(["train", "--run-dir", str(run_dir), "--resume", "--episodes", "3", "--no-progress"]) == 0
     assert len(read_csv(run_dir / "metrics.csv")) == 3
 
