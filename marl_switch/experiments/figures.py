@@ -29,6 +29,7 @@ import numpy as np
 
 from marl_switch.experiments.stats import Interval, mean_ci, welch
 from marl_switch.train.checkpoint import atomic_write_bytes, atomic_write_text
+from marl_switch.train.closed_loop import summarize
 from marl_switch.train.metrics import read_csv
 from marl_switch.train.plots import moving_average
 
@@ -240,6 +241,9 @@ def summary(groups: dict[str, list[Run]]) -> tuple[str, str]:
             )
             rows.append((f"{first}-{other}", column, result.difference, result.low, result.high, result.p_value))
     text = "\n".join(lines)
+    closed_loop = closed_loop_table(groups)
+    if closed_loop:
+        text += "\n\n" + closed_loop
     if tests:
         text += (
             "\n\nWelch's t-test over seeds (each seed's mean over its evaluation episodes), "
@@ -247,6 +251,30 @@ def summary(groups: dict[str, list[Run]]) -> tuple[str, str]:
             "| comparison | metric | difference | p | clear |\n|---|---|---|---|---|\n" + "\n".join(tests)
         )
     return text + "\n", _csv_text(("group", "metric", "value", "low", "high", "n_or_p"), rows)
+
+
+def closed_loop_table(groups: dict[str, list[Run]]) -> str:
+    """Per agent, the closed-loop check of each seed's evaluation (see marl_switch.train.closed_loop);
+    empty when the evaluation files predate the check."""
+    lines = []
+    for name in _ordered(groups):
+        runs = [run for run in groups[name] if run.evaluation and "twin_action_divergence" in run.evaluation[0]]
+        if not runs:
+            continue
+        figures = [summarize(run.evaluation) for run in runs]
+        verdicts = ", ".join(f"{figure.verdict}" for figure in figures)
+        divergence = statistics.fmean(figure.action_divergence for figure in figures)
+        gain = statistics.fmean(figure.follow_gain for figure in figures)
+        lines.append(f"| {LABELS.get(name, name)} | {len(runs)} | {divergence:.1%} | {gain:.2f} | {verdicts} |")
+    if not lines:
+        return ""
+    header = (
+        "Closed-loop check (each evaluation episode beside a twin with the same start and another cube): "
+        "share of paired steps with different joint actions, follow gain of the final flange on the final "
+        "cube (1: follows it, 0: ignores it), each seed's verdict.\n\n"
+        "| agent | seeds | joint actions differ | follow gain | verdict per seed |\n|---|---|---|---|---|\n"
+    )
+    return header + "\n".join(lines)
 
 
 def plot_all(results: Path) -> list[Path]:

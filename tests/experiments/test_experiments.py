@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import re
 import shutil
 from pathlib import Path
 
@@ -55,6 +56,8 @@ def test_summary_has_every_agent_and_the_significance_tests(results):
     assert "| switching - head | reward (m) |" in summary and "| switching - hand | tracking error |" in summary
     for camera_agent in ("switching", "head", "hand", "both"):  # every camera must beat the blind baseline
         assert f"| {camera_agent} - blind | reward (m) |" in summary
+    assert "| agent | seeds | joint actions differ | follow gain | verdict per seed |" in summary
+    assert re.search(r"\| random policy \| 2 \| 0\.0% \| [-0-9.]+ \| open-loop, open-loop \|", summary)
 
 
 def test_plot_regenerates_the_table_exactly_from_the_csvs(results):
