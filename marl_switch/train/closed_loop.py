@@ -22,7 +22,7 @@ The verdict: ``closed-loop`` when the actions depend on the cube and the flange 
 ``reactive`` when the actions depend on the cube but the flange does not follow it,
 ``open-loop`` when the actions hardly depend on the cube.
 
-The recorder and figures know nothing of PyBullet or torch: any driver (the trainer's
+The recorder and figures use neither PyBullet nor torch (only the env's names): any driver (the trainer's
 evaluation, a scripted controller) records an ``EpisodeTrace`` per episode and its twin,
 then calls ``pair_figures`` and ``summarize``.
 """
@@ -37,8 +37,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-CAMERAS: tuple[str, str] = ("head", "hand")
-"""The env's camera names, in its camera-index order (as in the infos' ``cube_visible``)."""
+from marl_switch.envs.actions import JOINT_AGENTS, N_JOINTS
+from marl_switch.sim.cameras import CAMERA_NAMES
+
+CLOSED_LOOP, REACTIVE, OPEN_LOOP = "closed-loop", "reactive", "open-loop"
+VERDICTS: tuple[str, ...] = (CLOSED_LOOP, REACTIVE, OPEN_LOOP)
 
 EPISODE_COLUMNS: tuple[str, ...] = (
     "twin_shared_steps",
@@ -81,7 +84,7 @@ class ClosedLoopCriteria:
 class EpisodeTrace:
     """What the check records of one episode: filled step by step by ``record``."""
 
-    start_joints: NDArray[np.float64] = field(default_factory=lambda: np.full(7, math.nan))
+    start_joints: NDArray[np.float64] = field(default_factory=lambda: np.full(N_JOINTS, math.nan))
     """True joint angles at reset (the twin starts from them); set by ``start``."""
     joint_actions: list[tuple[int, ...]] = field(default_factory=list)
     cameras: list[str] = field(default_factory=list)
@@ -94,15 +97,16 @@ class EpisodeTrace:
     final_cube: NDArray[np.float64] = field(default_factory=lambda: np.full(3, math.nan))
 
     def start(self, state: NDArray[np.floating]) -> None:
-        """At reset: the env's ``state()``, whose first 7 entries are the joint angles."""
-        self.start_joints = np.asarray(state[:7], dtype=np.float64)
+        """At reset: the env's ``state()``, whose first entries are the joint angles."""
+        self.start_joints = np.asarray(state[:N_JOINTS], dtype=np.float64)
 
     def record(self, joint_actions: Sequence[int], info: Mapping[str, Any], next_info: Mapping[str, Any]) -> None:
         """One step: the joint agents' actions, the info before and the info after it."""
         self.joint_actions.append(tuple(int(a) for a in joint_actions))
         self.cameras.append(str(info["camera"]))
         self.next_cameras.append(str(next_info["camera"]))
-        self.visible.append((bool(info["cube_visible"]["head"]), bool(info["cube_visible"]["hand"])))
+        seen = info["cube_visible"]
+        self.visible.append((bool(seen[CAMERA_NAMES[0]]), bool(seen[CAMERA_NAMES[1]])))
         self.final_flange = np.asarray(next_info["end_effector"], dtype=np.float64)
         self.final_cube = np.asarray(next_info["cube"], dtype=np.float64)
 
@@ -120,9 +124,8 @@ def camera_on_cube(trace: EpisodeTrace) -> float:
     came from that camera (nan when no step qualifies or the camera never changes)."""
     if len(set(trace.cameras) | set(trace.next_cameras)) < 2:
         return math.nan  # a fixed-camera agent: nothing chosen
-    hits = [
-        trace.next_cameras[k] == CAMERAS[seen.index(True)] for k, seen in enumerate(trace.visible) if sum(seen) == 1
-    ]
+    one_camera = [k for k, seen in enumerate(trace.visible) if sum(seen) == 1]
+    hits = [trace.next_cameras[k] == CAMERA_NAMES[trace.visible[k].index(True)] for k in one_camera]
     return _share(hits)
 
 
@@ -174,7 +177,7 @@ class ClosedLoopFigures:
     camera_on_cube: float
     """Mean over episodes of ``camera_on_cube`` (nan without a switcher)."""
     verdict: str
-    """``closed-loop``, ``reactive`` or ``open-loop``."""
+    """One of ``VERDICTS``: ``closed-loop``, ``reactive`` or ``open-loop``."""
 
     def describe(self) -> str:
         """A few lines for a terminal: the figures, then the one-line verdict."""
@@ -197,8 +200,8 @@ class ClosedLoopFigures:
 
 def verdict(action_divergence: float, follow_gain: float, criteria: ClosedLoopCriteria) -> str:
     if not action_divergence >= criteria.min_action_divergence:  # nan (no paired steps) is open-loop too
-        return "open-loop"
-    return "closed-loop" if follow_gain >= criteria.min_follow_gain else "reactive"
+        return OPEN_LOOP
+    return CLOSED_LOOP if follow_gain >= criteria.min_follow_gain else REACTIVE
 
 
 def summarize(rows: Sequence[Mapping[str, float]], criteria: ClosedLoopCriteria | None = None) -> ClosedLoopFigures:
@@ -247,12 +250,11 @@ def play(env: Any, policy: Policy, *, seed: int, options: Mapping[str, Any] | No
     first = env.possible_agents[0]
     trace = EpisodeTrace()
     trace.start(env.state())
-    joint_agents = [agent for agent in env.possible_agents if agent.startswith("joint_")]
     while env.agents:
         actions = dict(policy(observations, infos))
         info = infos[first]
         observations, _, _, _, infos = env.step(actions)
-        trace.record([actions[agent] for agent in joint_agents], info, infos[first])
+        trace.record([actions[agent] for agent in JOINT_AGENTS], info, infos[first])
     return trace
 
 

@@ -13,6 +13,7 @@ from marl_switch import cli
 from marl_switch.train import config_io, evaluate, train
 from marl_switch.train import trainer as trainer_module
 from marl_switch.train.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from marl_switch.train.closed_loop import VERDICTS
 from marl_switch.train.metrics import COLUMNS, read_csv
 from marl_switch.train.trainer import CHECKPOINT
 from tests.train.helpers import FAST, fast
@@ -160,7 +161,7 @@ def test_cli_train_then_evaluate(tmp_path, capsys):
     assert report["episodes"] == 1 and math.isfinite(report["mean_return"])
     last = capsys.readouterr().out.strip().splitlines()[-1]
     assert last == f"verdict: {report['closed_loop']['verdict']}"
-    assert report["closed_loop"]["verdict"] in ("closed-loop", "reactive", "open-loop")
+    assert report["closed_loop"]["verdict"] in VERDICTS
     rows = read_csv(evaluation_csv)
     assert len(rows) == 1 and rows[0]["twin_shared_steps"] >= 1 and 0 <= rows[0]["twin_action_divergence"] <= 1
     assert cli.main(["train", "--run-dir", str(run_dir), "--resume", "--episodes", "3", "--no-progress"]) == 0
