@@ -4,7 +4,7 @@
     marl-switch train --agent head --episodes 300 --seed 1 --learner.learning_rate 0.0005
     marl-switch train --agent blind                    # joint angles only: the baseline cameras must beat
     marl-switch train --run-dir runs/switching-seed0 --resume
-    marl-switch evaluate runs/switching-seed0 --episodes 20
+    marl-switch evaluate runs/switching-seed0 --episodes 20    # greedy; closed-loop check and verdict
     marl-switch compare results/quick --profile quick    # all agents x 3 seeds, figures, table
     marl-switch transfer results/quick --profile quick   # fine-tune in a shifted domain vs scratch
     marl-switch plot results/quick                       # figures and tables from the CSVs alone
