@@ -2,8 +2,9 @@
 
     marl-switch train                                  # the default switching agent
     marl-switch train --agent head --episodes 300 --seed 1 --learner.learning_rate 0.0005
+    marl-switch train --agent blind                    # joint angles only: the baseline cameras must beat
     marl-switch train --run-dir runs/switching-seed0 --resume
-    marl-switch evaluate runs/switching-seed0 --episodes 20
+    marl-switch evaluate runs/switching-seed0 --episodes 20    # greedy; closed-loop check and verdict
     marl-switch compare results/quick --profile quick    # all agents x 3 seeds, figures, table
     marl-switch transfer results/quick --profile quick   # fine-tune in a shifted domain vs scratch
     marl-switch plot results/quick                       # figures and tables from the CSVs alone
@@ -15,12 +16,13 @@ Every field of the training config is a flag (``--env.cube.model static``,
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import statistics
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal, get_args, get_origin
 
 from marl_switch.experiments.compare import run_comparison, timing_report
 from marl_switch.experiments.figures import plot_all
@@ -29,17 +31,19 @@ from marl_switch.experiments.transfer import run_transfer
 from marl_switch.train import config_io
 from marl_switch.train.checkpoint import CheckpointError, atomic_write_text
 from marl_switch.train.config import TrainConfig
+from marl_switch.train.metrics import EVALUATION_COLUMNS, rows_to_csv
 from marl_switch.train.trainer import CHECKPOINT, evaluate, load_run_config, train
 
 
 def _add_config_flags(parser: argparse.ArgumentParser) -> None:
     group = parser.add_argument_group("config fields (any TrainConfig field, dotted for nested ones)")
     defaults = config_io.to_dict(TrainConfig())
-    for dotted, _ in config_io.flat_fields(TrainConfig):
+    for dotted, kind in config_io.flat_fields(TrainConfig):
         default: Any = defaults
         for part in dotted.split("."):
             default = default[part]
-        group.add_argument(f"--{dotted}", dest=f"field:{dotted}", metavar="VALUE", help=f"default: {default}")
+        choices = f"one of {', '.join(map(str, get_args(kind)))}; " if get_origin(kind) is Literal else ""
+        group.add_argument(f"--{dotted}", dest=f"field:{dotted}", metavar="VALUE", help=f"{choices}default: {default}")
 
 
 def _config_from(args: argparse.Namespace) -> TrainConfig:
@@ -100,8 +104,10 @@ def _train(args: argparse.Namespace) -> int:
 def _evaluate(args: argparse.Namespace) -> int:
     target = Path(args.checkpoint)
     checkpoint = target / CHECKPOINT if target.is_dir() else target
-    result = evaluate(checkpoint, episodes=args.episodes, progress=not args.no_progress)
-    report = {
+    result = evaluate(
+        checkpoint, episodes=args.episodes, progress=not args.no_progress, closed_loop=not args.no_closed_loop
+    )
+    report: dict[str, Any] = {
         "checkpoint": str(checkpoint),
         "episodes": result.episodes,
         "mean_return": result.mean_return,
@@ -112,6 +118,11 @@ def _evaluate(args: argparse.Namespace) -> int:
         f"{result.episodes} greedy episodes: mean reward {result.mean_return:+.4f} m, "
         f"tracking error {result.mean_tracking_error:.5f}, success rate {result.success_rate:.3f}"
     )
+    if result.closed_loop is not None:
+        report["closed_loop"] = dataclasses.asdict(result.closed_loop)
+        print(result.closed_loop.describe())
+    if args.csv:
+        atomic_write_text(Path(args.csv), rows_to_csv(result.rows, EVALUATION_COLUMNS))
     if args.json:
         atomic_write_text(Path(args.json), json.dumps(report, indent=2) + "\n")
     return 0
@@ -203,6 +214,12 @@ def build_parser() -> argparse.ArgumentParser:
     eval_parser.add_argument("checkpoint", help="a checkpoint file or a run folder")
     eval_parser.add_argument("--episodes", type=int, default=20)
     eval_parser.add_argument("--json", help="also write the summary here")
+    eval_parser.add_argument(
+        "--csv", help="also write the per-episode rows here (evaluation.csv's columns, closed-loop figures included)"
+    )
+    eval_parser.add_argument(
+        "--no-closed-loop", action="store_true", help="skip the closed-loop check (it plays each episode's twin too)"
+    )
     eval_parser.add_argument("--no-progress", action="store_true")
     eval_parser.set_defaults(handler=_evaluate)
     compare_parser = commands.add_parser("compare", help="switching vs single-sensor agents (the paper's Figs. 5, 7)")

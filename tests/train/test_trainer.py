@@ -4,14 +4,16 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import pytest
 import torch
 
 from marl_switch import cli
-from marl_switch.train import evaluate, train
+from marl_switch.train import config_io, evaluate, train
 from marl_switch.train import trainer as trainer_module
 from marl_switch.train.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from marl_switch.train.closed_loop import VERDICTS
 from marl_switch.train.metrics import COLUMNS, read_csv
 from marl_switch.train.trainer import CHECKPOINT
 from tests.train.helpers import FAST, fast
@@ -41,7 +43,7 @@ def test_same_seed_and_config_give_the_same_metrics_file(tmp_path):
     assert other.rows != read_csv(tmp_path / "a" / "metrics.csv")
 
 
-@pytest.mark.parametrize("agent", ["switching", "head", "both", "random"])
+@pytest.mark.parametrize("agent", ["switching", "head", "both", "blind", "random"])
 def test_resume_continues_exactly_where_it_stopped(tmp_path, agent):
     config = fast(agent=agent, episodes=6, checkpoint_every=2)
     train(config, tmp_path / "whole", progress=False)
@@ -151,12 +153,17 @@ def test_cli_train_then_evaluate(tmp_path, capsys):
     assert "return_ext" in out and f"plot:    {run_dir / 'training.png'}" in out
     saved = json.loads((run_dir / "config.json").read_text())
     assert saved["env"]["max_cycles"] == 5 and saved["network"]["head_hidden"] == [16, 8]
-    assert (
-        cli.main(["evaluate", str(run_dir), "--episodes", "1", "--json", str(tmp_path / "eval.json"), "--no-progress"])
-        == 0
-    )
-    report = json.loads((tmp_path / "eval.json").read_text())
+    capsys.readouterr()
+    evaluation_csv, report_json = tmp_path / "eval.csv", tmp_path / "eval.json"
+    arguments = ["--episodes", "1", "--json", str(report_json), "--csv", str(evaluation_csv), "--no-progress"]
+    assert cli.main(["evaluate", str(run_dir), *arguments]) == 0
+    report = json.loads(report_json.read_text())
     assert report["episodes"] == 1 and math.isfinite(report["mean_return"])
+    last = capsys.readouterr().out.strip().splitlines()[-1]
+    assert last == f"verdict: {report['closed_loop']['verdict']}"
+    assert report["closed_loop"]["verdict"] in VERDICTS
+    rows = read_csv(evaluation_csv)
+    assert len(rows) == 1 and rows[0]["twin_shared_steps"] >= 1 and 0 <= rows[0]["twin_action_divergence"] <= 1
     assert cli.main(["train", "--run-dir", str(run_dir), "--resume", "--episodes", "3", "--no-progress"]) == 0
     assert len(read_csv(run_dir / "metrics.csv")) == 3
 
@@ -166,3 +173,20 @@ def test_cli_errors_are_clear(tmp_path, capsys):
     assert "LearnerConfig.gamma must be in [0, 1), got 2.0" in capsys.readouterr().err
     assert cli.main(["evaluate", str(tmp_path / "nothing")]) == 2
     assert "no checkpoint at" in capsys.readouterr().err
+
+
+def test_the_blind_agent_trains_and_evaluates_on_joint_angles_only(tmp_path, capsys):
+    assert cli.main(["train", "--agent", "blind", "--run-dir", str(tmp_path), "--no-progress",
+                     "--config", str(_fast_config_file(tmp_path))]) == 0  # fmt: skip
+    saved = load_checkpoint(tmp_path / CHECKPOINT)["learner"]
+    assert list(saved["online"]) == ["blind"]
+    assert not any(key.startswith("trunk.") for key in saved["online"]["blind"])  # no image input at all
+    assert saved["online"]["blind"]["hidden.0.weight"].shape[1] == 7  # the heads read the 7 joint angles
+    assert cli.main(["evaluate", str(tmp_path), "--episodes", "2", "--no-progress"]) == 0
+    assert "2 greedy episodes" in capsys.readouterr().out
+
+
+def _fast_config_file(folder: Path) -> Path:
+    path = folder.parent / f"{folder.name}-config.json"
+    path.write_text(config_io.save_json(FAST))
+    return path
