@@ -11,7 +11,9 @@ documented on the field.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal, get_args
+from typing import Literal
+
+from marl_switch.choices import check_choice
 
 SwitcherOutput = Literal["sigmoid", "linear"]
 Exploration = Literal["joint", "per_agent"]
@@ -55,10 +57,7 @@ class NetworkConfig:
         if not (isinstance(self.pool, int) and self.pool >= 1):
             raise ValueError(f"NetworkConfig.pool must be an integer >= 1, got {self.pool!r}")
         _positive_ints("NetworkConfig.head_hidden", self.head_hidden)
-        if self.switcher_output not in get_args(SwitcherOutput):
-            raise ValueError(
-                f"NetworkConfig.switcher_output must be one of {get_args(SwitcherOutput)}, got {self.switcher_output!r}"
-            )
+        check_choice("NetworkConfig.switcher_output", self.switcher_output, SwitcherOutput)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -143,18 +142,8 @@ class LearnerConfig:
             raise ValueError(
                 f"LearnerConfig.batch_size={self.batch_size} exceeds buffer_capacity={self.buffer_capacity}"
             )
-        if self.exploration not in get_args(Exploration):
-            raise ValueError(
-                f"LearnerConfig.exploration must be one of {get_args(Exploration)}, got {self.exploration!r}"
-            )
-        if self.epsilon_schedule not in get_args(EpsilonSchedule):
-            raise ValueError(
-                f"LearnerConfig.epsilon_schedule must be one of {get_args(EpsilonSchedule)}, "
-                f"got {self.epsilon_schedule!r}"
-            )
-        if self.intrinsic_state not in get_args(IntrinsicState):
-            raise ValueError(
-                f"LearnerConfig.intrinsic_state must be one of {get_args(IntrinsicState)}, got {self.intrinsic_state!r}"
-            )
+        check_choice("LearnerConfig.exploration", self.exploration, Exploration)
+        check_choice("LearnerConfig.epsilon_schedule", self.epsilon_schedule, EpsilonSchedule)
+        check_choice("LearnerConfig.intrinsic_state", self.intrinsic_state, IntrinsicState)
         if not (isinstance(self.threads, int) and self.threads >= 0):
             raise ValueError(f"LearnerConfig.threads must be an integer >= 0, got {self.threads!r}")

@@ -17,7 +17,9 @@ import itertools
 import math
 from dataclasses import dataclass
 
+import numpy as np
 import torch
+from numpy.typing import NDArray
 from torch import Tensor, nn
 
 from marl_switch.agents.config import NetworkConfig
@@ -46,6 +48,11 @@ class HeadLayout:
     @property
     def max_actions(self) -> int:
         return max(self.head_actions)
+
+    @property
+    def valid_actions(self) -> NDArray[np.bool_]:
+        """(n_heads, max_actions): True where a head has that action (rows are padded to the widest)."""
+        return np.arange(self.max_actions)[None, :] < np.asarray(self.head_actions)[:, None]
 
 
 def flattened_size(layout: HeadLayout, config: NetworkConfig) -> int:
@@ -95,8 +102,7 @@ class QNetwork(nn.Module):
         high = torch.tensor(layout.joint_high, dtype=torch.float32)
         self.register_buffer("joint_mid", (high + low) / 2)
         self.register_buffer("joint_half", (high - low) / 2)
-        valid = torch.tensor([[a < n for a in range(layout.max_actions)] for n in layout.head_actions])
-        self.register_buffer("valid_actions", valid)
+        self.register_buffer("valid_actions", torch.from_numpy(layout.valid_actions))
         self.register_buffer("sigmoid_rows", torch.tensor(layout.sigmoid_heads).view(-1, 1))
         self.sigmoid_scale = layout.sigmoid_scale
         self.any_sigmoid = any(layout.sigmoid_heads)

@@ -7,7 +7,8 @@ the update can bootstrap from that mode's target network.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import typing
+from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
@@ -49,7 +50,15 @@ class Batch:
     next_mode: NDArray[np.int64]
 
 
-FIELDS = ("image", "joints", "actions", "reward", "intrinsic", "next_image", "next_joints", "terminated", "next_mode")
+FIELDS: tuple[str, ...] = tuple(field.name for field in fields(Transition))
+"""The stored fields, named once by ``Transition`` (``Batch`` has the same ones, stacked)."""
+
+
+def _stored_dtype(name: str) -> np.dtype[Any]:
+    """The storage dtype of a field: the element type of its ``Batch`` annotation."""
+    array_type = typing.get_type_hints(Batch)[name]  # NDArray[X] is ndarray[Any, dtype[X]]
+    dtype: np.dtype[Any] = np.dtype(typing.get_args(typing.get_args(array_type)[1])[0])
+    return dtype
 
 
 class ReplayBuffer:
@@ -57,16 +66,10 @@ class ReplayBuffer:
 
     def __init__(self, capacity: int, *, image_shape: tuple[int, ...], n_joints: int, n_heads: int, seed: int) -> None:
         self.capacity = capacity
+        item_shapes = {"image": tuple(image_shape), "joints": (n_joints,), "actions": (n_heads,)}  # others: scalars
         self._arrays: dict[str, NDArray[Any]] = {
-            "image": np.zeros((capacity, *image_shape), np.uint8),
-            "joints": np.zeros((capacity, n_joints), np.float32),
-            "actions": np.zeros((capacity, n_heads), np.int64),
-            "reward": np.zeros(capacity, np.float32),
-            "intrinsic": np.zeros(capacity, np.float32),
-            "next_image": np.zeros((capacity, *image_shape), np.uint8),
-            "next_joints": np.zeros((capacity, n_joints), np.float32),
-            "terminated": np.zeros(capacity, np.bool_),
-            "next_mode": np.zeros(capacity, np.int64),
+            name: np.zeros((capacity, *item_shapes.get(name.removeprefix("next_"), ())), _stored_dtype(name))
+            for name in FIELDS
         }
         self._rng = np.random.default_rng(seed)
         self._cursor = 0

@@ -111,7 +111,7 @@ class SwitchingDQN:
         ).to(self.device)
         self._joint_heads = np.array([not row for row in intrinsic_rows])
         self._joint_actions = tuple(n for n, row in zip(layout.head_actions, intrinsic_rows, strict=True) if not row)
-        self._valid = np.array([[a < n for a in range(layout.max_actions)] for n in layout.head_actions])
+        self._valid = layout.valid_actions
         self.updates = 0
         self._pending = dict.fromkeys(self.modes, 0)
 

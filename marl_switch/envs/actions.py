@@ -16,19 +16,20 @@ from gymnasium.spaces import Discrete
 
 from marl_switch.envs.config import SensorMode, SwitcherActions
 from marl_switch.envs.errors import InvalidActionError
-from marl_switch.sim.bullet import FloatArray
 from marl_switch.sim.cameras import CAMERA_NAMES
+from marl_switch.sim.sawyer import N_ARM_JOINTS
+from marl_switch.sim.types import FloatArray
 
-N_JOINTS = 7
-JOINT_AGENTS: tuple[str, ...] = tuple(f"joint_{i}" for i in range(N_JOINTS))
+JOINT_AGENTS: tuple[str, ...] = tuple(f"joint_{i}" for i in range(N_ARM_JOINTS))
 SWITCHER = "switcher"
 
 DECREASE, KEEP, INCREASE = 0, 1, 2
 """Joint agent actions: turn the joint by -joint_step, 0 or +joint_step."""
 SWITCH_TO_HEAD, SWITCH_KEEP, SWITCH_TO_HAND = 0, 1, 2
 """Ternary switcher actions."""
-HEAD, HAND = 0, 1
-"""Camera indices, also the binary switcher's actions (the camera of the next observation)."""
+HEAD, HAND = CAMERA_NAMES.index("head"), CAMERA_NAMES.index("hand")
+"""Camera indices (positions in ``CAMERA_NAMES``), also the binary switcher's actions (the camera
+of the next observation)."""
 
 JOINT_MEANINGS = ("decrease", "keep", "increase")
 SWITCHER_MEANINGS: dict[str, tuple[str, ...]] = {
@@ -131,7 +132,3 @@ def split_actions(
     if SWITCHER in actions:
         camera = next_camera(camera, actions[SWITCHER], switcher_actions)
     return deltas, camera
-
-
-def camera_name(index: int) -> str:
-    return CAMERA_NAMES[index]

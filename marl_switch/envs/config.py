@@ -10,14 +10,15 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
-from typing import Any, Literal, get_args
+from typing import Any, Literal
 
+from marl_switch.choices import check_choice
 from marl_switch.envs.domain import DomainConfig
-from marl_switch.sim.bullet import Light
-from marl_switch.sim.cameras import CAMERA_NAMES, CameraName, CameraOffset
+from marl_switch.sim.cameras import CameraName, CameraOffset
 from marl_switch.sim.cube_motion import CubeMotionConfig, Workspace
 from marl_switch.sim.sawyer import ARM_JOINT_LIMITS, ARM_VELOCITY_LIMITS, MAX_FLANGE_DISTANCE, NAMED_POSES
 from marl_switch.sim.scene import CUBE_SIZE, TABLE_CENTER_XY, TABLE_SIZE, SceneColors
+from marl_switch.sim.types import Light
 from marl_switch.sim.world import SimConfig
 
 SensorMode = Literal["switch", "head", "hand", "both"]
@@ -29,12 +30,6 @@ InfoFormat = Literal["rich", "numeric"]
 
 MAX_EXTRINSIC_REWARD = 1.0
 """The paper restricts |r_ext| <= 1 m per step (section 3.2); configs must respect it."""
-
-
-def _choice(name: str, value: object, kind: Any) -> None:
-    allowed = get_args(kind)
-    if value not in allowed:
-        raise ValueError(f"SawyerSwitchConfig.{name} must be one of {allowed}, got {value!r}")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -106,16 +101,16 @@ class SawyerSwitchConfig:
         self._check_workspace()
 
     def _check_choices(self) -> None:
-        _choice("sensor_mode", self.sensor_mode, SensorMode)
-        _choice("switcher_actions", self.switcher_actions, SwitcherActions)
-        _choice("obs_layout", self.obs_layout, ObsLayout)
-        _choice("missing_actions", self.missing_actions, MissingActions)
-        _choice("switcher_reward", self.switcher_reward, SwitcherReward)
-        _choice("info_format", self.info_format, InfoFormat)
-        if self.initial_camera not in CAMERA_NAMES:
-            raise ValueError(
-                f"SawyerSwitchConfig.initial_camera must be one of {CAMERA_NAMES}, got {self.initial_camera!r}"
-            )
+        for name, choices in (
+            ("sensor_mode", SensorMode),
+            ("switcher_actions", SwitcherActions),
+            ("obs_layout", ObsLayout),
+            ("missing_actions", MissingActions),
+            ("switcher_reward", SwitcherReward),
+            ("info_format", InfoFormat),
+            ("initial_camera", CameraName),
+        ):
+            check_choice(f"SawyerSwitchConfig.{name}", getattr(self, name), choices)
         for name, kind in (
             ("workspace", Workspace),
             ("cube", CubeMotionConfig),

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from marl_switch.sim.bullet import FloatArray
+from marl_switch.sim.types import FloatArray
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -13,8 +13,10 @@ from typing import Any
 
 import numpy as np
 
-CAMERA_CODES = {"head": 0, "hand": 1, "both": 2}
-"""Numeric ``camera`` codes: the observed camera, or 2 in ``both`` mode."""
+from marl_switch.sim.cameras import CAMERA_NAMES
+
+CAMERA_CODES: dict[str, int] = {**{name: index for index, name in enumerate(CAMERA_NAMES)}, "both": len(CAMERA_NAMES)}
+"""Numeric ``camera`` codes: the observed camera's index, or 2 (one past the last) in ``both`` mode."""
 
 
 def numeric_info(rich: dict[str, Any]) -> dict[str, Any]:

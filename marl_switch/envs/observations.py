@@ -15,7 +15,8 @@ from gymnasium import spaces
 from numpy.typing import NDArray
 
 from marl_switch.envs.config import SawyerSwitchConfig
-from marl_switch.sim.bullet import FloatArray
+from marl_switch.sim.cameras import CAMERA_NAMES
+from marl_switch.sim.types import FloatArray
 
 Observation = Any
 """A dict of arrays (``dict`` layout) or one array (``flat`` / ``image`` layouts)."""
@@ -94,7 +95,7 @@ class ObservationBuilder:
             "joints": spaces.Box(self._joint_low, self._joint_high, dtype=np.float32),
         }
         if has_camera_field(self._config):
-            entries["camera"] = spaces.Discrete(2)
+            entries["camera"] = spaces.Discrete(len(CAMERA_NAMES))
         if self._config.agent_id:
             entries["agent_id"] = spaces.Box(0.0, 1.0, (len(self._agents),), np.float32)
         return entries

@@ -88,10 +88,10 @@ from marl_switch.envs.infos import numeric_info
 from marl_switch.envs.observations import Observation, ObservationBuilder, has_camera_field
 from marl_switch.envs.rendering import HumanViewer, compose_frame, display_available
 from marl_switch.envs.task import distance, extrinsic_reward, is_success, tracking_error
-from marl_switch.sim.bullet import FloatArray
 from marl_switch.sim.cameras import CAMERA_NAMES, CameraName
 from marl_switch.sim.cube_motion import CubeMotion, sample_start
 from marl_switch.sim.scene import CUBE_SIZE, TABLE_TOP_Z
+from marl_switch.sim.types import FloatArray
 from marl_switch.sim.world import SawyerWorld
 
 RENDER_HEIGHT = 360

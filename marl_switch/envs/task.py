@@ -8,7 +8,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from marl_switch.sim.bullet import FloatArray
+from marl_switch.sim.types import FloatArray
 
 
 def distance(end_point: FloatArray, cube: FloatArray) -> float:

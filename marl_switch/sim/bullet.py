@@ -21,6 +21,8 @@ import pybullet
 from numpy.typing import NDArray
 from pybullet_utils.bullet_client import BulletClient
 
+from marl_switch.sim.types import FloatArray, Light
+
 
 @contextlib.contextmanager
 def _quiet_native_stdout() -> Iterator[None]:
@@ -43,9 +45,6 @@ def _quiet_native_stdout() -> Iterator[None]:
         os.close(saved)
 
 
-FloatArray = NDArray[np.float64]
-
-
 @dataclass(frozen=True, kw_only=True)
 class JointInfo:
     """Limits of one revolute joint, as the loaded URDF declares them."""
@@ -56,17 +55,6 @@ class JointInfo:
     upper: float
     max_force: float
     max_velocity: float
-
-
-@dataclass(frozen=True, kw_only=True)
-class Light:
-    """TinyRenderer lighting: the direction light comes from, and its mix of terms."""
-
-    direction: tuple[float, float, float] = (0.4, -0.3, 1.0)
-    color: tuple[float, float, float] = (1.0, 1.0, 1.0)
-    ambient: float = 0.6
-    diffuse: float = 0.35
-    specular: float = 0.05
 
 
 class BulletSim:
@@ -160,9 +148,6 @@ class BulletSim:
         for link_a in links_a:
             for link_b in links_b:
                 self.client.setCollisionFilterPair(a, b, link_a, link_b, enableCollision=0)
-
-    def set_color(self, body: str, rgba: tuple[float, float, float, float], link: int = -1) -> None:
-        self.client.changeVisualShape(self.body_id(body), link, rgbaColor=rgba)
 
     def set_base_position(self, body: str, position: FloatArray) -> None:
         self.client.resetBasePositionAndOrientation(self.body_id(body), position.tolist(), (0.0, 0.0, 0.0, 1.0))

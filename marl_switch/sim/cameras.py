@@ -13,15 +13,18 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Literal
+from typing import TYPE_CHECKING, Literal, get_args
 
 import numpy as np
 from numpy.typing import NDArray
 
-from marl_switch.sim.bullet import BulletSim, FloatArray, Light
+from marl_switch.sim.types import FloatArray, Light
+
+if TYPE_CHECKING:  # the simulator is passed in; importing this module does not load pybullet
+    from marl_switch.sim.bullet import BulletSim
 
 CameraName = Literal["head", "hand"]
-CAMERA_NAMES: tuple[CameraName, CameraName] = ("head", "hand")
+CAMERA_NAMES: tuple[CameraName, ...] = get_args(CameraName)
 """Camera names in index order: the observation's ``camera`` value is an index into this."""
 
 
@@ -136,14 +139,6 @@ def capture(
     """Render one grayscale frame and count the pixels the target body covers."""
     rgba, mask = _render(sim, spec, pose, height=height, width=width, light=light)
     return Capture(gray=to_gray(rgba), target_pixels=int(np.count_nonzero(mask == target_body)))
-
-
-def render_rgb(
-    sim: BulletSim, spec: CameraSpec, pose: CameraPose, *, height: int, width: int, light: Light
-) -> NDArray[np.uint8]:
-    """A colour frame (H, W, 3) from the camera (for pictures; agents see ``capture``'s gray)."""
-    rgba, _ = _render(sim, spec, pose, height=height, width=width, light=light)
-    return rgba[:, :, :3].copy()
 
 
 def in_view(spec: CameraSpec, pose: CameraPose, points: FloatArray, aspect: float) -> NDArray[np.bool_]:

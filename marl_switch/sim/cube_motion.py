@@ -12,10 +12,10 @@ from typing import Literal
 
 import numpy as np
 
-from marl_switch.sim.bullet import FloatArray
+from marl_switch.choices import check_choice
+from marl_switch.sim.types import FloatArray
 
 MotionModel = Literal["static", "random_walk", "bounce"]
-MOTION_MODELS: tuple[str, ...] = ("static", "random_walk", "bounce")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -63,8 +63,7 @@ class CubeMotionConfig:
     """random_walk: standard deviation (m/s) of the velocity kick added each step."""
 
     def __post_init__(self) -> None:
-        if self.model not in MOTION_MODELS:
-            raise ValueError(f"CubeMotionConfig.model must be one of {MOTION_MODELS}, got {self.model!r}")
+        check_choice("CubeMotionConfig.model", self.model, MotionModel)
         if not self.max_speed >= 0:
             raise ValueError(f"CubeMotionConfig.max_speed must be >= 0 m/s, got {self.max_speed}")
         if not 0 <= self.momentum < 1:

@@ -9,12 +9,18 @@ from __future__ import annotations
 import math
 from importlib import resources
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from marl_switch.sim.bullet import BulletSim, FloatArray, JointInfo
+from marl_switch.sim.types import FloatArray
 
-ARM_JOINTS: tuple[str, ...] = tuple(f"right_j{i}" for i in range(7))
+if TYPE_CHECKING:  # the simulator is passed in; importing this module does not load pybullet
+    from marl_switch.sim.bullet import BulletSim, JointInfo
+
+N_ARM_JOINTS = 7
+"""The arm's controlled joints (the env's joint agents and the joint vector's length)."""
+ARM_JOINTS: tuple[str, ...] = tuple(f"right_j{i}" for i in range(N_ARM_JOINTS))
 """The seven controlled joints, base to wrist."""
 
 ARM_JOINT_LIMITS: tuple[tuple[float, float], ...] = (
@@ -40,7 +46,7 @@ far one step of joint increments can move the end point.
 """
 
 NAMED_POSES: dict[str, tuple[float, ...]] = {
-    "zero": (0.0,) * 7,
+    "zero": (0.0,) * N_ARM_JOINTS,
     "neutral": (0.0, -1.18, 0.0, 2.18, 0.0, 0.57, 3.3161),
     "shipping": (0.0, -1.57, 0.0, 2.79, 0.0, -2.79, 3.3161),
     # neutral with the wrist (right_j5) turned by -pi/2: the hand camera looks straight

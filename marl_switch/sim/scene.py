@@ -9,10 +9,14 @@ is a 0.913 m square centred at x = 0.75 with its surface at z = -0.155, the floo
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from marl_switch.sim.bullet import BulletSim, FloatArray
+from marl_switch.sim.types import FloatArray
+
+if TYPE_CHECKING:  # the simulator is passed in; importing this module does not load pybullet
+    from marl_switch.sim.bullet import BulletSim
 
 TABLE_TOP_Z = -0.155
 """Height of the table surface in the base frame (m)."""

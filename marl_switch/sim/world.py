@@ -12,22 +12,13 @@ from typing import Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from marl_switch.sim.bullet import BulletSim, FloatArray, Light
-from marl_switch.sim.cameras import (
-    CAMERAS,
-    CameraName,
-    CameraOffset,
-    CameraPose,
-    Capture,
-    capture,
-    line_of_sight,
-    render_rgb,
-)
+from marl_switch.choices import check_choice
+from marl_switch.sim.cameras import CAMERAS, CameraName, CameraOffset, CameraPose, Capture, capture, line_of_sight
 from marl_switch.sim.sawyer import HEAD_PAN_LIMITS, SawyerArm
 from marl_switch.sim.scene import Scene, SceneColors, cube_corners
+from marl_switch.sim.types import FloatArray, Light
 
 ControlMode = Literal["position", "kinematic"]
-CONTROL_MODES: tuple[str, ...] = ("position", "kinematic")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -58,8 +49,7 @@ class SimConfig:
             raise ValueError(f"SimConfig.timestep must be in (0, 0.05] s, got {self.timestep}")
         if not (isinstance(self.substeps, int) and self.substeps >= 1):
             raise ValueError(f"SimConfig.substeps must be an integer >= 1, got {self.substeps!r}")
-        if self.control not in CONTROL_MODES:
-            raise ValueError(f"SimConfig.control must be one of {CONTROL_MODES}, got {self.control!r}")
+        check_choice("SimConfig.control", self.control, ControlMode)
         if not 0 < self.position_gain <= 1:
             raise ValueError(f"SimConfig.position_gain must be in (0, 1], got {self.position_gain}")
         low, high = HEAD_PAN_LIMITS
@@ -80,6 +70,10 @@ class SawyerWorld:
     """Sawyer arm, table, cube and cameras in one headless PyBullet client."""
 
     def __init__(self, config: SimConfig) -> None:
+        # Imported here, where a world is built: importing this module (for SimConfig, as every
+        # env config does) does not load pybullet.
+        from marl_switch.sim.bullet import BulletSim
+
         self.config = config
         self._sim = BulletSim(timestep=config.timestep)
         self._arm = SawyerArm(self._sim, position_gain=config.position_gain, head_pan=config.head_pan)
@@ -123,9 +117,6 @@ class SawyerWorld:
     def joint_angles(self) -> FloatArray:
         return self._arm.angles()
 
-    def joint_targets(self) -> FloatArray:
-        return self._arm.targets
-
     def end_effector_position(self) -> FloatArray:
         return self._arm.end_effector_position()
 
@@ -160,11 +151,6 @@ class SawyerWorld:
             cube_corners(self.cube_position() if cube is None else cube),
             aspect=aspect,
             target_body=self._cube_id,
-        )
-
-    def camera_rgb(self, camera: CameraName, *, height: int, width: int) -> NDArray[np.uint8]:
-        return render_rgb(
-            self._sim, CAMERAS[camera], self.camera_pose(camera), height=height, width=width, light=self.config.light
         )
 
     def third_person_rgb(self, *, height: int, width: int) -> NDArray[np.uint8]:

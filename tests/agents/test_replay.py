@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+from dataclasses import fields
+
 import numpy as np
 import pytest
 
 from marl_switch.agents import ReplayBuffer
+from marl_switch.agents.replay import FIELDS, Batch, Transition
 from tests.agents.helpers import learner, transition
 
 
@@ -70,3 +73,20 @@ def test_a_mode_updates_each_time_its_buffer_grew_by_d():
     assert sum(losses["head"]) == 4 and sum(losses["hand"]) == 2
     assert losses["head"][3] and not any(losses["head"][:3])  # the 4th head transition triggers the first update
     assert dqn.updates == 6
+
+
+def test_batch_stacks_exactly_the_transition_fields_and_storage_follows_their_types():
+    assert [f.name for f in fields(Transition)] == [f.name for f in fields(Batch)] == list(FIELDS)
+    buffer = ReplayBuffer(3, image_shape=(4, 5, 2), n_joints=7, n_heads=8, seed=0)
+    stored = buffer.state_dict()["arrays"]
+    assert {name: (array.dtype.name, array.shape[1:]) for name, array in stored.items()} == {
+        "image": ("uint8", (4, 5, 2)),
+        "joints": ("float32", (7,)),
+        "actions": ("int64", (8,)),
+        "reward": ("float32", ()),
+        "intrinsic": ("float32", ()),
+        "next_image": ("uint8", (4, 5, 2)),
+        "next_joints": ("float32", (7,)),
+        "terminated": ("bool", ()),
+        "next_mode": ("int64", ()),
+    }

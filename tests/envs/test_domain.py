@@ -12,8 +12,8 @@ from gymnasium.utils.env_checker import data_equivalence
 from marl_switch.envs.config import SHIFTED_COLORS, make_config, shifted_domain
 from marl_switch.envs.domain import DomainConfig, gaussian_blur
 from marl_switch.envs.sawyer_switch import SawyerSwitchEnv
-from marl_switch.sim.bullet import Light
 from marl_switch.sim.cameras import CameraOffset, CameraPose
+from marl_switch.sim.types import Light
 from marl_switch.sim.world import SimConfig
 
 HEAD_ONLY = {"sensor_mode": "head"}

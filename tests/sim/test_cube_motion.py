@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from marl_switch.sim.cube_motion import MOTION_MODELS, CubeMotion, CubeMotionConfig, Workspace, reflect, sample_start
+from marl_switch.choices import choices_of
+from marl_switch.sim.cube_motion import CubeMotion, CubeMotionConfig, MotionModel, Workspace, reflect, sample_start
 
 
 def test_start_distribution_is_normal_with_three_sigma_at_the_edges():
@@ -28,7 +29,7 @@ def test_reflect_mirrors_at_each_edge_and_flips_velocity():
     np.testing.assert_allclose(same, [0.3, -0.4])
 
 
-@pytest.mark.parametrize("model", MOTION_MODELS)
+@pytest.mark.parametrize("model", choices_of(MotionModel))
 def test_every_model_keeps_the_cube_on_the_workspace(model):
     config = CubeMotionConfig(model=model, max_speed=0.5)  # fast, so it hits the edges often
     workspace = Workspace()
