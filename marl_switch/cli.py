@@ -1,7 +1,7 @@
 """The ``marl-switch`` command: train, evaluate.
 
     marl-switch train                                  # the default switching agent
-    marl-switch train --agent head --episodes 300 --seed 1 --learner.learning_rate 0.0005
+    marl-switch train --agent head --episodes 300 --seed 1 --learner.learning-rate 0.0005
     marl-switch train --agent blind                    # joint angles only: the baseline cameras must beat
     marl-switch train --run-dir runs/switching-seed0 --resume
     marl-switch evaluate runs/switching-seed0 --episodes 20    # greedy; closed-loop check and verdict
@@ -10,7 +10,8 @@
     marl-switch plot results/quick                       # figures and tables from the CSVs alone
 
 Every field of the training config is a flag (``--env.cube.model static``,
-``--network.head_hidden 512,100``); ``--config FILE`` starts from a saved config.json.
+``--network.head-hidden 512,100``; underscores are accepted too), with its meaning, choices
+and default in ``--help``; ``--config FILE`` starts from a saved config.json.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ import statistics
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Literal, get_args, get_origin
+from typing import Any
 
 from marl_switch.experiments.compare import run_comparison, timing_report
 from marl_switch.experiments.figures import plot_all
@@ -31,32 +32,38 @@ from marl_switch.experiments.transfer import run_transfer
 from marl_switch.train import config_io
 from marl_switch.train.checkpoint import CheckpointError, atomic_write_text
 from marl_switch.train.config import TrainConfig
+from marl_switch.train.config_io import ConfigError, ConfigFlags, add_dashed_flag
 from marl_switch.train.metrics import EVALUATION_COLUMNS, rows_to_csv
 from marl_switch.train.trainer import CHECKPOINT, evaluate, load_run_config, train
 
+INPUT_ERRORS = (ConfigError, CheckpointError, FileNotFoundError)
+"""Errors that describe bad input (a flag, a config file, a run folder or checkpoint): printed
+as one line with exit status 2. Anything else is a bug and keeps its traceback."""
 
-def _add_config_flags(parser: argparse.ArgumentParser) -> None:
-    group = parser.add_argument_group("config fields (any TrainConfig field, dotted for nested ones)")
-    defaults = config_io.to_dict(TrainConfig())
-    for dotted, kind in config_io.flat_fields(TrainConfig):
-        default: Any = defaults
-        for part in dotted.split("."):
-            default = default[part]
-        choices = f"one of {', '.join(map(str, get_args(kind)))}; " if get_origin(kind) is Literal else ""
-        group.add_argument(f"--{dotted}", dest=f"field:{dotted}", metavar="VALUE", help=f"{choices}default: {default}")
+CONFIG_FLAGS_TITLE = "run config (every TrainConfig field; nested ones dotted, e.g. --env.cube.model)"
 
 
-def _config_from(args: argparse.Namespace) -> TrainConfig:
-    base = TrainConfig()
-    if args.config is not None:
-        base = config_io.from_dict(TrainConfig, json.loads(Path(args.config).read_text()))
-    kinds = dict(config_io.flat_fields(TrainConfig))
-    overrides = {
-        dest.removeprefix("field:"): config_io.parse_text(kinds[dest.removeprefix("field:")], text, dest[6:])
-        for dest, text in vars(args).items()
-        if dest.startswith("field:") and text is not None
-    }
-    return config_io.apply_overrides(base, overrides)
+def _config_from(args: argparse.Namespace, base: TrainConfig | None = None) -> TrainConfig:
+    """``--config FILE`` (else ``base``, else the defaults) with the config flags given applied."""
+    flags: ConfigFlags = args.config_flags
+    config = config_io.load_json(TrainConfig, Path(args.config)) if args.config else (base or TrainConfig())
+    return config_io.apply_overrides(config, flags.overrides(args))
+
+
+def _resumed_config(args: argparse.Namespace, run_dir: Path) -> TrainConfig:
+    """The saved config of ``run_dir``; flags may repeat its values, and only ``--episodes`` may change."""
+    saved = load_run_config(run_dir)
+    requested = _config_from(args, base=saved)
+    before, after = config_io.to_dict(saved), config_io.to_dict(requested)
+    before.pop("episodes")
+    after.pop("episodes")
+    changed = config_io.config_differences(before, after, ("saved", "given"))
+    if changed:
+        raise ConfigError(
+            f"--resume continues {run_dir} with its saved config (only --episodes may change); "
+            "these would change it: " + "; ".join(changed)
+        )
+    return requested
 
 
 def summary_table(rows: Sequence[dict[str, Any]], blocks: int = 10) -> str:
@@ -78,13 +85,8 @@ def summary_table(rows: Sequence[dict[str, Any]], blocks: int = 10) -> str:
 def _train(args: argparse.Namespace) -> int:
     if args.resume:
         if args.run_dir is None:
-            raise SystemExit("--resume needs --run-dir (the run folder to continue)")
-        config = load_run_config(Path(args.run_dir))
-        changed = {k for k, v in vars(args).items() if k.startswith("field:") and v is not None} - {"field:episodes"}
-        if changed or args.config:
-            raise SystemExit("--resume continues the saved config; only --episodes may change")
-        if args.__dict__.get("field:episodes") is not None:
-            config = config_io.apply_overrides(config, {"episodes": int(args.__dict__["field:episodes"])})
+            raise ConfigError("--resume needs --run-dir (the run folder to continue)")
+        config = _resumed_config(args, Path(args.run_dir))
     else:
         config = _config_from(args)
     run_dir = Path(args.run_dir) if args.run_dir else Path("runs") / f"{config.agent}-seed{config.seed}"
@@ -133,8 +135,8 @@ def _experiment_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--profile", choices=sorted(PROFILES), default="quick", help="budget (default: quick)")
     parser.add_argument("--seeds", type=int, help="number of seeds (default: the profile's)")
     parser.add_argument("--workers", type=int, help="parallel runs (default: one per CPU core)")
-    parser.add_argument("--ray-address", help="run on this Ray cluster (e.g. ray://head:10001 or auto) instead")
-    parser.add_argument("--no-progress", action="store_true")
+    add_dashed_flag(parser, "--ray-address", help="run on this Ray cluster (e.g. ray://head:10001 or auto) instead")
+    add_dashed_flag(parser, "--no-progress", action="store_true", help="no progress bar")
 
 
 def _submitter(args: argparse.Namespace) -> Any:
@@ -197,44 +199,68 @@ def _plot(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_config_args(parser: argparse.ArgumentParser, config_help: str) -> None:
+    parser.add_argument("--config", metavar="FILE", help=config_help)
+    parser.set_defaults(config_flags=config_io.add_config_flags(parser, TrainConfig, title=CONFIG_FLAGS_TITLE))
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="marl-switch", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     commands = parser.add_subparsers(dest="command", required=True)
-    train_parser = commands.add_parser("train", help="train an agent (Algorithm 1, a baseline, or random)")
-    train_parser.add_argument("--config", help="start from this config.json")
-    train_parser.add_argument("--run-dir", help="results folder (default: runs/AGENT-seedSEED)")
-    train_parser.add_argument("--resume", action="store_true", help="continue the run in --run-dir from its checkpoint")
-    train_parser.add_argument("--init-from", metavar="CHECKPOINT", help="start from these network weights")
-    train_parser.add_argument("--no-progress", action="store_true", help="no progress bar")
-    _add_config_flags(train_parser)
+    train_parser = commands.add_parser(
+        "train",
+        help="train an agent (Algorithm 1, a baseline, or random)",
+        usage="%(prog)s [--run-dir DIR] [--resume] [--init-from CHECKPOINT] [--config FILE] [CONFIG FLAGS ...]",
+    )
+    add_dashed_flag(train_parser, "--run-dir", help="results folder (default: runs/AGENT-seedSEED)")
+    train_parser.add_argument(
+        "--resume",
+        action="store_true",
+        help="continue the run in --run-dir from its checkpoint; config flags may repeat its saved values, "
+        "and only --episodes may change",
+    )
+    add_dashed_flag(train_parser, "--init-from", metavar="CHECKPOINT", help="start from these network weights")
+    add_dashed_flag(train_parser, "--no-progress", action="store_true", help="no progress bar")
+    _add_config_args(train_parser, "start from this config.json (config flags then change single fields)")
     train_parser.set_defaults(handler=_train)
     eval_parser = commands.add_parser("evaluate", help="run a checkpoint greedily on held-out episodes")
     eval_parser.add_argument("checkpoint", help="a checkpoint file or a run folder")
-    eval_parser.add_argument("--episodes", type=int, default=20)
-    eval_parser.add_argument("--json", help="also write the summary here")
+    eval_parser.add_argument("--episodes", type=int, default=20, help="held-out episodes (default: 20)")
+    eval_parser.add_argument("--json", metavar="FILE", help="also write the summary here")
     eval_parser.add_argument(
-        "--csv", help="also write the per-episode rows here (evaluation.csv's columns, closed-loop figures included)"
+        "--csv",
+        metavar="FILE",
+        help="also write the per-episode rows here (evaluation.csv's columns, closed-loop figures included)",
     )
-    eval_parser.add_argument(
-        "--no-closed-loop", action="store_true", help="skip the closed-loop check (it plays each episode's twin too)"
+    add_dashed_flag(
+        eval_parser,
+        "--no-closed-loop",
+        action="store_true",
+        help="skip the closed-loop check (it plays each episode's twin too)",
     )
-    eval_parser.add_argument("--no-progress", action="store_true")
+    add_dashed_flag(eval_parser, "--no-progress", action="store_true", help="no progress bar")
     eval_parser.set_defaults(handler=_evaluate)
-    compare_parser = commands.add_parser("compare", help="switching vs single-sensor agents (the paper's Figs. 5, 7)")
+    compare_parser = commands.add_parser(
+        "compare",
+        help="switching vs single-sensor agents (the paper's Figs. 5, 7)",
+        usage="%(prog)s RESULTS [--profile NAME] [--agents A,B] [--seeds N] [--workers N] [CONFIG FLAGS ...]",
+    )
     _experiment_args(compare_parser)
-    compare_parser.add_argument("--agents", help=f"comma-separated subset of {','.join(AGENTS)}")
-    compare_parser.add_argument("--config", help="base config.json (agent, seed, episodes come from the profile)")
-    _add_config_flags(compare_parser)
+    compare_parser.add_argument("--agents", help=f"comma-separated subset of {','.join(AGENTS)} (default: all)")
+    _add_config_args(compare_parser, "base config.json (agent, seed, episodes come from the profile)")
     compare_parser.set_defaults(handler=_compare)
-    transfer_parser = commands.add_parser("transfer", help="fine-tune in a shifted domain vs from scratch (Figs. 4, 6)")
+    transfer_parser = commands.add_parser(
+        "transfer",
+        help="fine-tune in a shifted domain vs from scratch (Figs. 4, 6)",
+        usage="%(prog)s RESULTS [--profile NAME] [--seeds N] [--workers N] [CONFIG FLAGS ...]",
+    )
     _experiment_args(transfer_parser)
-    transfer_parser.add_argument("--config", help="base config.json")
-    _add_config_flags(transfer_parser)
+    _add_config_args(transfer_parser, "base config.json (agent, seed, episodes come from the profile)")
     transfer_parser.set_defaults(handler=_transfer)
     plot_parser = commands.add_parser("plot", help="regenerate every figure and table from a results folder's CSVs")
-    plot_parser.add_argument("results")
+    plot_parser.add_argument("results", help="a results folder written by compare / transfer")
     plot_parser.set_defaults(handler=_plot)
     return parser
 
@@ -243,7 +269,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return int(args.handler(args))
-    except (CheckpointError, ValueError, TypeError, FileNotFoundError) as error:
+    except INPUT_ERRORS as error:
         print(f"marl-switch {args.command}: error: {error}", file=sys.stderr)
         return 2
 

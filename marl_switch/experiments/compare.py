@@ -18,6 +18,7 @@ from marl_switch.experiments.runs import RunSpec, default_workers, run_all
 from marl_switch.train import config_io
 from marl_switch.train.checkpoint import atomic_write_text
 from marl_switch.train.config import AGENT_KINDS, TrainConfig
+from marl_switch.train.config_io import ConfigError
 from marl_switch.train.trainer import CHECKPOINT
 
 
@@ -54,13 +55,12 @@ def comparison_specs(
 ) -> list[RunSpec]:
     unknown = sorted(set(agents) - set(AGENT_KINDS))
     if unknown:
-        raise ValueError(f"unknown agent(s) {unknown}; choose from {list(AGENT_KINDS)}")
+        raise ConfigError(f"unknown agent(s) {unknown}; choose from {list(AGENT_KINDS)}")
     specs = []
     for agent in agents:
         for seed in seeds:
-            config = dataclasses.replace(
-                base,
-                agent=agent,  # type: ignore[arg-type]  # checked against AGENT_KINDS above
+            config = base.for_agent(
+                agent,  # type: ignore[arg-type]  # checked against AGENT_KINDS above
                 seed=seed,
                 episodes=profile.episodes,
                 checkpoint_every=profile.checkpoint_every,

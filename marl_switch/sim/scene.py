@@ -35,8 +35,11 @@ class SceneColors:
     """Colours of the scene's bodies (RGBA in [0, 1])."""
 
     table: Rgba = (0.45, 0.42, 0.38, 1.0)
+    """Table top (a warm grey-brown, as the Gazebo cafe table)."""
     cube: Rgba = (0.85, 0.55, 0.2, 1.0)
+    """The tracked cube (orange: it stands out in the grayscale images)."""
     floor: Rgba = (0.75, 0.75, 0.75, 1.0)
+    """The floor under the table."""
 
     def __post_init__(self) -> None:
         for name in ("table", "cube", "floor"):

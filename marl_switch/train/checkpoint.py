@@ -79,14 +79,3 @@ def load_checkpoint(path: Path) -> dict[str, Any]:
         )
     return payload
 
-
-def config_differences(saved: dict[str, Any], current: dict[str, Any], prefix: str = "") -> list[str]:
-    """Dotted names of fields whose values differ between two config dicts."""
-    differences = []
-    for key in sorted(set(saved) | set(current)):
-        a, b = saved.get(key), current.get(key)
-        if isinstance(a, dict) and isinstance(b, dict):
-            differences += config_differences(a, b, f"{prefix}{key}.")
-        elif a != b:
-            differences.append(f"{prefix}{key}: checkpoint {a!r} vs now {b!r}")
-    return differences

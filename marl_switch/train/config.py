@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 from typing import Literal, get_args
 
 from marl_switch.agents.config import LearnerConfig, NetworkConfig
+from marl_switch.choices import check_choice
 from marl_switch.envs.config import SawyerSwitchConfig, SensorMode
 
 EVALUATION_SEED = 1_000_000
@@ -44,6 +45,22 @@ MODES_OF: dict[str, tuple[str, ...]] = {
 BLIND_AGENTS: frozenset[str] = frozenset({"blind"})
 """Agent kinds whose networks read the joint angles only, no image."""
 
+LEARNER_ENV_FORMAT: dict[str, object] = {
+    "obs_layout": "dict",
+    "channels_first": False,
+    "float_images": False,
+    "switcher_actions": "binary",
+    "agent_id": False,
+}
+"""The env settings the trainer reads: dict observations with uint8 channels-last images,
+the binary switcher (the camera of the next observation, the switcher head's 2 outputs)
+and no agent id (every head already knows its agent). Other values are refused."""
+
+
+def learner_env() -> SawyerSwitchConfig:
+    """The default env of a training run: the env's defaults in the learner's format."""
+    return SawyerSwitchConfig(**LEARNER_ENV_FORMAT)  # type: ignore[arg-type]
+
 
 @dataclass(frozen=True, kw_only=True)
 class TrainConfig:
@@ -59,19 +76,21 @@ class TrainConfig:
     """Training episodes (150 x 50 steps: about a minute and a half on 2 CPU cores)."""
     seed: int = 0
     """Seeds the networks, exploration, replay sampling and each episode's env reset."""
-    env: SawyerSwitchConfig = field(default_factory=SawyerSwitchConfig)
-    """The env. The trainer sets sensor_mode from ``agent`` and the learner's observation
-    format (dict layout, uint8 channels-last images, binary switcher, no agent id)."""
+    env: SawyerSwitchConfig = field(default_factory=learner_env)
+    """The env, exactly as it runs: its ``sensor_mode`` follows ``agent`` (a config given
+    ``switch`` for another agent kind holds that kind's mode once built), and the observation
+    format is the learner's (``LEARNER_ENV_FORMAT``; other values are refused)."""
     network: NetworkConfig = field(default_factory=NetworkConfig)
+    """Shape of each mode's Q-network."""
     learner: LearnerConfig = field(default_factory=LearnerConfig)
+    """Constants of Algorithm 1."""
     checkpoint_every: int = 25
     """Episodes between checkpoints (one is always written at the end)."""
     tensorboard: bool = True
     """Also write the per-episode metrics as TensorBoard scalars."""
 
     def __post_init__(self) -> None:
-        if self.agent not in AGENT_KINDS:
-            raise ValueError(f"TrainConfig.agent must be one of {AGENT_KINDS}, got {self.agent!r}")
+        check_choice("TrainConfig.agent", self.agent, AgentKind)
         for name in ("episodes", "checkpoint_every"):
             value = getattr(self, name)
             if not (isinstance(value, int) and value >= 1):
@@ -82,22 +101,26 @@ class TrainConfig:
                 f"got {self.seed!r}"
             )
         env = self.env
-        if env.sensor_mode not in ("switch", SENSOR_MODE_OF[self.agent]):
+        sensor_mode = SENSOR_MODE_OF[self.agent]
+        if env.sensor_mode not in ("switch", sensor_mode):
             raise ValueError(
                 f"TrainConfig.env.sensor_mode={env.sensor_mode!r} conflicts with agent={self.agent!r}; "
                 "choose the agent kind instead (it sets the sensor mode)"
             )
-        for name, wanted in (("obs_layout", "dict"), ("channels_first", False), ("float_images", False)):
+        for name, wanted in LEARNER_ENV_FORMAT.items():
             if getattr(env, name) != wanted:
                 raise ValueError(
                     f"TrainConfig.env.{name}={getattr(env, name)!r}: the learner reads the {wanted!r} format"
                 )
+        if env.sensor_mode != sensor_mode:  # record the env that runs, not the default asked for
+            object.__setattr__(self, "env", dataclasses.replace(env, sensor_mode=sensor_mode))
 
-    def env_config(self) -> SawyerSwitchConfig:
-        """The env exactly as the trainer builds it for this agent kind."""
-        return dataclasses.replace(
-            self.env, sensor_mode=SENSOR_MODE_OF[self.agent], switcher_actions="binary", agent_id=False
-        )
+    def for_agent(self, agent: AgentKind, **changes: object) -> TrainConfig:
+        """This run for another agent kind (its env's sensor mode follows), other fields changed too."""
+        env = changes.pop("env", self.env)
+        assert isinstance(env, SawyerSwitchConfig)
+        changes["env"] = dataclasses.replace(env, sensor_mode="switch")
+        return dataclasses.replace(self, agent=agent, **changes)  # type: ignore[arg-type]
 
     @property
     def modes(self) -> tuple[str, ...]:

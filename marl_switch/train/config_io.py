@@ -1,21 +1,36 @@
-"""Frozen dataclass configs to and from JSON, and from ``--section.field value`` flags.
+"""Frozen dataclass configs to and from JSON, and declared as command-line flags.
 
-Nested dataclasses flatten to dotted names (``env.cube.model``). Values are checked
-against the field's type here and against its allowed range by the dataclass itself,
-so a bad value fails with a message that names the dotted field.
+Nested dataclasses flatten to dotted names (``env.cube.model``). A config's fields say
+everything a flag needs: the type gives the parser and the choices (``Literal``), the
+field's docstring gives the help, the default instance gives the default. Values are
+checked against the field's type here and against its allowed range by the dataclass
+itself; either failure is a ``ConfigError`` whose message names the dotted field.
 """
 
 from __future__ import annotations
 
+import argparse
+import ast
 import dataclasses
 import functools
+import inspect
+import itertools
 import json
+import textwrap
 import types
 import typing
 from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Literal, TypeVar, get_args, get_origin
 
+from marl_switch.choices import check_choice
+
 T = TypeVar("T")
+
+
+class ConfigError(ValueError):
+    """A configuration value, file or flag that cannot be used (bad input, not a bug)."""
 
 
 @functools.cache
@@ -25,6 +40,27 @@ def _cached_hints(cls: Any) -> dict[str, Any]:
 
 def _hints(cls: type) -> dict[str, Any]:
     return _cached_hints(cls)
+
+
+@functools.cache
+def field_docs(cls: type) -> dict[str, str]:
+    """Each field's docstring (the string literal right below it in the class body), as one line."""
+    docs: dict[str, str] = {}
+    for klass in reversed(cls.__mro__):
+        if not dataclasses.is_dataclass(klass):
+            continue
+        tree = ast.parse(textwrap.dedent(inspect.getsource(klass)))
+        body = tree.body[0].body if tree.body and isinstance(tree.body[0], ast.ClassDef) else []
+        for statement, following in itertools.pairwise(body):
+            if (
+                isinstance(statement, ast.AnnAssign)
+                and isinstance(statement.target, ast.Name)
+                and isinstance(following, ast.Expr)
+                and isinstance(following.value, ast.Constant)
+                and isinstance(following.value.value, str)
+            ):
+                docs[statement.target.id] = " ".join(following.value.value.split())
+    return docs
 
 
 def to_dict(config: Any) -> dict[str, Any]:
@@ -42,11 +78,13 @@ def to_dict(config: Any) -> dict[str, Any]:
 
 
 def _check_scalar(kind: Any, value: Any, where: str) -> Any:
-    """``value`` as the annotated type, or a TypeError naming the field."""
+    """``value`` as the annotated type, or a ``ConfigError`` naming the field."""
     origin = get_origin(kind)
     if origin is Literal:
-        if value not in get_args(kind):
-            raise ValueError(f"{where} must be one of {get_args(kind)}, got {value!r}")
+        try:
+            check_choice(where, value, kind)
+        except ValueError as error:
+            raise ConfigError(str(error)) from None
         return value
     if origin in (types.UnionType, typing.Union):
         options = [arg for arg in get_args(kind) if arg is not type(None)]
@@ -55,57 +93,86 @@ def _check_scalar(kind: Any, value: Any, where: str) -> Any:
         return _check_scalar(options[0], value, where)
     if origin is tuple:
         if not isinstance(value, list | tuple):
-            raise TypeError(f"{where} must be a list, got {value!r}")
+            raise ConfigError(f"{where} must be a list, got {value!r}")
         args = get_args(kind)
         item_kinds = [args[0]] * len(value) if len(args) == 2 and args[1] is Ellipsis else list(args)
         if len(item_kinds) != len(value):
-            raise ValueError(f"{where} must have {len(item_kinds)} entries, got {len(value)}: {value!r}")
+            raise ConfigError(f"{where} must have {len(item_kinds)} entries, got {len(value)}: {value!r}")
         return tuple(
             _check_scalar(k, v, f"{where}[{i}]") for i, (k, v) in enumerate(zip(item_kinds, value, strict=True))
         )
     if kind is bool:
         if not isinstance(value, bool):
-            raise TypeError(f"{where} must be true or false, got {value!r}")
+            raise ConfigError(f"{where} must be true or false, got {value!r}")
         return value
     if kind is int:
         if isinstance(value, bool) or not isinstance(value, int):
-            raise TypeError(f"{where} must be an integer, got {value!r}")
+            raise ConfigError(f"{where} must be an integer, got {value!r}")
         return value
     if kind is float:
         if isinstance(value, bool) or not isinstance(value, int | float):
-            raise TypeError(f"{where} must be a number, got {value!r}")
+            raise ConfigError(f"{where} must be a number, got {value!r}")
         return float(value)
     if kind is str:
         if not isinstance(value, str):
-            raise TypeError(f"{where} must be a string, got {value!r}")
+            raise ConfigError(f"{where} must be a string, got {value!r}")
         return value
     raise TypeError(f"{where}: unsupported config type {kind!r}")
 
 
-def from_dict(cls: type[T], data: Mapping[str, Any], where: str = "") -> T:
-    """Build ``cls`` from a (JSON) dict; missing fields keep their defaults."""
+def from_dict(cls: type[T], data: Mapping[str, Any], where: str = "", base: T | None = None) -> T:
+    """Build ``cls`` from a (JSON) dict; missing fields keep the values of ``base`` (default: ``cls()``).
+
+    A nested section keeps the enclosing default's values for the fields it omits, so
+    ``{"env": {"max_cycles": 5}}`` changes only that field of a ``TrainConfig``'s env.
+    """
     if not isinstance(data, Mapping):
-        raise TypeError(f"{where or cls.__name__} must be a mapping of fields, got {data!r}")
+        raise ConfigError(f"{where or cls.__name__} must be a mapping of fields, got {data!r}")
     hints = _hints(cls)
     names = {field.name for field in dataclasses.fields(cls)}  # type: ignore[arg-type]
     unknown = sorted(set(data) - names)
     if unknown:
-        raise ValueError(
+        raise ConfigError(
             f"unknown field(s) {[where + name for name in unknown]} for {cls.__name__}; valid: {sorted(names)}"
         )
+    start = base if base is not None else cls()
     values = {}
     for name, value in data.items():
         kind = hints[name]
         dotted = f"{where}{name}"
         if dataclasses.is_dataclass(kind):
-            values[name] = from_dict(kind, value, f"{dotted}.")  # type: ignore[arg-type]
+            values[name] = from_dict(kind, value, f"{dotted}.", getattr(start, name))  # type: ignore[arg-type]
         else:
             values[name] = _check_scalar(kind, value, dotted)
-    return cls(**values)
+    return _replaced(start, values)
+
+
+def _replaced(config: T, changes: Mapping[str, Any]) -> T:
+    """``dataclasses.replace``, its validation failures as ``ConfigError``."""
+    try:
+        return dataclasses.replace(config, **changes)  # type: ignore[type-var]
+    except ConfigError:
+        raise
+    except ValueError as error:
+        raise ConfigError(str(error)) from error
 
 
 def save_json(config: Any) -> str:
     return json.dumps(to_dict(config), indent=2, sort_keys=True) + "\n"
+
+
+def load_json(cls: type[T], path: Path) -> T:
+    """A config from a JSON file; a missing, unreadable or invalid file is a ``ConfigError`` naming it."""
+    try:
+        data = json.loads(path.read_text())
+    except OSError as error:
+        raise ConfigError(f"cannot read config file {path}: {error.strerror or error}") from error
+    except json.JSONDecodeError as error:
+        raise ConfigError(f"config file {path} is not valid JSON: {error}") from error
+    try:
+        return from_dict(cls, data)
+    except ConfigError as error:
+        raise ConfigError(f"config file {path}: {error}") from error
 
 
 def flat_fields(cls: type, prefix: str = "") -> list[tuple[str, Any]]:
@@ -119,17 +186,32 @@ def flat_fields(cls: type, prefix: str = "") -> list[tuple[str, Any]]:
     return leaves
 
 
+def field_doc(cls: type, dotted: str) -> str:
+    """The docstring of the leaf field ``dotted`` of ``cls`` (empty when it has none)."""
+    *parents, leaf = dotted.split(".")
+    owner = cls
+    for parent in parents:
+        owner = _hints(owner)[parent]
+    return field_docs(owner).get(leaf, "")
+
+
 def parse_text(kind: Any, text: str, where: str) -> Any:
-    """A command-line string as a value of ``kind`` (JSON, or a bare word / comma list)."""
-    try:
-        value = json.loads(text)
-    except json.JSONDecodeError:
-        value = text
+    """A command-line string as a value of ``kind``: JSON, a bare word, or a comma list for tuples."""
     origin = get_origin(kind)
-    if origin is tuple and isinstance(value, str | int | float):
-        value = [json.loads(part) for part in str(value).split(",") if part.strip()]
+    value: Any
     if kind is str or (origin is Literal and all(isinstance(a, str) for a in get_args(kind))):
         value = text
+    else:
+        try:
+            value = json.loads(text)
+        except json.JSONDecodeError:
+            value = text
+        if origin is tuple and isinstance(value, str | int | float):
+            parts = [part.strip() for part in str(value).split(",") if part.strip()]
+            try:
+                value = [json.loads(part) for part in parts]
+            except json.JSONDecodeError:
+                raise ConfigError(f"{where} must be comma-separated numbers or a JSON list, got {text!r}") from None
     if kind is float and isinstance(value, int):
         value = float(value)
     return _check_scalar(kind, value, where)
@@ -148,4 +230,100 @@ def apply_overrides(config: T, overrides: Mapping[str, Any]) -> T:
     for name, value in nested.items():
         current = getattr(config, name)
         changes[name] = apply_overrides(current, value) if isinstance(value, dict) else value
-    return dataclasses.replace(config, **changes)  # type: ignore[type-var]
+    return _replaced(config, changes)
+
+
+def config_differences(
+    before: Mapping[str, Any], after: Mapping[str, Any], labels: tuple[str, str], prefix: str = ""
+) -> list[str]:
+    """'dotted: LABEL0 a vs LABEL1 b' for every leaf whose value differs between two config dicts."""
+    differences = []
+    for key in sorted(set(before) | set(after)):
+        a, b = before.get(key), after.get(key)
+        if isinstance(a, dict) and isinstance(b, dict):
+            differences += config_differences(a, b, labels, f"{prefix}{key}.")
+        elif a != b:
+            differences.append(f"{prefix}{key}: {labels[0]} {a!r} vs {labels[1]} {b!r}")
+    return differences
+
+
+# -- command-line flags -----------------------------------------------------------------------
+def _metavar(kind: Any) -> str | None:
+    origin = get_origin(kind)
+    if origin is Literal:
+        return None  # argparse shows the choices
+    if origin in (types.UnionType, typing.Union):
+        return _metavar(next(arg for arg in get_args(kind) if arg is not type(None)))
+    if origin is tuple:
+        args = get_args(kind)
+        if len(args) == 2 and args[1] is Ellipsis:
+            item = _metavar(args[0]) or "VALUE"
+            return f"{item}[,{item}...]"
+        return ",".join(_metavar(arg) or "VALUE" for arg in args)
+    return {bool: "{true,false}", int: "INT", float: "FLOAT", str: "TEXT"}.get(kind, "VALUE")
+
+
+def _show_default(value: Any) -> str:
+    if isinstance(value, list):
+        return ",".join(str(item) for item in value)
+    return json.dumps(value) if isinstance(value, bool) else str(value)
+
+
+@dataclass(frozen=True, kw_only=True)
+class ConfigFlags:
+    """The flags ``add_config_flags`` declared: dotted field name -> its type."""
+
+    kinds: dict[str, Any]
+
+    def overrides(self, args: argparse.Namespace) -> dict[str, Any]:
+        """The typed values of the config flags given on the command line (dotted name -> value)."""
+        return {dotted: getattr(args, dotted) for dotted in self.kinds if getattr(args, dotted) is not None}
+
+
+def add_config_flags(parser: argparse.ArgumentParser, cls: type, *, title: str) -> ConfigFlags:
+    """One flag per leaf field of ``cls``: ``--section.field-name`` (underscores also accepted).
+
+    Help comes from the field's docstring, choices from its ``Literal`` type, the default
+    from ``cls()``; a value is parsed (and type-checked) by ``parse_text`` for that field.
+    """
+    group = parser.add_argument_group(title)
+    defaults = to_dict(cls())
+    kinds: dict[str, Any] = {}
+    for dotted, kind in flat_fields(cls):
+        default: Any = defaults
+        for part in dotted.split("."):
+            default = default[part]
+        dashed = f"--{dotted.replace('_', '-')}"
+        doc = field_doc(cls, dotted).replace("``", "'")
+        choices = list(get_args(kind)) if get_origin(kind) is Literal else None
+        add_dashed_flag(
+            group,
+            dashed,
+            dest=dotted,
+            type=_flag_parser(kind, dashed),
+            choices=choices,
+            default=None,
+            metavar=_metavar(kind),
+            help=f"{doc} (default: {_show_default(default)})".replace("%", "%%"),
+        )
+        kinds[dotted] = kind
+    return ConfigFlags(kinds=kinds)
+
+
+def add_dashed_flag(parser: argparse.ArgumentParser | argparse._ArgumentGroup, dashed: str, **options: Any) -> None:
+    """A ``--dashed-flag``, also accepted as ``--dashed_flag`` (listed once in ``--help``)."""
+    action = parser.add_argument(dashed, **options)
+    underscored = "--" + dashed.removeprefix("--").replace("-", "_")
+    if underscored != dashed:
+        alias = {key: value for key, value in options.items() if key != "metavar"}
+        parser.add_argument(underscored, **{**alias, "dest": action.dest, "help": argparse.SUPPRESS})
+
+
+def _flag_parser(kind: Any, flag: str) -> Any:
+    def parse(text: str) -> Any:
+        try:
+            return parse_text(kind, text, flag)
+        except ConfigError as error:
+            raise argparse.ArgumentTypeError(str(error).removeprefix(f"{flag} ")) from None
+
+    return parse

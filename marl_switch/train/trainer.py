@@ -32,12 +32,12 @@ from marl_switch.train import config_io
 from marl_switch.train.checkpoint import (
     CheckpointError,
     atomic_write_text,
-    config_differences,
     load_checkpoint,
     save_checkpoint,
 )
 from marl_switch.train.closed_loop import ClosedLoopFigures, EpisodeTrace, pair_figures, summarize, twin_options
 from marl_switch.train.config import TWIN_SEED, TrainConfig
+from marl_switch.train.config_io import ConfigError
 from marl_switch.train.episode import EVALUATION_SEED, LoopTimer, episode_seed, run_episode
 
 __all__ = ["CHECKPOINT", "RunResult", "build_env", "build_learner", "evaluate", "run_episode", "train"]
@@ -55,7 +55,7 @@ class RunResult:
 
 
 def build_env(config: TrainConfig) -> SawyerSwitchEnv:
-    return sawyer_switch_v0.parallel_env(config.env_config())
+    return sawyer_switch_v0.parallel_env(config.env)
 
 
 def build_learner(config: TrainConfig, env: SawyerSwitchEnv) -> SwitchingDQN | None:
@@ -119,7 +119,7 @@ def train(
         )
     elif init_from is not None:
         if learner is None:
-            raise ValueError("--init-from needs a learning agent, not the random policy")
+            raise ConfigError("--init-from needs a learning agent, not the random policy")
         learner.load_weights(load_checkpoint(init_from)["learner"])
     atomic_write_text(run_dir / "config.json", config_io.save_json(config))
 
@@ -180,7 +180,7 @@ def check_same_run(payload: dict[str, Any], config: TrainConfig, path: Path) -> 
     current = config_io.to_dict(config)
     saved.pop("episodes", None)
     current.pop("episodes", None)
-    differences = config_differences(saved, current)
+    differences = config_io.config_differences(saved, current, ("checkpoint", "now"))
     if differences:
         raise CheckpointError(f"checkpoint {path} was written by a different config: " + "; ".join(differences))
     if int(payload["episode"]) > config.episodes:

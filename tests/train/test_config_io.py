@@ -70,3 +70,19 @@ def test_train_config_refuses_conflicting_env_settings():
         config_io.apply_overrides(TrainConfig(), {"env.obs_layout": "flat"})
     with pytest.raises(ValueError, match="seed must be an integer in"):
         TrainConfig(seed=2_000_000)
+
+
+def test_the_config_holds_the_env_that_runs_and_refuses_what_the_trainer_cannot_honour():
+    assert TrainConfig(agent="head").env.sensor_mode == "head"
+    assert TrainConfig(agent="random").env.sensor_mode == "switch"
+    saved = json.loads(config_io.save_json(TrainConfig(agent="both")))
+    assert saved["env"]["sensor_mode"] == "both" and saved["env"]["switcher_actions"] == "binary"
+    assert not saved["env"]["agent_id"]
+    for field, value in (("switcher_actions", "ternary"), ("agent_id", True)):
+        with pytest.raises(ValueError, match=rf"env.{field}={value!r}: the learner reads"):
+            config_io.apply_overrides(TrainConfig(), {f"env.{field}": value})
+
+
+def test_a_partial_config_file_changes_only_the_fields_it_names():
+    config = config_io.from_dict(TrainConfig, {"env": {"max_cycles": 5}})
+    assert config == config_io.apply_overrides(TrainConfig(), {"env.max_cycles": 5})

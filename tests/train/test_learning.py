@@ -21,11 +21,10 @@ from pathlib import Path
 import pytest
 
 from marl_switch.agents.config import LearnerConfig, NetworkConfig
-from marl_switch.envs.config import SawyerSwitchConfig
 from marl_switch.sim.cube_motion import CubeMotionConfig
 from marl_switch.sim.world import SimConfig
 from marl_switch.train import TrainConfig, evaluate, train
-from marl_switch.train.config import AgentKind
+from marl_switch.train.config import AgentKind, learner_env
 from marl_switch.train.trainer import CHECKPOINT, Evaluation
 
 SIMPLE = TrainConfig(
@@ -33,7 +32,7 @@ SIMPLE = TrainConfig(
     seed=0,
     tensorboard=False,
     checkpoint_every=1000,
-    env=SawyerSwitchConfig(
+    env=learner_env().replace(
         image_size=(40, 40), cube=CubeMotionConfig(model="static"), sim=SimConfig(control="kinematic")
     ),
     network=NetworkConfig(head_hidden=(64, 32)),

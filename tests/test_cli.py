@@ -1,0 +1,80 @@
+"""The marl-switch command line: declared flags, their help, resume checks, clear input errors."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from marl_switch import cli
+from marl_switch.train import config_io
+from marl_switch.train.config import TrainConfig
+
+TINY = [
+    "--episodes", "2", "--tensorboard", "false", "--env.max-cycles", "4", "--env.image-size", "16,16",
+    "--env.sim.control", "kinematic", "--network.conv-channels", "2,2", "--network.kernel-sizes", "3,3",
+    "--network.head-hidden", "8,4", "--learner.batch-size", "4", "--no-progress",
+]  # fmt: skip
+
+
+def train_help(capsys) -> str:
+    with pytest.raises(SystemExit):
+        cli.main(["train", "--help"])
+    return " ".join(capsys.readouterr().out.split())
+
+
+def test_help_gives_every_field_its_meaning_choices_and_default(capsys):
+    text = train_help(capsys)
+    assert "--env.sensor-mode {switch,head,hand,both} 'switch': one camera at a time" in text
+    assert "--learner.gamma FLOAT Discount factor (paper: 0.9). (default: 0.9)" in text
+    assert "--network.head-hidden INT[,INT...] Dense layers of every agent's head" in text
+    for dotted, _ in config_io.flat_fields(TrainConfig):
+        assert config_io.field_doc(TrainConfig, dotted), f"{dotted} has no docstring, so its flag has no help"
+        assert f"--{dotted.replace('_', '-')} " in text
+
+
+def test_dashed_and_underscored_spellings_are_one_flag():
+    parser = cli.build_parser()
+    dashed = parser.parse_args(["train", "--checkpoint-every", "3", "--run-dir", "a", "--learner.batch-size", "4"])
+    underscored = parser.parse_args(["train", "--checkpoint_every", "3", "--run_dir", "a", "--learner.batch_size", "4"])
+    assert dashed.config_flags.overrides(dashed) == underscored.config_flags.overrides(underscored)
+    assert dashed.config_flags.overrides(dashed) == {"checkpoint_every": 3, "learner.batch_size": 4}
+    assert dashed.run_dir == underscored.run_dir == "a"
+
+
+def test_resume_accepts_the_same_command_line_and_names_each_change(tmp_path, capsys):
+    run_dir = str(tmp_path / "run")
+    assert cli.main(["train", "--run-dir", run_dir, *TINY]) == 0
+    again = [arg if arg != "2" else "3" for arg in TINY]  # the same flags, more episodes
+    assert cli.main(["train", "--run-dir", run_dir, "--resume", *again]) == 0
+    capsys.readouterr()
+    changed = [*TINY, "--learner.gamma", "0.5", "--env.max-cycles", "6"]
+    assert cli.main(["train", "--run-dir", run_dir, "--resume", *changed]) == 2
+    error = capsys.readouterr().err
+    assert "learner.gamma: saved 0.9 vs given 0.5" in error and "env.max_cycles: saved 4 vs given 6" in error
+
+
+def test_bad_flag_values_and_config_files_name_the_flag_or_file(tmp_path, capsys):
+    with pytest.raises(SystemExit):
+        cli.main(["train", "--network.head_hidden", "512,abc"])
+    assert "argument --network.head_hidden: must be comma-separated numbers or a JSON list, got '512,abc'" in (
+        capsys.readouterr().err
+    )
+    bad = tmp_path / "bad.json"
+    bad.write_text("{not json")
+    assert cli.main(["train", "--config", str(bad)]) == 2
+    assert f"config file {bad} is not valid JSON" in capsys.readouterr().err
+    bad.write_text(json.dumps({"learner": {"gamma": "high"}}))
+    assert cli.main(["train", "--config", str(bad)]) == 2
+    assert f"config file {bad}: learner.gamma must be a number, got 'high'" in capsys.readouterr().err
+    assert cli.main(["train", "--config", str(tmp_path / "missing.json")]) == 2
+    assert "cannot read config file" in capsys.readouterr().err
+
+
+def test_only_bad_input_becomes_a_one_line_error(tmp_path, monkeypatch):
+    def broken(*args, **kwargs):
+        raise TypeError("a bug, not bad input")
+
+    monkeypatch.setattr(cli, "train", broken)
+    with pytest.raises(TypeError, match="a bug"):
+        cli.main(["train", "--run-dir", str(tmp_path), *TINY])
