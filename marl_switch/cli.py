@@ -25,16 +25,19 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from marl_switch.experiments.compare import run_comparison, timing_report
-from marl_switch.experiments.figures import plot_all
-from marl_switch.experiments.profiles import AGENTS, PROFILES
-from marl_switch.experiments.transfer import run_transfer
-from marl_switch.train import config_io
-from marl_switch.train.checkpoint import CheckpointError, atomic_write_text
-from marl_switch.train.config import TrainConfig
-from marl_switch.train.config_io import ConfigError, ConfigFlags, add_dashed_flag
-from marl_switch.train.metrics import EVALUATION_COLUMNS, rows_to_csv
-from marl_switch.train.trainer import CHECKPOINT, evaluate, load_run_config, train
+try:
+    from marl_switch.experiments.compare import run_comparison, timing_report
+    from marl_switch.experiments.figures import plot_all
+    from marl_switch.experiments.profiles import AGENTS, PROFILES
+    from marl_switch.experiments.transfer import run_transfer
+    from marl_switch.train import config_io
+    from marl_switch.train.checkpoint import CheckpointError, atomic_write_text
+    from marl_switch.train.config import TrainConfig
+    from marl_switch.train.config_io import ConfigError, ConfigFlags, add_dashed_flag
+    from marl_switch.train.metrics import EVALUATION_COLUMNS, rows_to_csv
+    from marl_switch.train.trainer import CHECKPOINT, evaluate, load_run_config, train
+except ModuleNotFoundError as missing:  # the env alone was installed, without the [train] extra
+    raise SystemExit(f"marl-switch needs the training extra ({missing}): pip install 'marl-switch[train]'") from missing
 
 INPUT_ERRORS = (ConfigError, CheckpointError, FileNotFoundError)
 """Errors that describe bad input (a flag, a config file, a run folder or checkpoint): printed

@@ -6,7 +6,8 @@
     RESULTS/transfer/{finetune,scratch}/...        the transfer experiment, same layout
 
 Each figure is written with the data it plots (``figures/NAME.csv``), so what a plot
-shows can be checked without reading pixels.
+shows can be checked without reading pixels. Figures are matplotlib ``Figure`` objects
+written through the Agg canvas, never pyplot, so no backend is chosen at import.
 """
 
 from __future__ import annotations
@@ -21,11 +22,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 
 from marl_switch.experiments.stats import Interval, mean_ci, welch
 from marl_switch.train.checkpoint import atomic_write_bytes, atomic_write_text
@@ -98,10 +96,9 @@ def _csv_text(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
     return out.getvalue()
 
 
-def _save(figure: Any, path: Path) -> None:
+def _save(figure: Figure, path: Path) -> None:
     buffer = io.BytesIO()
     figure.savefig(buffer, format="png", dpi=110)
-    plt.close(figure)
     atomic_write_bytes(path, buffer.getvalue())
 
 
@@ -119,7 +116,8 @@ def plot_curves(
     """One line per group with its 95 % band over seeds (the paper's Figs. 4-7 style)."""
     length = min(len(run.metrics) for runs in groups.values() for run in runs)
     window = max(1, length // 20)
-    figure, axis = plt.subplots(figsize=(7.5, 4.5))
+    figure = Figure(figsize=(7.5, 4.5))
+    axis = figure.subplots()
     rows = []
     for name in _ordered(groups):
         episodes, bands = curve_bands(groups[name], column, window)
@@ -163,7 +161,8 @@ def plot_camera_usage(runs: Sequence[Run], path: Path) -> Path | None:
     edges = np.quantile(distances, np.linspace(0, 1, 7))
     bins = np.clip(np.searchsorted(edges, distances, side="right") - 1, 0, len(edges) - 2)
     categories = [("neither", 0, 0), ("head only", 1, 0), ("hand only", 0, 1), ("both", 1, 1)]
-    figure, (left, right) = plt.subplots(1, 2, figsize=(10, 4))
+    figure = Figure(figsize=(10, 4))
+    left, right = figure.subplots(1, 2)
     rows = []
     centers, shares = [], []
     for index in range(len(edges) - 1):

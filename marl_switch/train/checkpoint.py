@@ -78,4 +78,3 @@ def load_checkpoint(path: Path) -> dict[str, Any]:
             f"checkpoint {path} has format version {payload.get('version')}, this code reads {VERSION}"
         )
     return payload
-

@@ -1,4 +1,9 @@
-"""Training curves of one run, from its metric rows (matplotlib, headless)."""
+"""Training curves of one run, from its metric rows.
+
+Figures are drawn on matplotlib ``Figure`` objects and written through the Agg canvas
+(``savefig`` to a PNG), never through pyplot: importing this module, or the trainer,
+leaves the user's matplotlib backend (their own plots, ``render_mode="human"``) alone.
+"""
 
 from __future__ import annotations
 
@@ -6,11 +11,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 
 
 def moving_average(values: Sequence[float], window: int) -> np.ndarray:
@@ -32,7 +34,8 @@ def plot_training(rows: Sequence[dict[str, Any]], path: Path, *, title: str, win
         ("success", "success rate"),
         ("hand_fraction", "fraction of steps on the hand camera"),
     )
-    figure, axes = plt.subplots(2, 2, figsize=(10, 6.5), sharex=True)
+    figure = Figure(figsize=(10, 6.5))
+    axes = figure.subplots(2, 2, sharex=True)
     for axis, (column, label) in zip(axes.flat, panels, strict=True):
         values = [row[column] for row in rows]
         if column != "success":
@@ -47,5 +50,4 @@ def plot_training(rows: Sequence[dict[str, Any]], path: Path, *, title: str, win
     figure.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     figure.savefig(path, dpi=110)
-    plt.close(figure)
     return path
