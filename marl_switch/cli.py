@@ -26,16 +26,17 @@ from pathlib import Path
 from typing import Any
 
 try:
-    from marl_switch.experiments.compare import run_comparison, timing_report
+    from marl_switch.experiments.compare import run_comparison
     from marl_switch.experiments.figures import plot_all
     from marl_switch.experiments.profiles import AGENTS, PROFILES
     from marl_switch.experiments.transfer import run_transfer
+    from marl_switch.results import ResultsDir, RunDir, atomic_write_text, records_csv, run_name
     from marl_switch.train import config_io
-    from marl_switch.train.checkpoint import CheckpointError, atomic_write_text
+    from marl_switch.train.checkpoint import CheckpointError
     from marl_switch.train.config import TrainConfig
     from marl_switch.train.config_io import ConfigError, ConfigFlags, add_dashed_flag
-    from marl_switch.train.metrics import EVALUATION_COLUMNS, rows_to_csv
-    from marl_switch.train.trainer import CHECKPOINT, evaluate, load_run_config, train
+    from marl_switch.train.metrics import EVALUATION_COLUMNS
+    from marl_switch.train.trainer import evaluate, load_run_config, train
 except ModuleNotFoundError as missing:  # the env alone was installed, without the [train] extra
     raise SystemExit(f"marl-switch needs the training extra ({missing}): pip install 'marl-switch[train]'") from missing
 
@@ -92,7 +93,7 @@ def _train(args: argparse.Namespace) -> int:
         config = _resumed_config(args, Path(args.run_dir))
     else:
         config = _config_from(args)
-    run_dir = Path(args.run_dir) if args.run_dir else Path("runs") / f"{config.agent}-seed{config.seed}"
+    run_dir = Path(args.run_dir) if args.run_dir else Path("runs") / run_name(config.agent, config.seed)
     result = train(
         config,
         run_dir,
@@ -101,14 +102,14 @@ def _train(args: argparse.Namespace) -> int:
         progress=not args.no_progress,
     )
     print(summary_table(result.rows))
-    print(f"metrics: {run_dir / 'metrics.csv'}")
+    print(f"metrics: {RunDir(run_dir).metrics}")
     print(f"plot:    {result.plot}")
     return 0
 
 
 def _evaluate(args: argparse.Namespace) -> int:
     target = Path(args.checkpoint)
-    checkpoint = target / CHECKPOINT if target.is_dir() else target
+    checkpoint = RunDir(target).checkpoint if target.is_dir() else target
     result = evaluate(
         checkpoint, episodes=args.episodes, progress=not args.no_progress, closed_loop=not args.no_closed_loop
     )
@@ -127,7 +128,7 @@ def _evaluate(args: argparse.Namespace) -> int:
         report["closed_loop"] = dataclasses.asdict(result.closed_loop)
         print(result.closed_loop.describe())
     if args.csv:
-        atomic_write_text(Path(args.csv), rows_to_csv(result.rows, EVALUATION_COLUMNS))
+        atomic_write_text(Path(args.csv), records_csv(EVALUATION_COLUMNS, result.rows))
     if args.json:
         atomic_write_text(Path(args.json), json.dumps(report, indent=2) + "\n")
     return 0
@@ -152,11 +153,10 @@ def _submitter(args: argparse.Namespace) -> Any:
 
 def _compare(args: argparse.Namespace) -> int:
     profile = PROFILES[args.profile]
-    results = Path(args.results)
     seeds = list(range(args.seeds)) if args.seeds else None
     agents = args.agents.split(",") if args.agents else list(AGENTS)
-    written = run_comparison(
-        results,
+    report = run_comparison(
+        Path(args.results),
         profile,
         agents=agents,
         seeds=seeds,
@@ -165,19 +165,15 @@ def _compare(args: argparse.Namespace) -> int:
         progress=not args.no_progress,
         submit=_submitter(args),
     )
-    timing = timing_report(results, [PROFILES["quick"], PROFILES["paper"]])
-    if timing:
-        atomic_write_text(results / "timing.md", timing)
-        print(timing)
-    print((results / "summary.md").read_text())
-    print("\n".join(f"wrote {path}" for path in written))
+    print(report.text())
+    print("\n".join(f"wrote {path}" for path in report.written))
     return 0
 
 
 def _transfer(args: argparse.Namespace) -> int:
     profile = PROFILES[args.profile]
     seeds = list(range(args.seeds)) if args.seeds else None
-    written = run_transfer(
+    report = run_transfer(
         Path(args.results),
         profile,
         seeds=seeds,
@@ -186,8 +182,8 @@ def _transfer(args: argparse.Namespace) -> int:
         progress=not args.no_progress,
         submit=_submitter(args),
     )
-    print((Path(args.results) / "transfer" / "transfer_summary.md").read_text())
-    print("\n".join(f"wrote {path}" for path in written))
+    print(report.text())
+    print("\n".join(f"wrote {path}" for path in report.written))
     return 0
 
 
@@ -195,10 +191,12 @@ def _plot(args: argparse.Namespace) -> int:
     results = Path(args.results)
     if not results.is_dir():
         raise FileNotFoundError(f"no results folder {results}")
-    written = plot_all(results)
-    if not written:
-        raise FileNotFoundError(f"{results} holds no runs (expected runs/AGENT-seedS/metrics.csv)")
-    print("\n".join(f"wrote {path}" for path in written))
+    report = plot_all(results)
+    if not report.written:
+        raise FileNotFoundError(
+            f"{results} holds no runs (expected AGENT-seedS run folders in {ResultsDir(results).runs_folder})"
+        )
+    print("\n".join(f"wrote {path}" for path in report.written))
     return 0
 
 

@@ -12,14 +12,13 @@ from pathlib import Path
 from typing import Any
 
 import marl_switch
-from marl_switch.experiments.figures import plot_all
-from marl_switch.experiments.profiles import AGENTS, Profile
+from marl_switch.experiments.figures import Report, plot_all
+from marl_switch.experiments.profiles import AGENTS, PROFILES, Profile
 from marl_switch.experiments.runs import RunSpec, default_workers, run_all
+from marl_switch.results import ResultsDir, atomic_write_text, run_name
 from marl_switch.train import config_io
-from marl_switch.train.checkpoint import atomic_write_text
 from marl_switch.train.config import AGENT_KINDS, TrainConfig
 from marl_switch.train.config_io import ConfigError
-from marl_switch.train.trainer import CHECKPOINT
 
 
 def git_commit() -> str:
@@ -47,7 +46,7 @@ def write_manifest(results: Path, kind: str, profile: Profile, **fields: Any) ->
         "command": " ".join(["marl-switch", *sys.argv[1:]]) if sys.argv else "",
         **fields,
     }
-    atomic_write_text(results / "experiment.json", json.dumps(manifest, indent=2) + "\n")
+    atomic_write_text(ResultsDir(results).manifest, json.dumps(manifest, indent=2) + "\n")
 
 
 def comparison_specs(
@@ -67,9 +66,9 @@ def comparison_specs(
             )
             specs.append(
                 RunSpec(
-                    name=f"{agent}-seed{seed}",
+                    name=run_name(agent, seed),
                     config=config_io.to_dict(config),
-                    run_dir=str(results / "runs" / f"{agent}-seed{seed}"),
+                    run_dir=str(ResultsDir(results).run(agent, seed).path),
                     evaluation_episodes=profile.evaluation_episodes,
                     threads=threads,
                 )
@@ -88,8 +87,10 @@ def run_comparison(
     workers: int | None = None,
     progress: bool = True,
     submit: Callable[[RunSpec], Future[dict[str, Any]]] | None = None,
-) -> list[Path]:
-    """Train and evaluate every (agent, seed) run, resuming finished work; returns the figure paths."""
+    timing_profiles: Sequence[Profile] = (PROFILES["quick"], PROFILES["paper"]),
+) -> Report:
+    """Train and evaluate every (agent, seed) run, resuming finished work; then every figure and
+    table, and the measured timing (``timing.md``). Returns what was written and the summaries."""
     workers = workers or default_workers()
     seeds = list(seeds) if seeds is not None else list(range(profile.seeds))
     threads = max(1, default_workers() // workers)
@@ -97,26 +98,33 @@ def run_comparison(
     results.mkdir(parents=True, exist_ok=True)
     write_manifest(results, "compare", profile, agents=list(agents), seeds=seeds, workers=workers)
     run_all(specs, workers=workers, progress=progress, submit=submit)
-    return plot_all(results)
+    report = plot_all(results)
+    timing = timing_report(results, timing_profiles)
+    if timing:
+        atomic_write_text(ResultsDir(results).timing, timing)
+        report = dataclasses.replace(report, written=[*report.written, ResultsDir(results).timing], timing=timing)
+    return report
 
 
 def source_checkpoint(results: Path, seed: int) -> Path:
-    return results / "runs" / f"switching-seed{seed}" / CHECKPOINT
+    return ResultsDir(results).run("switching", seed).checkpoint
 
 
 def timing_report(results: Path, profiles: Sequence[Profile]) -> str:
     """Measured seconds per training episode per agent, and what each profile would take."""
     per_agent: dict[str, list[float]] = {}
-    for timing in sorted((results / "runs").glob("*-seed*/timing.json")):
-        data = json.loads(timing.read_text())
+    for agent, _, run in ResultsDir(results).runs():
+        if not run.timing.is_file():
+            continue
+        data = json.loads(run.timing.read_text())
         if data["episodes"] > 0:
-            per_agent.setdefault(timing.parent.name.split("-seed")[0], []).append(data["seconds"] / data["episodes"])
+            per_agent.setdefault(agent, []).append(data["seconds"] / data["episodes"])
     if not per_agent:
         return ""
     lines = ["| agent | seconds per training episode (measured, one worker) |", "|---|---|"]
     for agent, values in sorted(per_agent.items()):
         lines.append(f"| {agent} | {sum(values) / len(values):.3f} |")
-    manifest = json.loads((results / "experiment.json").read_text())
+    manifest = json.loads(ResultsDir(results).manifest.read_text())
     workers = int(manifest.get("workers", 1))
     lines += [
         "",

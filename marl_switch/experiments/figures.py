@@ -1,9 +1,8 @@
 """Every figure and table of an experiment, regenerated from its CSV files alone.
 
-    RESULTS/runs/AGENT-seedS/metrics.csv           training curves
-    RESULTS/runs/AGENT-seedS/evaluation.csv        greedy held-out episodes
-    RESULTS/runs/AGENT-seedS/evaluation_steps.csv  per-step camera, distance, visibility
-    RESULTS/transfer/{finetune,scratch}/...        the transfer experiment, same layout
+The training curves come from each run's metrics, the summary table from its greedy
+held-out evaluation, the camera-usage figure from the evaluation's steps, the transfer
+figures from the ``finetune`` and ``scratch`` runs (the layout is ``results.ResultsDir``).
 
 Each figure is written with the data it plots (``figures/NAME.csv``), so what a plot
 shows can be checked without reading pixels. Figures are matplotlib ``Figure`` objects
@@ -12,23 +11,26 @@ written through the Agg canvas, never pyplot, so no backend is chosen at import.
 
 from __future__ import annotations
 
-import csv
 import io
 import math
-import re
 import statistics
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
 
 from marl_switch.experiments.stats import Interval, mean_ci, welch
-from marl_switch.train.checkpoint import atomic_write_bytes, atomic_write_text
+from marl_switch.results import (
+    ResultsDir,
+    atomic_write_bytes,
+    atomic_write_text,
+    csv_text,
+    read_numeric_rows,
+    read_text_rows,
+)
 from marl_switch.train.closed_loop import summarize
-from marl_switch.train.metrics import read_csv
 from marl_switch.train.plots import moving_average
 
 COLORS = {"switching": "C1", "head": "C0", "hand": "C2", "both": "C4", "blind": "C5", "random": "0.5"}
@@ -42,7 +44,6 @@ LABELS = {
     "finetune": "fine-tuned from the default domain",
     "scratch": "trained from scratch",
 }
-RUN_NAME = re.compile(r"^(?P<agent>[a-z]+)-seed(?P<seed>\d+)$")
 SINGLE_SENSOR = ("head", "hand")
 CAMERA_AGENTS = ("switching", "head", "hand", "both")
 """Agents whose networks read images: each is tested against the blind baseline."""
@@ -57,24 +58,17 @@ class Run:
     steps: list[dict[str, str]]
 
 
-def load_runs(folder: Path) -> dict[str, list[Run]]:
+def load_runs(folder: ResultsDir) -> dict[str, list[Run]]:
     """Runs under ``folder`` grouped by agent, seeds in order."""
     runs: dict[str, list[Run]] = {}
-    for run_dir in sorted(folder.iterdir()) if folder.is_dir() else []:
-        match = RUN_NAME.match(run_dir.name)
-        if not match or not (run_dir / "metrics.csv").is_file():
-            continue
-        steps_file = run_dir / "evaluation_steps.csv"
-        with open(steps_file, newline="") if steps_file.is_file() else io.StringIO("") as file:
-            steps = list(csv.DictReader(file))
-        evaluation_file = run_dir / "evaluation.csv"
-        runs.setdefault(match["agent"], []).append(
+    for agent, seed, run in folder.runs():
+        runs.setdefault(agent, []).append(
             Run(
-                agent=match["agent"],
-                seed=int(match["seed"]),
-                metrics=read_csv(run_dir / "metrics.csv"),
-                evaluation=read_csv(evaluation_file) if evaluation_file.is_file() else [],
-                steps=steps,
+                agent=agent,
+                seed=seed,
+                metrics=read_numeric_rows(run.metrics),
+                evaluation=read_numeric_rows(run.evaluation) if run.evaluation.is_file() else [],
+                steps=read_text_rows(run.evaluation_steps) if run.evaluation_steps.is_file() else [],
             )
         )
     for group in runs.values():
@@ -85,15 +79,6 @@ def load_runs(folder: Path) -> dict[str, list[Run]]:
 def _ordered(groups: dict[str, list[Run]]) -> list[str]:
     order = [*COLORS, "finetune", "scratch"]
     return sorted(groups, key=lambda name: order.index(name) if name in order else len(order))
-
-
-def _csv_text(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
-    out = io.StringIO()
-    writer = csv.writer(out, lineterminator="\n")
-    writer.writerow(header)
-    for row in rows:
-        writer.writerow([f"{value:.6g}" if isinstance(value, float) else value for value in row])
-    return out.getvalue()
 
 
 def _save(figure: Figure, path: Path) -> None:
@@ -147,7 +132,7 @@ def plot_curves(
     axis.legend(fontsize=8)
     figure.tight_layout()
     _save(figure, path)
-    atomic_write_text(path.with_suffix(".csv"), _csv_text(("episode", "agent", "mean", "low", "high", "seeds"), rows))
+    atomic_write_text(path.with_suffix(".csv"), csv_text(("episode", "agent", "mean", "low", "high", "seeds"), rows))
     return path
 
 
@@ -190,7 +175,7 @@ def plot_camera_usage(runs: Sequence[Run], path: Path) -> Path | None:
     figure.suptitle(f"Camera use of the state switching agent (greedy, {len(runs)} seeds, {len(steps)} steps)")
     figure.tight_layout()
     _save(figure, path)
-    atomic_write_text(path.with_suffix(".csv"), _csv_text(("by", "group", "hand_share", "steps"), rows))
+    atomic_write_text(path.with_suffix(".csv"), csv_text(("by", "group", "hand_share", "steps"), rows))
     return path
 
 
@@ -249,7 +234,7 @@ def summary(groups: dict[str, list[Run]]) -> tuple[str, str]:
             "difference with its 95 % interval; 'clear' means p < 0.05.\n\n"
             "| comparison | metric | difference | p | clear |\n|---|---|---|---|---|\n" + "\n".join(tests)
         )
-    return text + "\n", _csv_text(("group", "metric", "value", "low", "high", "n_or_p"), rows)
+    return text + "\n", csv_text(("group", "metric", "value", "low", "high", "n_or_p"), rows)
 
 
 def closed_loop_table(groups: dict[str, list[Run]]) -> str:
@@ -276,11 +261,29 @@ def closed_loop_table(groups: dict[str, list[Run]]) -> str:
     return header + "\n".join(lines)
 
 
-def plot_all(results: Path) -> list[Path]:
+@dataclass(frozen=True, kw_only=True)
+class Report:
+    """What regenerating an experiment's figures and tables wrote, and its summaries as text."""
+
+    written: list[Path]
+    summary: str | None = None
+    """The comparison's summary table (Markdown), None without comparison runs."""
+    transfer_summary: str | None = None
+    """The transfer experiment's table (Markdown), None without transfer runs."""
+    timing: str | None = None
+    """Measured time per episode and profile estimates (Markdown), when ``compare`` measured it."""
+
+    def text(self) -> str:
+        """The summaries there are, for printing."""
+        return "\n".join(part for part in (self.timing, self.summary, self.transfer_summary) if part)
+
+
+def plot_all(results: Path) -> Report:
     """Regenerate every figure and table under ``results`` from its CSVs."""
+    folder = ResultsDir(results)
     written: list[Path] = []
-    figures = results / "figures"
-    groups = load_runs(results / "runs")
+    groups = load_runs(folder)
+    markdown = None
     if groups:
         written.append(
             plot_curves(
@@ -288,7 +291,7 @@ def plot_all(results: Path) -> list[Path]:
                 "return_ext",
                 "cumulative extrinsic reward (m)",
                 "Averaged cumulative reward (cf. the paper's Fig. 5)",
-                figures / "reward.png",
+                folder.figure("reward"),
             )
         )
         written.append(
@@ -297,43 +300,39 @@ def plot_all(results: Path) -> list[Path]:
                 "tracking_error",
                 "tracking error (eq. 15)",
                 "Averaged tracking error (cf. Fig. 7)",
-                figures / "tracking_error.png",
+                folder.figure("tracking_error"),
             )
         )
-        usage = plot_camera_usage(groups.get("switching", []), figures / "camera_usage.png")
+        usage = plot_camera_usage(groups.get("switching", []), folder.figure("camera_usage"))
         if usage is not None:
             written.append(usage)
         markdown, table = summary(groups)
-        atomic_write_text(results / "summary.md", markdown)
-        atomic_write_text(results / "summary.csv", table)
-        written += [results / "summary.md", results / "summary.csv"]
-    transfer = results / "transfer"
-    if transfer.is_dir():
-        written += plot_transfer(transfer)
-    return written
+        atomic_write_text(folder.summary, markdown)
+        atomic_write_text(folder.summary_table, table)
+        written += [folder.summary, folder.summary_table]
+    transfer = plot_transfer(results) if folder.transfer.path.is_dir() else Report(written=[])
+    return Report(written=written + transfer.written, summary=markdown, transfer_summary=transfer.transfer_summary)
 
 
-def plot_transfer(transfer: Path) -> list[Path]:
+def plot_transfer(results: Path) -> Report:
     """Fine-tuning vs training from scratch in the shifted domain (cf. the paper's Figs. 4 and 6)."""
-    groups = {name: load_runs(transfer / name).get("switching", []) for name in ("finetune", "scratch")}
+    transfer = ResultsDir(results).transfer
+    groups = {name: load_runs(transfer.group(name)).get("switching", []) for name in transfer.GROUPS}
     groups = {name: runs for name, runs in groups.items() if runs}
     if not groups:
-        return []
+        return Report(written=[])
     # the source runs: trained here, or the comparison's switching runs beside this folder
-    sources = load_runs(transfer / "source" / "runs").get("switching", []) or load_runs(transfer.parent / "runs").get(
-        "switching", []
-    )
+    sources = load_runs(transfer.source).get("switching", []) or load_runs(ResultsDir(results)).get("switching", [])
     reference = None
     if sources and all(run.evaluation for run in sources):
         reference = statistics.fmean(_seed_scores(sources, "return_ext"))
-    figures = transfer / "figures"
     written = [
         plot_curves(
             groups,
             "return_ext",
             "cumulative extrinsic reward (m)",
             "Shifted domain: reward (cf. the paper's Fig. 4)",
-            figures / "transfer_reward.png",
+            transfer.figure("transfer_reward"),
             reference=reference,
         ),
         plot_curves(
@@ -341,12 +340,12 @@ def plot_transfer(transfer: Path) -> list[Path]:
             "tracking_error",
             "tracking error (eq. 15)",
             "Shifted domain: tracking error (cf. Fig. 6)",
-            figures / "transfer_tracking_error.png",
+            transfer.figure("transfer_tracking_error"),
         ),
     ]
-    atomic_write_text(transfer / "transfer_summary.md", transfer_summary(groups, sources))
-    written.append(transfer / "transfer_summary.md")
-    return written
+    text = transfer_summary(groups, sources)
+    atomic_write_text(transfer.summary, text)
+    return Report(written=[*written, transfer.summary], transfer_summary=text)
 
 
 def transfer_summary(groups: dict[str, list[Run]], sources: Sequence[Run]) -> str:

@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from marl_switch.experiments.runs import RunSpec, execute_run
-from marl_switch.train.checkpoint import atomic_write_bytes
+from marl_switch.results import RunDir, atomic_write_bytes
 
 PackedFiles = dict[str, bytes]
 INIT_FROM = "init_from.pt"
@@ -68,7 +68,7 @@ def ray_submitter(address: str) -> Callable[[RunSpec], Future[dict[str, Any]]]:
             try:
                 output = done.result()
                 unpack_folder(run_dir, output["files"])
-                atomic_write_bytes(run_dir / "ray_node.json", json.dumps({"node": output["node"]}).encode())
+                atomic_write_bytes(RunDir(run_dir).ray_node, json.dumps({"node": output["node"]}).encode())
                 result.set_result({"name": spec.name, "run_dir": spec.run_dir, "node": output["node"]})
             except BaseException as error:  # a failed run fails its future, as locally
                 result.set_exception(error)

@@ -1,15 +1,13 @@
 """One experiment run as a picklable spec, and running many of them in parallel.
 
 A run trains (or continues, or skips when complete), then evaluates greedily on
-held-out episodes and writes ``evaluation.csv`` and ``evaluation_steps.csv`` beside its
-metrics. Runs are independent processes, so a crash or interruption loses at most the
+held-out episodes and writes the evaluation's episodes and steps beside its metrics
+(``results.RunDir``). Runs are independent processes, so a crash or interruption loses at most the
 episodes since each run's last checkpoint: rerunning the same command resumes them.
 """
 
 from __future__ import annotations
 
-import csv
-import io
 import json
 import multiprocessing
 import os
@@ -22,11 +20,12 @@ from typing import Any
 
 from tqdm import tqdm
 
+from marl_switch.results import RunDir, atomic_write_text, count_rows, records_csv
 from marl_switch.train import config_io
-from marl_switch.train.checkpoint import atomic_write_text, load_checkpoint
+from marl_switch.train.checkpoint import load_checkpoint
 from marl_switch.train.config import TrainConfig
-from marl_switch.train.metrics import EVALUATION_COLUMNS, rows_to_csv
-from marl_switch.train.trainer import CHECKPOINT, evaluate, train
+from marl_switch.train.metrics import EVALUATION_COLUMNS
+from marl_switch.train.trainer import evaluate, train
 
 STEP_COLUMNS = ("episode", "step", "camera", "distance", "head_visible", "hand_visible")
 
@@ -48,18 +47,9 @@ class RunSpec:
         return config_io.from_dict(TrainConfig, self.config)
 
 
-def _steps_csv(rows: Sequence[dict[str, Any]]) -> str:
-    out = io.StringIO()
-    writer = csv.writer(out, lineterminator="\n")
-    writer.writerow(STEP_COLUMNS)
-    for row in rows:
-        writer.writerow([repr(row[c]) if isinstance(row[c], float) else row[c] for c in STEP_COLUMNS])
-    return out.getvalue()
-
-
 def finished_episodes(run_dir: Path) -> int:
     """Episodes covered by the run's checkpoint (0 without one)."""
-    path = run_dir / CHECKPOINT
+    path = RunDir(run_dir).checkpoint
     return int(load_checkpoint(path)["episode"]) if path.is_file() else 0
 
 
@@ -70,6 +60,7 @@ def execute_run(spec: RunSpec) -> dict[str, Any]:
     torch.set_num_threads(max(1, spec.threads))
     config = spec.train_config
     run_dir = Path(spec.run_dir)
+    files = RunDir(run_dir)
     done = finished_episodes(run_dir)
     started = time.perf_counter()
     if done < config.episodes:
@@ -82,30 +73,22 @@ def execute_run(spec: RunSpec) -> dict[str, Any]:
         )
         seconds = time.perf_counter() - started
         atomic_write_text(
-            run_dir / "timing.json",
+            files.timing,
             json.dumps({"episodes": config.episodes - done, "seconds": seconds}, indent=2) + "\n",
         )
-    evaluation_file = run_dir / "evaluation.csv"
-    if not evaluation_file.is_file() or _count_rows(evaluation_file) != spec.evaluation_episodes:
+    if count_rows(files.evaluation) != spec.evaluation_episodes:
         steps: list[dict[str, Any]] = []
-        result = evaluate(run_dir / CHECKPOINT, episodes=spec.evaluation_episodes, progress=False, step_log=steps)
-        atomic_write_text(run_dir / "evaluation_steps.csv", _steps_csv(steps))
-        atomic_write_text(evaluation_file, rows_to_csv(result.rows, EVALUATION_COLUMNS))
+        result = evaluate(files.checkpoint, episodes=spec.evaluation_episodes, progress=False, step_log=steps)
+        atomic_write_text(files.evaluation_steps, records_csv(STEP_COLUMNS, steps))
+        atomic_write_text(files.evaluation, records_csv(EVALUATION_COLUMNS, result.rows))
     return {"name": spec.name, "run_dir": spec.run_dir}
-
-
-def _count_rows(path: Path) -> int:
-    with open(path) as file:
-        return max(0, sum(1 for _ in file) - 1)
 
 
 def _progress(specs: Sequence[RunSpec]) -> tuple[int, int]:
     """Episodes done so far over all runs (from their metrics files) and the total."""
     done = 0
     for spec in specs:
-        metrics = Path(spec.run_dir) / "metrics.csv"
-        if metrics.is_file():
-            done += _count_rows(metrics)
+        done += count_rows(RunDir(Path(spec.run_dir)).metrics)
     return done, sum(spec.train_config.episodes for spec in specs)
 
 

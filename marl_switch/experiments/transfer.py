@@ -16,15 +16,16 @@ from typing import Any
 
 from marl_switch.envs.config import shifted_domain
 from marl_switch.experiments.compare import source_checkpoint, write_manifest
-from marl_switch.experiments.figures import plot_transfer
+from marl_switch.experiments.figures import Report, plot_transfer
 from marl_switch.experiments.profiles import Profile
 from marl_switch.experiments.runs import RunSpec, default_workers, run_all
+from marl_switch.results import ResultsDir, TransferDir, run_name
 from marl_switch.train import config_io
 from marl_switch.train.config import TrainConfig
 
 
 def transfer_specs(
-    folder: Path, profile: Profile, seeds: list[int], base: TrainConfig, sources: Path, threads: int
+    folder: TransferDir, profile: Profile, seeds: list[int], base: TrainConfig, sources: ResultsDir, threads: int
 ) -> tuple[list[RunSpec], list[RunSpec]]:
     """(source runs still to train here, fine-tune and scratch runs)."""
     shifted = base.for_agent(
@@ -36,23 +37,23 @@ def transfer_specs(
     source_config = base.for_agent("switching", episodes=profile.episodes, checkpoint_every=profile.checkpoint_every)
     source_specs, target_specs = [], []
     for seed in seeds:
-        checkpoint = source_checkpoint(sources, seed)
-        if sources == folder / "source":
+        checkpoint = source_checkpoint(sources.path, seed)
+        if sources == folder.source:
             source_specs.append(
                 RunSpec(
-                    name=f"source-seed{seed}",
+                    name=run_name("source", seed),
                     config=config_io.to_dict(dataclasses.replace(source_config, seed=seed)),
-                    run_dir=str(sources / "runs" / f"switching-seed{seed}"),
+                    run_dir=str(sources.run("switching", seed).path),
                     evaluation_episodes=profile.evaluation_episodes,
                     threads=threads,
                 )
             )
-        for kind in ("finetune", "scratch"):
+        for kind in TransferDir.GROUPS:
             target_specs.append(
                 RunSpec(
-                    name=f"{kind}-seed{seed}",
+                    name=run_name(kind, seed),
                     config=config_io.to_dict(dataclasses.replace(shifted, seed=seed)),
-                    run_dir=str(folder / kind / f"switching-seed{seed}"),
+                    run_dir=str(folder.group(kind).run("switching", seed).path),
                     evaluation_episodes=profile.evaluation_episodes,
                     init_from=str(checkpoint) if kind == "finetune" else None,
                     threads=threads,
@@ -70,22 +71,22 @@ def run_transfer(
     workers: int | None = None,
     progress: bool = True,
     submit: Callable[[RunSpec], Future[dict[str, Any]]] | None = None,
-) -> list[Path]:
-    """Run the transfer experiment into ``results/transfer``; returns its figure paths.
+) -> Report:
+    """Run the transfer experiment into ``results/transfer``; returns what it wrote and its summary.
 
-    Sources come from ``results/runs/switching-seedS`` when a comparison is there.
+    Sources are the comparison's switching runs when ``results`` holds them for every seed.
     """
     workers = workers or default_workers()
     seeds = seeds if seeds is not None else list(range(profile.seeds))
     base = base or TrainConfig()
-    folder = results / "transfer"
-    folder.mkdir(parents=True, exist_ok=True)
+    folder = ResultsDir(results).transfer
+    folder.path.mkdir(parents=True, exist_ok=True)
     have_comparison = all(source_checkpoint(results, seed).is_file() for seed in seeds)
-    sources = results if have_comparison else folder / "source"
+    sources = ResultsDir(results) if have_comparison else folder.source
     threads = max(1, default_workers() // workers)
     source_specs, target_specs = transfer_specs(folder, profile, seeds, base, sources, threads)
-    write_manifest(folder, "transfer", profile, seeds=seeds, sources=str(sources), workers=workers)
+    write_manifest(folder.path, "transfer", profile, seeds=seeds, sources=str(sources.path), workers=workers)
     if source_specs:
         run_all(source_specs, workers=workers, progress=progress, submit=submit)
     run_all(target_specs, workers=workers, progress=progress, submit=submit)
-    return plot_transfer(folder)
+    return plot_transfer(results)

@@ -9,15 +9,15 @@ numpy arrays are stored as tensors and RNG states as plain dicts of ints.
 from __future__ import annotations
 
 import io
-import os
 import pickle
-import tempfile
 import zipfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import torch
+
+from marl_switch.results import atomic_write_bytes
 
 FORMAT = "marl-switch-checkpoint"
 VERSION = 1
@@ -35,25 +35,6 @@ def _to_storable(value: Any) -> Any:
     if isinstance(value, list | tuple):
         return [_to_storable(item) for item in value]
     return value
-
-
-def atomic_write_bytes(path: Path, data: bytes) -> None:
-    """Write to a temporary file beside ``path``, fsync, then rename over it."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(handle, "wb") as file:
-            file.write(data)
-            file.flush()
-            os.fsync(file.fileno())
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
-
-
-def atomic_write_text(path: Path, text: str) -> None:
-    atomic_write_bytes(path, text.encode())
 
 
 def save_checkpoint(path: Path, payload: dict[str, Any]) -> None:

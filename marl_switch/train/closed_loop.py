@@ -37,7 +37,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from marl_switch.envs.actions import JOINT_AGENTS, N_JOINTS
+from marl_switch.envs.actions import JOINT_AGENTS
 from marl_switch.sim.cameras import CAMERA_NAMES
 
 CLOSED_LOOP, REACTIVE, OPEN_LOOP = "closed-loop", "reactive", "open-loop"
@@ -84,7 +84,7 @@ class ClosedLoopCriteria:
 class EpisodeTrace:
     """What the check records of one episode: filled step by step by ``record``."""
 
-    start_joints: NDArray[np.float64] = field(default_factory=lambda: np.full(N_JOINTS, math.nan))
+    start_joints: NDArray[np.float64] = field(default_factory=lambda: np.full(len(JOINT_AGENTS), math.nan))
     """True joint angles at reset (the twin starts from them); set by ``start``."""
     joint_actions: list[tuple[int, ...]] = field(default_factory=list)
     cameras: list[str] = field(default_factory=list)
@@ -98,7 +98,7 @@ class EpisodeTrace:
 
     def start(self, state: NDArray[np.floating]) -> None:
         """At reset: the env's ``state()``, whose first entries are the joint angles."""
-        self.start_joints = np.asarray(state[:N_JOINTS], dtype=np.float64)
+        self.start_joints = np.asarray(state[: len(JOINT_AGENTS)], dtype=np.float64)
 
     def record(self, joint_actions: Sequence[int], info: Mapping[str, Any], next_info: Mapping[str, Any]) -> None:
         """One step: the joint agents' actions, the info before and the info after it."""

@@ -6,15 +6,12 @@ times, so two runs with the same seed and config write the same file byte for by
 
 from __future__ import annotations
 
-import csv
-import io
-import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 from typing import Any
 
-from marl_switch.train.checkpoint import atomic_write_text
+from marl_switch.results import atomic_write_text, csv_line, records_csv
 from marl_switch.train.closed_loop import EPISODE_COLUMNS
 
 
@@ -51,40 +48,18 @@ class EpisodeMetrics:
 COLUMNS: tuple[str, ...] = tuple(field.name for field in fields(EpisodeMetrics))
 
 
-def format_value(value: Any) -> str:
-    if isinstance(value, float):
-        return "nan" if math.isnan(value) else repr(value)
-    return str(value)
-
-
 EVALUATION_COLUMNS: tuple[str, ...] = COLUMNS + EPISODE_COLUMNS
-"""Columns of ``evaluation.csv``: the episode metrics and the closed-loop check's figures."""
-
-
-def rows_to_csv(rows: Iterable[dict[str, Any]], columns: Sequence[str] = COLUMNS) -> str:
-    out = io.StringIO()
-    writer = csv.writer(out, lineterminator="\n")
-    writer.writerow(columns)
-    for row in rows:
-        writer.writerow([format_value(row[name]) for name in columns])
-    return out.getvalue()
-
-
-def read_csv(path: Path) -> list[dict[str, float]]:
-    """Metric rows as floats (ints and nan included)."""
-    with open(path, newline="") as file:
-        return [{key: float(value) for key, value in row.items()} for row in csv.DictReader(file)]
+"""Columns of a run's evaluation file: the episode metrics and the closed-loop check's figures."""
 
 
 class MetricsLog:
-    """Appends rows to ``metrics.csv`` (flushed each episode) and to TensorBoard."""
+    """Appends rows to a run's metrics file (flushed each episode) and to TensorBoard."""
 
     def __init__(self, path: Path, rows: Sequence[dict[str, Any]], tensorboard_dir: Path | None) -> None:
         self.path = path
         self.rows: list[dict[str, Any]] = list(rows)
-        atomic_write_text(path, rows_to_csv(self.rows))  # a resumed run drops rows after its checkpoint
+        atomic_write_text(path, records_csv(COLUMNS, self.rows))  # a resumed run drops rows after its checkpoint
         self._file = open(path, "a", newline="")  # noqa: SIM115 (kept open for the run)
-        self._writer = csv.writer(self._file, lineterminator="\n")
         self._board: Any = None
         if tensorboard_dir is not None:
             from torch.utils.tensorboard import SummaryWriter
@@ -94,7 +69,7 @@ class MetricsLog:
     def append(self, metrics: EpisodeMetrics, extra_scalars: dict[str, float] | None = None) -> None:
         row = asdict(metrics)
         self.rows.append(row)
-        self._writer.writerow([format_value(row[name]) for name in COLUMNS])
+        self._file.write(csv_line(row[name] for name in COLUMNS))
         self._file.flush()
         if self._board is not None:
             for name in COLUMNS[2:]:

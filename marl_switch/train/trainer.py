@@ -1,17 +1,12 @@
 """The training loop, top to bottom: build, (resume,) run episodes, log, checkpoint, plot.
 
-A run lives in one folder:
-
-    RUN_DIR/config.json          the TrainConfig, as used
-    RUN_DIR/metrics.csv          one row per episode (see EpisodeMetrics)
-    RUN_DIR/tensorboard/         the same metrics as TensorBoard scalars
-    RUN_DIR/checkpoints/last.pt  everything needed to continue exactly (atomic writes)
-    RUN_DIR/training.png         the training curves
+A run lives in one folder (``results.RunDir``): its config as it ran, one metrics row per
+episode (see EpisodeMetrics), TensorBoard scalars, the checkpoint that continues it
+exactly, and the training curves.
 """
 
 from __future__ import annotations
 
-import json
 import statistics
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -28,13 +23,9 @@ from marl_switch.agents.switching_dqn import SwitchingDQN
 from marl_switch.envs import sawyer_switch_v0
 from marl_switch.envs.actions import SWITCHER
 from marl_switch.envs.sawyer_switch import SawyerSwitchEnv
+from marl_switch.results import CHECKPOINT, RunDir, atomic_write_text
 from marl_switch.train import config_io
-from marl_switch.train.checkpoint import (
-    CheckpointError,
-    atomic_write_text,
-    load_checkpoint,
-    save_checkpoint,
-)
+from marl_switch.train.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from marl_switch.train.closed_loop import ClosedLoopFigures, EpisodeTrace, pair_figures, summarize, twin_options
 from marl_switch.train.config import TWIN_SEED, TrainConfig
 from marl_switch.train.config_io import ConfigError
@@ -43,8 +34,6 @@ from marl_switch.train.episode import EVALUATION_SEED, LoopTimer, episode_seed, 
 __all__ = ["CHECKPOINT", "RunResult", "build_env", "build_learner", "evaluate", "run_episode", "train"]
 from marl_switch.train.metrics import MetricsLog
 from marl_switch.train.plots import plot_training
-
-CHECKPOINT = Path("checkpoints") / "last.pt"
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -100,7 +89,8 @@ def train(
 ) -> RunResult:
     """Train (or continue training) ``config`` in ``run_dir``; returns the metric rows."""
     run_dir.mkdir(parents=True, exist_ok=True)
-    checkpoint_path = run_dir / CHECKPOINT
+    files = RunDir(run_dir)
+    checkpoint_path = files.checkpoint
     env = build_env(config)
     learner = build_learner(config, env)
     rng = np.random.default_rng(config.seed)  # the random policy's actions
@@ -121,9 +111,9 @@ def train(
         if learner is None:
             raise ConfigError("--init-from needs a learning agent, not the random policy")
         learner.load_weights(load_checkpoint(init_from)["learner"])
-    atomic_write_text(run_dir / "config.json", config_io.save_json(config))
+    atomic_write_text(files.config, config_io.save_json(config))
 
-    log = MetricsLog(run_dir / "metrics.csv", rows, run_dir / "tensorboard" if config.tensorboard else None)
+    log = MetricsLog(files.metrics, rows, files.tensorboard if config.tensorboard else None)
     timer = timer or LoopTimer()
     bar = tqdm(
         range(start, config.episodes),
@@ -170,7 +160,7 @@ def train(
         bar.close()
         log.close()
         env.close()
-    plot = plot_training(log.rows, run_dir / "training.png", title=f"{config.agent} (seed {config.seed})")
+    plot = plot_training(log.rows, files.plot, title=f"{config.agent} (seed {config.seed})")
     return RunResult(run_dir=run_dir, rows=log.rows, plot=plot)
 
 
@@ -190,10 +180,10 @@ def check_same_run(payload: dict[str, Any], config: TrainConfig, path: Path) -> 
 
 
 def load_run_config(run_dir: Path) -> TrainConfig:
-    path = run_dir / "config.json"
+    path = RunDir(run_dir).config
     if not path.is_file():
-        raise FileNotFoundError(f"no config.json in {run_dir}: is it a marl-switch run folder?")
-    return config_io.from_dict(TrainConfig, json.loads(path.read_text()))
+        raise FileNotFoundError(f"no {path.name} in {run_dir}: is it a marl-switch run folder?")
+    return config_io.load_json(TrainConfig, path)
 
 
 @dataclass(frozen=True, kw_only=True)

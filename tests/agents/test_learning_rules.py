@@ -22,8 +22,8 @@ from marl_switch.agents.exploration import epsilon_at, epsilon_greedy, epsilon_l
 from marl_switch.agents.networks import HeadLayout
 from marl_switch.agents.replay import Batch, Transition
 from marl_switch.agents.switching_dqn import SwitchingDQN
+from marl_switch.results import read_numeric_rows as read_csv
 from marl_switch.train.episode import run_episode
-from marl_switch.train.metrics import read_csv
 from marl_switch.train.trainer import build_env, build_learner, train
 from tests.agents.helpers import layout, learner, transition
 from tests.train.helpers import FAST, fast

@@ -97,7 +97,7 @@ def test_transfer_fine_tunes_the_comparison_sources_and_trains_from_scratch(resu
 def test_plot_refuses_a_folder_without_runs(tmp_path, capsys):
     assert cli.main(["plot", str(tmp_path)]) == 2
     assert "holds no runs" in capsys.readouterr().err
-    assert plot_all(tmp_path) == []
+    assert plot_all(tmp_path).written == []
 
 
 def test_plot_reproduces_the_committed_quick_tables_exactly(tmp_path):

@@ -10,11 +10,12 @@ import pytest
 import torch
 
 from marl_switch import cli
+from marl_switch.results import read_numeric_rows as read_csv
 from marl_switch.train import config_io, evaluate, train
 from marl_switch.train import trainer as trainer_module
 from marl_switch.train.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from marl_switch.train.closed_loop import VERDICTS
-from marl_switch.train.metrics import COLUMNS, read_csv
+from marl_switch.train.metrics import COLUMNS
 from marl_switch.train.trainer import CHECKPOINT
 from tests.train.helpers import FAST, fast
 
