@@ -30,23 +30,36 @@ from marl_switch.results import (
     read_numeric_rows,
     read_text_rows,
 )
+from marl_switch.sim.cameras import CAMERA_NAMES
+from marl_switch.train.agent_kinds import AGENT_KIND_SPECS, AGENT_KINDS
 from marl_switch.train.closed_loop import summarize
 from marl_switch.train.plots import moving_average
 
-COLORS = {"switching": "C1", "head": "C0", "hand": "C2", "both": "C4", "blind": "C5", "random": "0.5"}
-LABELS = {
-    "switching": "state switching",
-    "head": "head camera only",
-    "hand": "hand camera only",
-    "both": "both cameras",
-    "blind": "blind (joint angles only)",
-    "random": "random policy",
-    "finetune": "fine-tuned from the default domain",
-    "scratch": "trained from scratch",
+TRANSFER_GROUPS: dict[str, tuple[str, str]] = {
+    "finetune": ("fine-tuned from the default domain", "C3"),
+    "scratch": ("trained from scratch", "C9"),
 }
-SINGLE_SENSOR = ("head", "hand")
-CAMERA_AGENTS = ("switching", "head", "hand", "both")
+"""Label and colour of the transfer experiment's groups (agent kinds have theirs in their records)."""
+DISPLAY_ORDER: tuple[str, ...] = (*AGENT_KINDS, *TRANSFER_GROUPS)
+SINGLE_SENSOR = tuple(
+    name for name, spec in AGENT_KIND_SPECS.items() if spec.image_input and spec.sensor_mode in CAMERA_NAMES
+)
+"""Agents that see one camera only: the state switching agent is tested against each."""
+CAMERA_AGENTS = tuple(name for name, spec in AGENT_KIND_SPECS.items() if spec.image_input)
 """Agents whose networks read images: each is tested against the blind baseline."""
+
+
+def label_of(name: str) -> str:
+    """Display name of an agent kind or transfer group."""
+    if name in AGENT_KIND_SPECS:
+        return AGENT_KIND_SPECS[name].label
+    return TRANSFER_GROUPS[name][0] if name in TRANSFER_GROUPS else name
+
+
+def color_of(name: str) -> str:
+    if name in AGENT_KIND_SPECS:
+        return AGENT_KIND_SPECS[name].color
+    return TRANSFER_GROUPS[name][1] if name in TRANSFER_GROUPS else "C9"
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -77,7 +90,7 @@ def load_runs(folder: ResultsDir) -> dict[str, list[Run]]:
 
 
 def _ordered(groups: dict[str, list[Run]]) -> list[str]:
-    order = [*COLORS, "finetune", "scratch"]
+    order = DISPLAY_ORDER
     return sorted(groups, key=lambda name: order.index(name) if name in order else len(order))
 
 
@@ -110,16 +123,16 @@ def plot_curves(
         axis.plot(
             episodes,
             means,
-            color=COLORS.get(name, "C3" if name == "finetune" else "C9"),
+            color=color_of(name),
             linewidth=1.8,
-            label=f"{LABELS.get(name, name)} ({len(groups[name])} seeds)",
+            label=f"{label_of(name)} ({len(groups[name])} seeds)",
         )
         axis.fill_between(
             episodes,
             [band.low for band in bands],
             [band.high for band in bands],
             alpha=0.2,
-            color=COLORS.get(name, "C3" if name == "finetune" else "C9"),
+            color=color_of(name),
             linewidth=0,
         )
         rows += [(int(e), name, b.mean, b.low, b.high, b.n) for e, b in zip(episodes, bands, strict=True)]
@@ -155,7 +168,7 @@ def plot_camera_usage(runs: Sequence[Run], path: Path) -> Path | None:
         centers.append(f"{edges[index]:.2f}-{edges[index + 1]:.2f}")
         shares.append(float(hand[chosen].mean()) if chosen.any() else math.nan)
         rows.append(("distance", centers[-1], shares[-1], int(chosen.sum())))
-    left.bar(range(len(centers)), shares, color=COLORS["switching"])
+    left.bar(range(len(centers)), shares, color=color_of("switching"))
     left.set_xticks(range(len(centers)), centers, rotation=30, fontsize=8)
     left.set_xlabel("flange-to-cube distance (m)")
     left.set_ylabel("share of steps on the hand camera")
@@ -168,7 +181,7 @@ def plot_camera_usage(runs: Sequence[Run], path: Path) -> Path | None:
         names.append(f"{label}\n(n={int(chosen.sum())})")
         values.append(float(hand[chosen].mean()) if chosen.any() else math.nan)
         rows.append(("visible to", label, values[-1], int(chosen.sum())))
-    right.bar(range(len(names)), values, color=COLORS["switching"])
+    right.bar(range(len(names)), values, color=color_of("switching"))
     right.set_xticks(range(len(names)), names, fontsize=8)
     right.set_xlabel("cameras that can see the cube")
     right.set_ylim(0, 1)
@@ -207,7 +220,7 @@ def summary(groups: dict[str, list[Run]]) -> tuple[str, str]:
             cells.append(_fmt(interval, digits))
             rows.append((name, column, interval.mean, interval.low, interval.high, interval.n))
         episodes = sum(len(run.evaluation) for run in runs)
-        lines.append(f"| {LABELS.get(name, name)} | {len(runs)} | {episodes} | " + " | ".join(cells) + " |")
+        lines.append(f"| {label_of(name)} | {len(runs)} | {episodes} | " + " | ".join(cells) + " |")
     tests = []
     pairs = [("switching", other) for other in SINGLE_SENSOR] + [(agent, "blind") for agent in CAMERA_AGENTS]
     for first, other in pairs:
@@ -249,7 +262,7 @@ def closed_loop_table(groups: dict[str, list[Run]]) -> str:
         verdicts = ", ".join(f"{figure.verdict}" for figure in figures)
         divergence = statistics.fmean(figure.action_divergence for figure in figures)
         gain = statistics.fmean(figure.follow_gain for figure in figures)
-        lines.append(f"| {LABELS.get(name, name)} | {len(runs)} | {divergence:.1%} | {gain:.2f} | {verdicts} |")
+        lines.append(f"| {label_of(name)} | {len(runs)} | {divergence:.1%} | {gain:.2f} | {verdicts} |")
     if not lines:
         return ""
     header = (
@@ -372,6 +385,6 @@ def transfer_summary(groups: dict[str, list[Run]], sources: Sequence[Run]) -> st
         evaluation = _fmt(mean_ci(_seed_scores(evaluated, "return_ext")), 3) if evaluated else "-"
         tracking = _fmt(mean_ci(_seed_scores(evaluated, "tracking_error")), 4) if evaluated else "-"
         lines.append(
-            f"| {LABELS[name]} | {len(runs)} | {_fmt(first, 3)} | {_fmt(last, 3)} | {evaluation} | {tracking} |"
+            f"| {label_of(name)} | {len(runs)} | {_fmt(first, 3)} | {_fmt(last, 3)} | {evaluation} | {tracking} |"
         )
     return "\n".join(lines) + "\n"

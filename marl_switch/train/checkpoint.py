@@ -20,7 +20,8 @@ import torch
 from marl_switch.results import atomic_write_bytes
 
 FORMAT = "marl-switch-checkpoint"
-VERSION = 1
+VERSION = 2
+"""2: one ``policy`` state (a learner's, or the random policy's RNG) instead of ``learner`` and ``rng``."""
 
 
 class CheckpointError(RuntimeError):

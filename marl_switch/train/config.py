@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
-from typing import Literal, get_args
 
 from marl_switch.agents.config import LearnerConfig, NetworkConfig
 from marl_switch.choices import check_choice
-from marl_switch.envs.config import SawyerSwitchConfig, SensorMode
+from marl_switch.envs.config import SawyerSwitchConfig
+from marl_switch.train.agent_kinds import AGENT_KIND_SPECS, AGENT_KINDS, AgentKind, AgentKindSpec
+
+__all__ = ["AGENT_KINDS", "EVALUATION_SEED", "TWIN_SEED", "AgentKind", "TrainConfig", "learner_env"]
 
 EVALUATION_SEED = 1_000_000
 """Run seed of the held-out evaluation episodes, shared by every run so that agents are
@@ -17,33 +19,6 @@ compared on the same episodes; training run seeds are kept below it."""
 TWIN_SEED = 2_000_000
 """Run seed of the twins of the evaluation episodes (same start pose, another cube) that the
 closed-loop check plays."""
-
-AgentKind = Literal["switching", "head", "hand", "both", "blind", "random"]
-AGENT_KINDS: tuple[str, ...] = get_args(AgentKind)
-
-SENSOR_MODE_OF: dict[str, SensorMode] = {
-    "switching": "switch",
-    "head": "head",
-    "hand": "hand",
-    "both": "both",
-    "blind": "head",
-    "random": "switch",
-}
-"""The env's sensor mode for each agent kind (the random policy switches at random; the blind
-agent's env still renders the head camera, whose image its network does not read)."""
-
-MODES_OF: dict[str, tuple[str, ...]] = {
-    "switching": ("head", "hand"),
-    "head": ("head",),
-    "hand": ("hand",),
-    "both": ("both",),
-    "blind": ("blind",),
-    "random": (),
-}
-"""The learner's modes (one Q-network and buffer each) for each agent kind."""
-
-BLIND_AGENTS: frozenset[str] = frozenset({"blind"})
-"""Agent kinds whose networks read the joint angles only, no image."""
 
 LEARNER_ENV_FORMAT: dict[str, object] = {
     "obs_layout": "dict",
@@ -101,7 +76,7 @@ class TrainConfig:
                 f"got {self.seed!r}"
             )
         env = self.env
-        sensor_mode = SENSOR_MODE_OF[self.agent]
+        sensor_mode = self.kind.sensor_mode
         if env.sensor_mode not in ("switch", sensor_mode):
             raise ValueError(
                 f"TrainConfig.env.sensor_mode={env.sensor_mode!r} conflicts with agent={self.agent!r}; "
@@ -123,10 +98,15 @@ class TrainConfig:
         return dataclasses.replace(self, agent=agent, **changes)  # type: ignore[arg-type]
 
     @property
+    def kind(self) -> AgentKindSpec:
+        """The agent kind's record: sensor mode, network modes, label, colour."""
+        return AGENT_KIND_SPECS[self.agent]
+
+    @property
     def modes(self) -> tuple[str, ...]:
-        return MODES_OF[self.agent]
+        return self.kind.modes
 
     @property
     def image_input(self) -> bool:
         """Whether the agent's networks read the image (all learning agents but ``blind``)."""
-        return self.agent not in BLIND_AGENTS
+        return self.kind.image_input

@@ -23,17 +23,20 @@ from marl_switch.agents.switching_dqn import SwitchingDQN
 from marl_switch.envs import sawyer_switch_v0
 from marl_switch.envs.actions import SWITCHER
 from marl_switch.envs.sawyer_switch import SawyerSwitchEnv
+from marl_switch.envs.system import SystemView
 from marl_switch.results import CHECKPOINT, RunDir, atomic_write_text
 from marl_switch.train import config_io
 from marl_switch.train.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from marl_switch.train.closed_loop import ClosedLoopFigures, EpisodeTrace, pair_figures, summarize, twin_options
 from marl_switch.train.config import TWIN_SEED, TrainConfig
 from marl_switch.train.config_io import ConfigError
-from marl_switch.train.episode import EVALUATION_SEED, LoopTimer, episode_seed, run_episode
+from marl_switch.train.episode import EVALUATION_SEED, episode_seed, run_episode
 
-__all__ = ["CHECKPOINT", "RunResult", "build_env", "build_learner", "evaluate", "run_episode", "train"]
+__all__ = ["CHECKPOINT", "RunResult", "build_env", "build_learner", "build_policy", "evaluate", "run_episode", "train"]
 from marl_switch.train.metrics import MetricsLog
 from marl_switch.train.plots import plot_training
+from marl_switch.train.policy import LearnedPolicy, Policy, RandomPolicy
+from marl_switch.train.timing import LoopTimer
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -47,10 +50,10 @@ def build_env(config: TrainConfig) -> SawyerSwitchEnv:
     return sawyer_switch_v0.parallel_env(config.env)
 
 
-def build_learner(config: TrainConfig, env: SawyerSwitchEnv) -> SwitchingDQN | None:
-    """The learner for ``config.agent`` with heads and shapes read off the env's spaces."""
-    if not config.modes:
-        return None
+def build_learner(config: TrainConfig, env: SawyerSwitchEnv) -> SwitchingDQN:
+    """The learner for ``config.agent`` (a learning kind) with heads and shapes read off the env's spaces."""
+    if not config.kind.learns:
+        raise ConfigError(f"agent kind {config.agent!r} does not learn: it has no networks")
     agents = env.possible_agents
     space = env.observation_space(agents[0])
     assert isinstance(space, spaces.Dict), "the trainer builds the env with the dict layout"
@@ -78,6 +81,18 @@ def build_learner(config: TrainConfig, env: SawyerSwitchEnv) -> SwitchingDQN | N
     )
 
 
+def build_policy(
+    config: TrainConfig, system: SystemView, rng: np.random.Generator, timer: LoopTimer | None = None
+) -> Policy:
+    """The policy of ``config.agent``: its learner behind the policy interface, or the random policy.
+
+    ``rng`` draws the random policy's actions (a learner has its own, seeded by the config).
+    """
+    if not config.kind.learns:
+        return RandomPolicy(system.action_sizes, rng)
+    return LearnedPolicy(build_learner(config, system.env), config.kind.network_modes, timer=timer)
+
+
 def train(
     config: TrainConfig,
     run_dir: Path,
@@ -91,30 +106,27 @@ def train(
     run_dir.mkdir(parents=True, exist_ok=True)
     files = RunDir(run_dir)
     checkpoint_path = files.checkpoint
-    env = build_env(config)
-    learner = build_learner(config, env)
-    rng = np.random.default_rng(config.seed)  # the random policy's actions
+    system = SystemView(build_env(config))
+    timer = timer or LoopTimer()
+    policy = build_policy(config, system, np.random.default_rng(config.seed), timer)
     start, total_steps, rows = 0, 0, []
 
     if resume:
         payload = load_checkpoint(checkpoint_path)
         check_same_run(payload, config, checkpoint_path)
-        if learner is not None:
-            learner.load_state_dict(payload["learner"])
-        rng.bit_generator.state = payload["rng"]
+        policy.load_state_dict(payload["policy"])
         start, total_steps, rows = int(payload["episode"]), int(payload["total_steps"]), list(payload["rows"])
     elif checkpoint_path.exists():
         raise CheckpointError(
             f"{run_dir} already holds a run; pass --resume to continue it or choose another --run-dir"
         )
     elif init_from is not None:
-        if learner is None:
-            raise ConfigError("--init-from needs a learning agent, not the random policy")
-        learner.load_weights(load_checkpoint(init_from)["learner"])
+        if not config.kind.learns:
+            raise ConfigError(f"--init-from needs a learning agent, not {config.agent!r}")
+        policy.load_weights(load_checkpoint(init_from)["policy"])
     atomic_write_text(files.config, config_io.save_json(config))
 
     log = MetricsLog(files.metrics, rows, files.tensorboard if config.tensorboard else None)
-    timer = timer or LoopTimer()
     bar = tqdm(
         range(start, config.episodes),
         initial=start,
@@ -126,9 +138,8 @@ def train(
     try:
         for episode in bar:
             metrics = run_episode(
-                env,
-                learner,
-                rng,
+                system,
+                policy,
                 episode=episode,
                 env_seed=episode_seed(config.seed, episode),
                 epsilon=epsilon_schedule(config.learner, episode, config.episodes),
@@ -152,14 +163,13 @@ def train(
                         "episode": episode + 1,
                         "total_steps": total_steps,
                         "rows": log.rows,
-                        "rng": rng.bit_generator.state,
-                        "learner": learner.state_dict() if learner is not None else {},
+                        "policy": policy.state_dict(),
                     },
                 )
     finally:
         bar.close()
         log.close()
-        env.close()
+        system.env.close()
     plot = plot_training(log.rows, files.plot, title=f"{config.agent} (seed {config.seed})")
     return RunResult(run_dir=run_dir, rows=log.rows, plot=plot)
 
@@ -215,19 +225,16 @@ def evaluate(
     """
     payload = load_checkpoint(checkpoint)
     config = config or config_io.from_dict(TrainConfig, payload["config"])
-    env = build_env(config)
-    learner = build_learner(config, env)
-    if learner is not None:
-        learner.load_weights(payload["learner"])
-    rng = np.random.default_rng(EVALUATION_SEED + config.seed)  # the random policy's actions
+    system = SystemView(build_env(config))
+    policy = build_policy(config, system, np.random.default_rng(EVALUATION_SEED + config.seed))
+    policy.load_weights(payload["policy"])
     rows = []
     for index in tqdm(range(episodes), desc="evaluate", unit="ep", disable=not progress):
-        policy_state = rng.bit_generator.state  # the twin replays the random policy's draws
+        at_start = policy.state_dict()  # the twin starts from the same policy state (random draws)
         trace = EpisodeTrace() if closed_loop else None
         metrics = run_episode(
-            env,
-            learner,
-            rng,
+            system,
+            policy,
             episode=index,
             env_seed=episode_seed(EVALUATION_SEED, index),
             epsilon=0.0,
@@ -238,13 +245,12 @@ def evaluate(
         )
         row = asdict(metrics)
         if trace is not None:
-            twin_rng = np.random.default_rng()
-            twin_rng.bit_generator.state = policy_state
+            after = policy.state_dict()
+            policy.load_state_dict(at_start)
             twin = EpisodeTrace()
             run_episode(
-                env,
-                learner,
-                twin_rng,
+                system,
+                policy,
                 episode=index,
                 env_seed=episode_seed(TWIN_SEED, index),
                 epsilon=0.0,
@@ -253,9 +259,10 @@ def evaluate(
                 trace=twin,
                 reset_options=twin_options(trace),
             )
+            policy.load_state_dict(after)  # the next episode goes on from this one, not from its twin
             row.update(pair_figures(trace, twin))
         rows.append(row)
-    env.close()
+    system.env.close()
     return Evaluation(
         episodes=episodes,
         mean_return=statistics.fmean(r["return_ext"] for r in rows),

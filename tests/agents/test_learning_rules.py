@@ -22,8 +22,10 @@ from marl_switch.agents.exploration import epsilon_at, epsilon_greedy, epsilon_l
 from marl_switch.agents.networks import HeadLayout
 from marl_switch.agents.replay import Batch, Transition
 from marl_switch.agents.switching_dqn import SwitchingDQN
+from marl_switch.envs.system import SystemView
 from marl_switch.results import read_numeric_rows as read_csv
 from marl_switch.train.episode import run_episode
+from marl_switch.train.policy import LearnedPolicy
 from marl_switch.train.trainer import build_env, build_learner, train
 from tests.agents.helpers import layout, learner, transition
 from tests.train.helpers import FAST, fast
@@ -311,9 +313,8 @@ def recorded_episode(config, monkeypatch, *, env_seed: int = 11):
         return observations, infos
 
     monkeypatch.setattr(env, "reset", reset)
-    metrics = run_episode(
-        env, dqn, np.random.default_rng(0), episode=0, env_seed=env_seed, epsilon=1.0, learn=True, total_steps=0
-    )
+    policy = LearnedPolicy(dqn, config.kind.network_modes)
+    metrics = run_episode(SystemView(env), policy, episode=0, env_seed=env_seed, epsilon=1.0, learn=True, total_steps=0)
     env.close()
     return dqn, stored, observation_cameras + cameras, metrics
 

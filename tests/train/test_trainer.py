@@ -27,7 +27,7 @@ def test_a_run_writes_config_metrics_checkpoint_and_plot(tmp_path):
     assert len(rows) == FAST.episodes and list(rows[0]) == list(COLUMNS)
     assert [row["episode"] for row in rows] == [0, 1, 2, 3]
     assert all(row["steps"] == FAST.env.max_cycles or row["success"] for row in rows)
-    buffers = load_checkpoint(tmp_path / CHECKPOINT)["learner"]["buffers"]
+    buffers = load_checkpoint(tmp_path / CHECKPOINT)["policy"]["buffers"]
     assert sum(buffer["added"] for buffer in buffers.values()) == sum(row["steps"] for row in rows)
     expected_updates = sum(buffer["added"] // FAST.learner.batch_size for buffer in buffers.values())
     assert sum(row["updates"] for row in rows) == expected_updates  # one update per D new transitions per mode
@@ -81,7 +81,7 @@ def test_checkpoints_are_loaded_safely_and_refused_clearly(tmp_path):
     path = tmp_path / "run" / CHECKPOINT
     payload = load_checkpoint(path)
     assert payload["episode"] == FAST.episodes
-    assert set(payload["learner"]["online"]) == {"head", "hand"}
+    assert set(payload["policy"]["online"]) == {"head", "hand"}
     corrupt = tmp_path / "corrupt.pt"
     corrupt.write_bytes(path.read_bytes()[:1000])
     with pytest.raises(CheckpointError, match="is corrupt or not a torch checkpoint"):
@@ -111,11 +111,11 @@ def test_resume_refuses_a_different_config_and_fresh_runs_refuse_an_old_folder(t
 
 def test_init_from_starts_with_saved_weights_but_fresh_buffers(tmp_path):
     train(FAST, tmp_path / "source", progress=False)
-    source = load_checkpoint(tmp_path / "source" / CHECKPOINT)["learner"]
+    source = load_checkpoint(tmp_path / "source" / CHECKPOINT)["policy"]
     train(fast(episodes=1, seed=9), tmp_path / "tuned", init_from=tmp_path / "source" / CHECKPOINT, progress=False)
     tuned_rows = read_csv(tmp_path / "tuned" / "metrics.csv")
     assert tuned_rows[0]["total_steps"] == tuned_rows[0]["steps"]  # counters restart
-    tuned = load_checkpoint(tmp_path / "tuned" / CHECKPOINT)["learner"]
+    tuned = load_checkpoint(tmp_path / "tuned" / CHECKPOINT)["policy"]
     assert tuned["buffers"]["head"]["size"] + tuned["buffers"]["hand"]["size"] == tuned_rows[0]["steps"]
     fresh = trainer_module.build_learner(fast(seed=9), trainer_module.build_env(fast(seed=9)))
     assert fresh is not None
@@ -179,7 +179,7 @@ def test_cli_errors_are_clear(tmp_path, capsys):
 def test_the_blind_agent_trains_and_evaluates_on_joint_angles_only(tmp_path, capsys):
     assert cli.main(["train", "--agent", "blind", "--run-dir", str(tmp_path), "--no-progress",
                      "--config", str(_fast_config_file(tmp_path))]) == 0  # fmt: skip
-    saved = load_checkpoint(tmp_path / CHECKPOINT)["learner"]
+    saved = load_checkpoint(tmp_path / CHECKPOINT)["policy"]
     assert list(saved["online"]) == ["blind"]
     assert not any(key.startswith("trunk.") for key in saved["online"]["blind"])  # no image input at all
     assert saved["online"]["blind"]["hidden.0.weight"].shape[1] == 7  # the heads read the 7 joint angles

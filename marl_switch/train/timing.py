@@ -1,0 +1,22 @@
+"""Where the loop's time goes: a lap timer the loop and the policies charge their parts to."""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from time import perf_counter
+
+
+class LoopTimer:
+    """Charges the time since the previous lap to a named part of the loop (env, act, update, other)."""
+
+    def __init__(self) -> None:
+        self.totals: defaultdict[str, float] = defaultdict(float)
+        self._last = perf_counter()
+
+    def restart(self) -> None:
+        self._last = perf_counter()
+
+    def lap(self, part: str) -> None:
+        now = perf_counter()
+        self.totals[part] += now - self._last
+        self._last = now
