@@ -18,14 +18,18 @@ from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 from tqdm import tqdm
 
 from marl_switch.envs import sawyer_switch_v0
-from marl_switch.envs.actions import JOINT_AGENTS, SWITCHER, joint_actions_from_deltas
-from marl_switch.envs.sawyer_switch import SawyerSwitchEnv
+from marl_switch.envs.actions import SWITCHER, joint_actions_from_deltas, noop_action
+from marl_switch.envs.system import SystemView
+from marl_switch.sim.cameras import CAMERA_NAMES
 from marl_switch.sim.world import SawyerWorld, SimConfig
 from marl_switch.train.closed_loop import ClosedLoopFigures, pair_figures, play, summarize, twin_options
 from marl_switch.train.config import TWIN_SEED
+from marl_switch.train.episode import run_episode
+from marl_switch.train.policy import Controller
 
 
 class GreedyReacher:
@@ -56,62 +60,66 @@ class GreedyReacher:
         self._model.close()
 
 
-class ScriptedPolicy:
-    """The reacher as a policy of every agent: (observations, infos) -> actions."""
+class ScriptedPolicy(Controller):
+    """The reacher as a controller of the whole system, through marl-switch's policy interface.
 
-    def __init__(self, env: SawyerSwitchEnv) -> None:
-        self._reacher = GreedyReacher(env.config.joint_step)
-        self._joint_step = env.config.joint_step
+    It reads the joint angles from the observation and the cube position from the info (the
+    perfect information no agent has), and keeps the camera: the images are not used.
+    """
 
-    def __call__(self, observations: Mapping[str, Any], infos: Mapping[str, Any]) -> dict[str, int]:
-        joints = np.asarray(observations[JOINT_AGENTS[0]]["joints"], dtype=np.float64)
-        deltas = self._reacher.deltas(joints, infos[JOINT_AGENTS[0]]["cube"])
-        actions = dict(zip(JOINT_AGENTS, joint_actions_from_deltas(deltas, self._joint_step), strict=True))
-        if SWITCHER in observations:
-            actions[SWITCHER] = 1  # keep the camera: the images are not used
-        return actions
+    def __init__(self, system: SystemView) -> None:
+        config = system.env.config
+        self._reacher = GreedyReacher(config.joint_step)
+        self._joint_step = config.joint_step
+        self._switcher_actions = config.switcher_actions
+        self._has_switcher = SWITCHER in system.agents
+
+    def act(self, observation: Any, info: Mapping[str, Any], epsilon: float) -> NDArray[np.int64]:
+        joints = np.asarray(observation["joints"], dtype=np.float64)
+        actions = joint_actions_from_deltas(self._reacher.deltas(joints, info["cube"]), self._joint_step)
+        if self._has_switcher:
+            camera = CAMERA_NAMES.index(info["camera"])
+            actions.append(noop_action(SWITCHER, self._switcher_actions, camera))
+        return np.array(actions, dtype=np.int64)
 
     def close(self) -> None:
         self._reacher.close()
 
 
 def run(episodes: int, seed: int, **overrides: Any) -> list[dict[str, float]]:
-    """Run the scripted policy; return per-episode success, tracking error, return."""
-    env: SawyerSwitchEnv = sawyer_switch_v0.parallel_env(**overrides)
-    policy = ScriptedPolicy(env)
+    """Run the scripted policy through the trainer's own episode loop; per-episode results."""
+    system = SystemView(sawyer_switch_v0.parallel_env(**overrides))
+    policy = ScriptedPolicy(system)
     results = []
     for episode in tqdm(range(episodes), desc="scripted reach", unit="episode"):
-        observations, infos = env.reset(seed=seed + episode)
-        total = 0.0
-        while env.agents:
-            observations, rewards, _, _, infos = env.step(policy(observations, infos))
-            total += rewards[JOINT_AGENTS[0]]
-        last = infos[JOINT_AGENTS[0]]
+        metrics = run_episode(
+            system, policy, episode=episode, env_seed=seed + episode, epsilon=0.0, learn=False, total_steps=0
+        )
         results.append(
             {
-                "return": total,
-                "success": float(last["is_success"]),
-                "tracking_error": last["tracking_error"],
-                "steps": float(last["step"]),
-                "final_distance": last["distance"],
+                "return": metrics.return_ext,
+                "success": float(metrics.success),
+                "tracking_error": metrics.tracking_error,
+                "steps": float(metrics.steps),
+                "final_distance": metrics.final_distance,
             }
         )
     policy.close()
-    env.close()
+    system.env.close()
     return results
 
 
 def closed_loop_check(episodes: int, seed: int, **overrides: Any) -> ClosedLoopFigures:
     """The closed-loop check of the scripted policy: each episode beside its twin."""
-    env: SawyerSwitchEnv = sawyer_switch_v0.parallel_env(**overrides)
-    policy = ScriptedPolicy(env)
+    system = SystemView(sawyer_switch_v0.parallel_env(**overrides))
+    policy = ScriptedPolicy(system)
     rows = []
     for episode in tqdm(range(episodes), desc="closed-loop check", unit="pair"):
-        trace = play(env, policy, seed=seed + episode)
-        twin = play(env, policy, seed=TWIN_SEED + seed + episode, options=twin_options(trace))
+        trace = play(system, policy, seed=seed + episode)
+        twin = play(system, policy, seed=TWIN_SEED + seed + episode, options=twin_options(trace))
         rows.append(pair_figures(trace, twin))
     policy.close()
-    env.close()
+    system.env.close()
     return summarize(rows)
 
 

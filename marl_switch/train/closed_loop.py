@@ -30,15 +30,19 @@ then calls ``pair_figures`` and ``summarize``.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from marl_switch.envs.actions import JOINT_AGENTS
 from marl_switch.sim.cameras import CAMERA_NAMES
+
+if TYPE_CHECKING:
+    from marl_switch.envs.system import SystemView
+    from marl_switch.train.policy import Policy
 
 CLOSED_LOOP, REACTIVE, OPEN_LOOP = "closed-loop", "reactive", "open-loop"
 VERDICTS: tuple[str, ...] = (CLOSED_LOOP, REACTIVE, OPEN_LOOP)
@@ -236,25 +240,22 @@ def summarize(rows: Sequence[Mapping[str, float]], criteria: ClosedLoopCriteria 
     )
 
 
-Policy = Callable[[Mapping[str, Any], Mapping[str, Any]], Mapping[str, int]]
-"""A policy for ``play``: (observations, infos) of every agent -> one action per agent."""
-
-
-def play(env: Any, policy: Policy, *, seed: int, options: Mapping[str, Any] | None = None) -> EpisodeTrace:
-    """Run one episode of ``policy`` in a marl-switch ParallelEnv and record its trace.
+def play(system: SystemView, policy: Policy, *, seed: int, options: Mapping[str, Any] | None = None) -> EpisodeTrace:
+    """Run one greedy episode of ``policy`` (any controller: the policy interface) and record its trace.
 
     For drivers outside the trainer (scripted controllers, fixed sequences). ``options``
     are reset options; ``twin_options`` gives an episode's twin its start state.
     """
-    observations, infos = env.reset(seed=seed, options=dict(options or {}))
-    first = env.possible_agents[0]
+    observation, info = system.reset(seed=seed, options=dict(options or {}))
+    joint_rows = [system.agents.index(agent) for agent in JOINT_AGENTS]
     trace = EpisodeTrace()
-    trace.start(env.state())
-    while env.agents:
-        actions = dict(policy(observations, infos))
-        info = infos[first]
-        observations, _, _, _, infos = env.step(actions)
-        trace.record([actions[agent] for agent in JOINT_AGENTS], info, infos[first])
+    trace.start(system.env.state())
+    while system.running:
+        actions = policy.act(observation, info, 0.0)
+        step = system.step(actions)
+        trace.record(actions[joint_rows].tolist(), info, step.info)
+        policy.observe(step, learn=False)
+        observation, info = step.observation, step.info
     return trace
 
 

@@ -57,6 +57,7 @@ def run_episode(
     timer.lap("env")
 
     return_ext = return_int = 0.0
+    intrinsic_steps = 0
     steps = switches = hand_steps = head_seen = hand_seen = 0
     losses: list[float] = []
     distances = [info["distance"]]
@@ -84,7 +85,9 @@ def run_episode(
         if trace is not None:
             trace.record(actions[joint_rows].tolist(), info, step.info)
         feedback = policy.observe(step, learn=learn)  # a learning policy laps its own act / update time
-        return_int += feedback.intrinsic
+        if feedback.intrinsic is not None:
+            return_int += feedback.intrinsic
+            intrinsic_steps += 1
         if feedback.loss is not None:
             losses.append(feedback.loss)
 
@@ -99,7 +102,7 @@ def run_episode(
         env_seed=env_seed,
         steps=steps,
         return_ext=return_ext,
-        return_int=return_int,
+        return_int=return_int if intrinsic_steps else math.nan,
         tracking_error=info["tracking_error"],
         success=int(info["is_success"]),
         final_distance=info["distance"],

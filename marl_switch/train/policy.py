@@ -12,7 +12,6 @@ answers with one system action, an integer per env agent in agent order.
 from __future__ import annotations
 
 import copy
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, Protocol
@@ -31,8 +30,8 @@ from marl_switch.train.timing import LoopTimer
 class Feedback:
     """What a policy made of one step."""
 
-    intrinsic: float = math.nan
-    """The intrinsic (switching) reward it computed, nan for a policy without one."""
+    intrinsic: float | None = None
+    """The intrinsic (switching) reward it computed, None for a policy without one."""
     loss: float | None = None
     """The loss of an update this step ran, None when none ran."""
 
@@ -59,6 +58,25 @@ class Policy(Protocol):
     def load_weights(self, state: dict[str, Any]) -> None:
         """Take only the learned parameters of a ``state_dict`` (evaluation, ``--init-from``)."""
         ...
+
+
+class Controller:
+    """Base of fixed controllers (scripted, reference): they only ``act``; nothing is learned or kept."""
+
+    def act(self, observation: Observation, info: Mapping[str, Any], epsilon: float) -> NDArray[np.int64]:
+        raise NotImplementedError
+
+    def observe(self, step: SystemStep, *, learn: bool) -> Feedback:
+        return Feedback()
+
+    def state_dict(self) -> dict[str, Any]:
+        return {}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Nothing to restore."""
+
+    def load_weights(self, state: dict[str, Any]) -> None:
+        """Nothing to load."""
 
 
 class RandomPolicy:

@@ -8,10 +8,12 @@ from typing import Any
 
 import numpy as np
 import pytest
+from numpy.typing import NDArray
 
 from examples import scripted_reach
 from marl_switch.envs import sawyer_switch_v0
-from marl_switch.envs.actions import JOINT_AGENTS, SWITCHER
+from marl_switch.envs.actions import SWITCHER
+from marl_switch.envs.system import SystemView
 from marl_switch.train import evaluate, train
 from marl_switch.train.closed_loop import (
     ClosedLoopCriteria,
@@ -24,6 +26,7 @@ from marl_switch.train.closed_loop import (
     twin_options,
 )
 from marl_switch.train.config import TWIN_SEED
+from marl_switch.train.policy import Controller
 from marl_switch.train.trainer import CHECKPOINT
 from tests.train.helpers import fast
 
@@ -89,21 +92,28 @@ def test_summary_figures_and_the_three_verdicts():
 SEQUENCE = [[2, 0, 1, 2, 1, 0, 2], [0, 0, 2, 1, 1, 2, 2], [1, 2, 0, 0, 2, 1, 1]]
 
 
-def fixed_sequence(observations: Mapping[str, Any], infos: Mapping[str, Any]) -> dict[str, int]:
+class FixedSequence(Controller):
     """A policy that ignores the cube: its actions follow the step count alone."""
-    step = int(infos[JOINT_AGENTS[0]]["step"])
-    actions = dict(zip(JOINT_AGENTS, SEQUENCE[step % len(SEQUENCE)], strict=True))
-    if SWITCHER in observations:
-        actions[SWITCHER] = step % 2
-    return actions
+
+    def __init__(self, system: SystemView) -> None:
+        self.switcher = SWITCHER in system.agents
+
+    def act(self, observation: Any, info: Mapping[str, Any], epsilon: float) -> NDArray[np.int64]:
+        step = int(info["step"])
+        actions = list(SEQUENCE[step % len(SEQUENCE)])
+        if self.switcher:
+            actions.append(step % 2)
+        return np.array(actions, dtype=np.int64)
 
 
 def test_a_fixed_action_sequence_is_flagged_open_loop():
     env = sawyer_switch_v0.parallel_env(max_cycles=20, image_size=(24, 24), switcher_actions="binary")
+    system = SystemView(env)
+    fixed_sequence = FixedSequence(system)
     pairs = []
     for episode in range(3):
-        trace = play(env, fixed_sequence, seed=episode)
-        twin = play(env, fixed_sequence, seed=TWIN_SEED + episode, options=twin_options(trace))
+        trace = play(system, fixed_sequence, seed=episode)
+        twin = play(system, fixed_sequence, seed=TWIN_SEED + episode, options=twin_options(trace))
         assert np.allclose(twin.start_joints, trace.start_joints)
         assert not np.allclose(twin.final_cube, trace.final_cube)  # the twin's cube went elsewhere
         pairs.append(pair_figures(trace, twin))
