@@ -1,7 +1,8 @@
 """Env steps per second against the bare PyBullet floor, measured side by side.
 
 The floor is the simulator work one env step cannot avoid, done with raw pybullet
-calls on the env's own scene (built by the same classes) and nothing else: set the
+calls on the env's own scene (built by the same classes: the arm with its gripper, the
+table, the cube and the layout's furniture) and nothing else: set the
 joint targets with the same limits and gain, place the cube, run the same physics
 substeps, and render one image of the same size and lighting from the camera the env
 would show. The env adds action checks, the cube's motion,
@@ -49,8 +50,14 @@ def floor_rate(config: SawyerSwitchConfig, plan: np.ndarray) -> float:
     (what the random switcher picks), the arm back at the start pose every max_cycles.
     """
     sim = BulletSim(timestep=config.sim.timestep)
-    arm = SawyerArm(sim, position_gain=config.sim.position_gain, head_pan=config.sim.head_pan)
-    Scene(sim, config.sim.colors)
+    arm = SawyerArm(
+        sim,
+        position_gain=config.sim.position_gain,
+        head_pan=config.sim.head_pan,
+        gripper=config.sim.gripper,
+        end_effector=config.sim.end_effector,
+    )
+    Scene(sim, config.sim.colors, config.sim.scene)  # the same bodies render, furniture included
     client = sim.client
     robot, cube = sim.body_id(SawyerArm.BODY), sim.body_id(Scene.CUBE)
     joints = [joint.index for joint in arm.joints]
@@ -60,6 +67,7 @@ def floor_rate(config: SawyerSwitchConfig, plan: np.ndarray) -> float:
     specs = [CAMERAS[name] for name in CAMERA_NAMES]
     light = config.sim.light
     height, width = config.image_size
+    aspects = [spec.projection_aspect(config.sim.field_of_view, height=height, width=width) for spec in specs]
     start_pose = np.array(config.start_pose)
     cube_position = (*config.workspace.center, CUBE_CENTER_Z)
     camera = CAMERA_NAMES.index(config.initial_camera)
@@ -88,7 +96,7 @@ def floor_rate(config: SawyerSwitchConfig, plan: np.ndarray) -> float:
         rotation = np.asarray(client.getMatrixFromQuaternion(state[5])).reshape(3, 3)
         eye = np.asarray(state[4])
         view = client.computeViewMatrix(eye.tolist(), (eye + rotation[:, 2]).tolist(), (-rotation[:, 1]).tolist())
-        projection = client.computeProjectionMatrixFOV(spec.vertical_fov_deg, width / height, spec.near, spec.far)
+        projection = client.computeProjectionMatrixFOV(spec.vertical_fov_deg, aspects[camera], spec.near, spec.far)
         client.getCameraImage(
             width,
             height,
@@ -120,7 +128,10 @@ def main() -> None:
         floor_rates.append(floor_rate(config, plan))
         env_rates.append(env_rate(config, plan, repeat))
     env_best, floor_best = max(env_rates), max(floor_rates)
-    print(f"config: default ({config.sim.substeps} substeps, {config.image_size[0]}x{config.image_size[1]} image)")
+    print(
+        f"config: default ({config.sim.substeps} substeps, {config.image_size[0]}x{config.image_size[1]} image, "
+        f"scene {config.sim.scene}, gripper {config.sim.gripper})"
+    )
     print(f"floor (bare pybullet): {floor_best:8.1f} steps/s   runs: {', '.join(f'{r:.0f}' for r in floor_rates)}")
     print(f"env (random actions):  {env_best:8.1f} steps/s   runs: {', '.join(f'{r:.0f}' for r in env_rates)}")
     paired = sorted(e / f for e, f in zip(env_rates, floor_rates, strict=True))

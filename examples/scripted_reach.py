@@ -1,11 +1,12 @@
-"""A scripted reference policy that knows where the cube is: how well can the task be done?
+"""The reference controllers on a few episodes: how well can the task be done, and with which camera?
 
-Each step it picks every joint's action by greedy coordinate descent on a kinematic copy
-of the arm: for joint 0..6 in turn, keep the action (decrease / keep / increase) whose
-predicted flange position is closest to the cube's true current position. It never
-looks at the images, so it bounds what a learner that must find the cube can reach.
+``oracle`` knows the cube position and reaches greedily (coordinate descent on a
+kinematic model of the arm); ``blind`` reaches for the centre of the start distribution;
+``head`` / ``hand`` / ``switching`` see the cube only through their camera's
+segmentation mask (see marl_switch/experiments/controllers.py). ``marl-switch diagnose``
+runs the same controllers with intervals, tests and a figure.
 
-    python examples/scripted_reach.py --episodes 20 --seed 0
+    python examples/scripted_reach.py --episodes 20 --seed 0 --controller oracle
 """
 
 from __future__ import annotations
@@ -14,70 +15,21 @@ import argparse
 import statistics
 from typing import Any
 
-import numpy as np
 from tqdm import tqdm
 
 from marl_switch.envs import sawyer_switch_v0
-from marl_switch.envs.actions import JOINT_AGENTS, SWITCHER, joint_actions_from_deltas
-from marl_switch.envs.sawyer_switch import SawyerSwitchEnv
-from marl_switch.sim.world import SawyerWorld, SimConfig
+from marl_switch.experiments.controllers import CONTROLLERS, ControllerName, make_controller
+from marl_switch.experiments.diagnose import run_episode
+from marl_switch.experiments.reaching import ArmModel
 
 
-class GreedyReacher:
-    """Coordinate descent on joint increments, using forward kinematics of a model arm."""
-
-    def __init__(self, joint_step: float) -> None:
-        self._model = SawyerWorld(SimConfig(control="kinematic"))  # same arm; joints jump, no physics
-        self._step = joint_step
-        self._lower, self._upper = self._model.joint_lower, self._model.joint_upper
-
-    def _flange_at(self, joints: np.ndarray, cube: np.ndarray) -> np.ndarray:
-        self._model.reset(joints, cube[:2])
-        return np.asarray(self._model.end_effector_position())
-
-    def deltas(self, joints: np.ndarray, cube: np.ndarray) -> np.ndarray:
-        plan = joints.astype(np.float64).copy()
-        for joint in range(len(plan)):
-            candidates = []
-            for delta in (-self._step, 0.0, self._step):
-                trial = plan.copy()
-                trial[joint] = np.clip(trial[joint] + delta, self._lower[joint], self._upper[joint])
-                candidates.append((float(np.linalg.norm(self._flange_at(trial, cube) - cube)), delta))
-            best = min(candidates)[1]
-            plan[joint] = np.clip(plan[joint] + best, self._lower[joint], self._upper[joint])
-        return np.asarray(plan - joints)
-
-    def close(self) -> None:
-        self._model.close()
-
-
-def run(episodes: int, seed: int, **overrides: Any) -> list[dict[str, float]]:
-    """Run the scripted policy; return per-episode success, tracking error, return."""
-    env: SawyerSwitchEnv = sawyer_switch_v0.parallel_env(**overrides)
-    reacher = GreedyReacher(env.config.joint_step)
-    results = []
-    for episode in tqdm(range(episodes), desc="scripted reach", unit="episode"):
-        observations, infos = env.reset(seed=seed + episode)
-        total = 0.0
-        while env.agents:
-            joints = np.asarray(observations[JOINT_AGENTS[0]]["joints"], dtype=np.float64)
-            deltas = reacher.deltas(joints, infos[JOINT_AGENTS[0]]["cube"])
-            actions = dict(zip(JOINT_AGENTS, joint_actions_from_deltas(deltas, env.config.joint_step), strict=True))
-            if SWITCHER in env.agents:
-                actions[SWITCHER] = 1  # keep the camera: the images are not used
-            observations, rewards, _, _, infos = env.step(actions)
-            total += rewards[JOINT_AGENTS[0]]
-        last = infos[JOINT_AGENTS[0]]
-        results.append(
-            {
-                "return": total,
-                "success": float(last["is_success"]),
-                "tracking_error": last["tracking_error"],
-                "steps": float(last["step"]),
-                "final_distance": last["distance"],
-            }
-        )
-    reacher.close()
+def run(episodes: int, seed: int, controller: ControllerName = "oracle", **overrides: Any) -> list[dict[str, float]]:
+    """Run one reference controller; per-episode success, tracking error, reward, steps, final distance."""
+    env = sawyer_switch_v0.parallel_env(**overrides)
+    model = ArmModel(env.config)
+    policy = make_controller(controller, env.config, model)
+    results = [run_episode(env, policy, seed + episode) for episode in tqdm(range(episodes), desc=controller)]
+    model.close()
     env.close()
     return results
 
@@ -86,9 +38,10 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--episodes", type=int, default=20)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--controller", choices=CONTROLLERS, default="oracle")
     args = parser.parse_args()
-    results = run(args.episodes, args.seed)
-    for key in ("success", "tracking_error", "return", "steps", "final_distance"):
+    results = run(args.episodes, args.seed, args.controller)
+    for key in ("success", "tracking_error", "reward", "steps", "final_distance"):
         values = [r[key] for r in results]
         print(f"{key:>15}: mean {statistics.fmean(values):.4f}  (min {min(values):.4f}, max {max(values):.4f})")
 

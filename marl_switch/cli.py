@@ -7,6 +7,7 @@
     marl-switch compare results/quick --profile quick    # all agents x 3 seeds, figures, table
     marl-switch transfer results/quick --profile quick   # fine-tune in a shifted domain vs scratch
     marl-switch plot results/quick                       # figures and tables from the CSVs alone
+    marl-switch diagnose --episodes 200                  # what each camera is worth in the task
 
 Every field of the training config is a flag (``--env.cube.model static``,
 ``--network.head_hidden 512,100``); ``--config FILE`` starts from a saved config.json.
@@ -22,7 +23,11 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from marl_switch.envs.config import SawyerSwitchConfig
+from marl_switch.envs.presets import TASK_PRESETS, task_preset
 from marl_switch.experiments.compare import run_comparison, timing_report
+from marl_switch.experiments.controllers import CONTROLLERS
+from marl_switch.experiments.diagnose import DEFAULT_EPISODES, run_diagnosis, write_report
 from marl_switch.experiments.figures import plot_all
 from marl_switch.experiments.profiles import AGENTS, PROFILES
 from marl_switch.experiments.transfer import run_transfer
@@ -32,19 +37,21 @@ from marl_switch.train.config import TrainConfig
 from marl_switch.train.trainer import CHECKPOINT, evaluate, load_run_config, train
 
 
-def _add_config_flags(parser: argparse.ArgumentParser) -> None:
+def _add_config_flags(parser: argparse.ArgumentParser, prefix: str = "") -> None:
     group = parser.add_argument_group("config fields (any TrainConfig field, dotted for nested ones)")
     defaults = config_io.to_dict(TrainConfig())
     for dotted, _ in config_io.flat_fields(TrainConfig):
+        if not dotted.startswith(prefix):
+            continue
         default: Any = defaults
         for part in dotted.split("."):
             default = default[part]
         group.add_argument(f"--{dotted}", dest=f"field:{dotted}", metavar="VALUE", help=f"default: {default}")
 
 
-def _config_from(args: argparse.Namespace) -> TrainConfig:
-    base = TrainConfig()
-    if args.config is not None:
+def _config_from(args: argparse.Namespace, base: TrainConfig | None = None) -> TrainConfig:
+    base = base if base is not None else TrainConfig()
+    if getattr(args, "config", None) is not None:
         base = config_io.from_dict(TrainConfig, json.loads(Path(args.config).read_text()))
     kinds = dict(config_io.flat_fields(TrainConfig))
     overrides = {
@@ -186,6 +193,25 @@ def _plot(args: argparse.Namespace) -> int:
     return 0
 
 
+def _env_config_from(args: argparse.Namespace) -> SawyerSwitchConfig:
+    """The preset with the ``--env.*`` flags applied (the same flags as train's)."""
+    base = TrainConfig(env=task_preset(args.preset))
+    return _config_from(args, base).env
+
+
+def _diagnose(args: argparse.Namespace) -> int:
+    config = _env_config_from(args)
+    controllers = args.controllers.split(",") if args.controllers else list(CONTROLLERS)
+    rows = run_diagnosis(
+        config, episodes=args.episodes, seed=args.seed, controllers=controllers, progress=not args.no_progress
+    )
+    command = " ".join(["marl-switch", *sys.argv[1:]]) if sys.argv[1:2] == ["diagnose"] else None
+    written = write_report(rows, Path(args.out), command)
+    print((Path(args.out) / "sensor_value.md").read_text())
+    print("\n".join(f"wrote {path}" for path in written))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="marl-switch", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -219,6 +245,15 @@ def build_parser() -> argparse.ArgumentParser:
     plot_parser = commands.add_parser("plot", help="regenerate every figure and table from a results folder's CSVs")
     plot_parser.add_argument("results")
     plot_parser.set_defaults(handler=_plot)
+    diagnose_parser = commands.add_parser("diagnose", help="what each camera is worth: reference controllers")
+    diagnose_parser.add_argument("--episodes", type=int, default=DEFAULT_EPISODES, help="per controller")
+    diagnose_parser.add_argument("--seed", type=int, default=0, help="episode i is reset with seed + i")
+    diagnose_parser.add_argument("--out", default="diagnose", help="folder for the table, CSVs and figure")
+    diagnose_parser.add_argument("--preset", choices=sorted(TASK_PRESETS), default="default", help="task to start from")
+    diagnose_parser.add_argument("--controllers", help=f"comma-separated subset of {','.join(CONTROLLERS)}")
+    diagnose_parser.add_argument("--no-progress", action="store_true")
+    _add_config_flags(diagnose_parser, prefix="env.")
+    diagnose_parser.set_defaults(handler=_diagnose)
     return parser
 
 

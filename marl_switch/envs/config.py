@@ -16,7 +16,13 @@ from marl_switch.envs.domain import DomainConfig
 from marl_switch.sim.bullet import Light
 from marl_switch.sim.cameras import CAMERA_NAMES, CameraName, CameraOffset
 from marl_switch.sim.cube_motion import CubeMotionConfig, Workspace
-from marl_switch.sim.sawyer import ARM_JOINT_LIMITS, ARM_VELOCITY_LIMITS, MAX_FLANGE_DISTANCE, NAMED_POSES
+from marl_switch.sim.sawyer import (
+    ARM_JOINT_LIMITS,
+    ARM_VELOCITY_LIMITS,
+    GRIPPER_TIP_OFFSET,
+    MAX_FLANGE_DISTANCE,
+    NAMED_POSES,
+)
 from marl_switch.sim.scene import CUBE_SIZE, TABLE_CENTER_XY, TABLE_SIZE, SceneColors
 from marl_switch.sim.world import SimConfig
 
@@ -67,13 +73,15 @@ class SawyerSwitchConfig:
     max_cycles: int = 50
     """Steps before truncation (the paper's K = 50)."""
     success_radius: float = 0.05
-    """Episode terminates when the flange is this close to the cube centre (m)."""
+    """Episode terminates when the end point (``sim.end_effector``: the gripper tip by default,
+    or the flange) is this close to the cube centre (m)."""
     joint_step: float = 0.05
     """Joint increment (rad) of the decrease / increase actions."""
     start_pose: tuple[float, ...] = NAMED_POSES["camera_down"]
     """Joint angles (rad) at reset; the default has the wrist camera looking down."""
-    start_joint_noise: float = 0.0
-    """Half-width (rad) of uniform noise added to each start joint angle."""
+    start_joint_noise: float = 0.05
+    """Half-width (rad) of uniform noise added to each start joint angle (0 in v0), so that
+    no single memorised motion does well."""
     workspace: Workspace = field(default_factory=Workspace)
     """Table rectangle the cube starts (3 sigma) and stays in."""
     cube: CubeMotionConfig = field(default_factory=CubeMotionConfig)
@@ -197,12 +205,14 @@ class SawyerSwitchConfig:
     def extrinsic_reward_bound(self) -> float:
         """Largest possible |r_ext| in one step (m).
 
-        |d_k - d_(k+1)| is at most the flange's displacement plus the cube's. Seven joints
-        each turning by ``joint_step`` move the flange by at most
-        7 * MAX_FLANGE_DISTANCE * joint_step; the cube moves at most max_speed * period.
+        |d_k - d_(k+1)| is at most the end point's displacement plus the cube's. Seven joints
+        each turning by ``joint_step`` move the end point by at most 7 * R * joint_step, R
+        the largest distance of the end point from a joint axis (MAX_FLANGE_DISTANCE, plus
+        the gripper's length for the gripper tip); the cube moves at most max_speed * period.
         """
-        flange = len(ARM_JOINT_LIMITS) * MAX_FLANGE_DISTANCE * self.joint_step
-        return flange + self.cube.max_speed * self.sim.control_period
+        reach = MAX_FLANGE_DISTANCE + (GRIPPER_TIP_OFFSET if self.sim.end_effector == "gripper_tip" else 0.0)
+        end_point = len(ARM_JOINT_LIMITS) * reach * self.joint_step
+        return end_point + self.cube.max_speed * self.sim.control_period
 
     def replace(self, **changes: Any) -> SawyerSwitchConfig:
         """A copy with some fields changed (validated like a new config)."""

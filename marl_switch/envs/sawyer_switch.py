@@ -11,11 +11,12 @@
 | Action Values        | Discrete(3); the switcher's Discrete(2) with `switcher_actions="binary"`  |
 | Observation Shape    | Dict(image (80, 80, 1), joints (7,), camera (), agent_id (8,))            |
 | Observation Values   | image uint8 [0, 255]; joints within the joint limits; camera {0, 1}       |
-| State Shape          | (14,): joint angles, flange xyz, cube xyz, camera (13 in `both` mode)     |
+| State Shape          | (14,): joint angles, end point xyz, cube xyz, camera (13 in `both` mode)  |
 | State Values         | joint limits; +-1.5 m; the cube's workspace; {0, 1}                       |
 
-A simulated Rethink Sawyer arm must bring its flange (the `right_hand` frame) to a 4.5 cm
-cube that moves randomly on a table. Seven agents each control one joint (decrease, keep
+A simulated Rethink Sawyer arm with its electric gripper must bring the gripper tip
+(`right_gripper_tip`, 0.13562 m beyond the `right_hand` flange; `sim.end_effector="flange"`
+for the flange) to a 4.5 cm cube that moves randomly on a table. Seven agents each control one joint (decrease, keep
 or increase its angle by `joint_step`); an eighth, the `switcher`, picks which camera,
 head or wrist, gives the next observation. This is the task of "Learning State
 Switching for Improved Exploration in Multi-sensor Environments", section 3.
@@ -39,23 +40,26 @@ and the space. Every live agent must act (`MissingActionError`) unless
 `missing_actions="noop"`, which gives a missing agent its no-op (keep).
 
 ### Rewards
-Every joint agent receives r_ext = d_k - d_(k+1), the decrease of the flange-to-cube
+Every joint agent receives r_ext = d_k - d_(k+1), the decrease of the end-point-to-cube
 distance in metres; over an episode these sum to d_0 - d_final. The switcher receives the
 same r_ext (or 0 with `switcher_reward="none"`): the paper's intrinsic switching reward
 depends on the learner's Q-values and is computed by the learner, not the env.
 
 ### Episodes
-Reset puts the arm in `start_pose` (the wrist camera looking down at the table) and
-draws the cube's start from a normal distribution with 3 sigma at the workspace edges
+Reset puts the arm in `start_pose` (the wrist camera looking down at the table), each
+joint moved by up to `start_joint_noise`, and draws the cube's start by `cube.start`
+(default: towards the left or the right of the robot; `normal`: one normal with 3 sigma at
+the workspace edges)
 (`reset(options={"cube_position": (x, y), "joint_angles": [...], "camera": "hand"})`
 overrides each). The cube then moves by `cube.model` (default: a bounded random walk
-with momentum). An episode terminates when the flange is within `success_radius` of the
+with momentum). An episode terminates when the end point is within `success_radius` of the
 cube centre and truncates after `max_cycles` steps.
 
 `infos[agent]` holds: `distance`, `end_effector` and `cube` positions, `camera` (the
 camera of this observation: "head", "hand" or "both"), `cube_visible` per camera (from
 the segmentation mask of each camera rendered this step, else a render-free ray test),
-`cube_pixels` per rendered camera, `is_success`, `step`, the agent's applied `action`
+`cube_pixels` and `cube_centroid` (the cube's mean pixel (row, column), None when unseen:
+a perfect detector) per rendered camera, `is_success`, `step`, the agent's applied `action`
 (after reset: none), and at episode end `tracking_error`, the paper's eq. 15.
 `info_format="numeric"` flattens these into fixed numeric keys for libraries that turn
 infos into tensors (TorchRL, BenchMARL).
@@ -66,7 +70,9 @@ a `SawyerSwitchConfig`; keyword overrides replace its fields (see that class for
 them, e.g. `sensor_mode`, `switcher_actions`, `max_cycles`, `obs_layout`, `cube`).
 
 ### Version history
-* v0: initial release.
+* v0: initial release. Its task is the `v0` preset (`marl_switch.envs.presets`); the
+  default task since adds the gripper, full-field-of-view images, start-pose noise and
+  left / right cube starts (docs/sensor-value.md).
 """
 
 from __future__ import annotations
@@ -89,7 +95,7 @@ from marl_switch.envs.observations import Observation, ObservationBuilder, has_c
 from marl_switch.envs.rendering import HumanViewer, compose_frame, display_available
 from marl_switch.envs.task import distance, extrinsic_reward, is_success, tracking_error
 from marl_switch.sim.bullet import FloatArray
-from marl_switch.sim.cameras import CAMERA_NAMES, CameraName
+from marl_switch.sim.cameras import CAMERA_NAMES, CameraName, Capture
 from marl_switch.sim.cube_motion import CubeMotion, sample_start
 from marl_switch.sim.scene import CUBE_SIZE, TABLE_TOP_Z
 from marl_switch.sim.world import SawyerWorld
@@ -97,7 +103,8 @@ from marl_switch.sim.world import SawyerWorld
 RENDER_HEIGHT = 360
 """Height of the ``rgb_array`` frame; the third-person view is 4:3, the camera column H/2 wide."""
 END_EFFECTOR_BOUND = 1.5
-"""|x|, |y|, |z| bound (m) of the flange in ``state()``: its reach from the base is 1.356 m."""
+"""|x|, |y|, |z| bound (m) of the end point in ``state()``: the flange reaches 1.356 m from
+the base, the gripper tip 0.136 m further (1.492 m)."""
 RESET_OPTIONS = ("cube_position", "joint_angles", "camera")
 
 
@@ -185,9 +192,9 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
         self._last_distance = self._initial_distance = distance(end_effector, cube)
         self.agents = list(self.possible_agents)
         self._started = True
-        frame, pixels = self._capture()
+        frame, captures = self._capture()
         observations = self._builder.reset(frame, self._world.joint_angles(), self._camera)
-        info = self._info(pixels, end_effector, cube)
+        info = self._info(captures, end_effector, cube)
         return observations, {agent: self._format_info(dict(info)) for agent in self.agents}
 
     def _start_from(self, options: Mapping[str, Any]) -> tuple[FloatArray, FloatArray, int]:
@@ -219,7 +226,7 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
                     f"got {options['cube_position']!r}"
                 )
         else:
-            cube_xy = sample_start(self._rng, config.workspace)
+            cube_xy = sample_start(self._rng, config.workspace, config.cube.start)
         camera = self._fixed_camera()
         if "camera" in options:
             if not config.has_switcher:
@@ -262,9 +269,9 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
         terminated = is_success(new_distance, self.config.success_radius)
         truncated = not terminated and self._steps >= self.config.max_cycles
 
-        frame, pixels = self._capture()
+        frame, captures = self._capture()
         observations = self._builder.step(frame, self._world.joint_angles(), self._camera)
-        info = self._info(pixels, end_effector, cube)
+        info = self._info(captures, end_effector, cube)
         if terminated or truncated:
             info["tracking_error"] = tracking_error(self._distances, self._initial_distance)
         agents = self.agents
@@ -311,25 +318,25 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
             return CAMERA_NAMES
         return (CAMERA_NAMES[self._camera],)
 
-    def _capture(self) -> tuple[NDArray[np.uint8], dict[CameraName, int]]:
-        """The observed frame (H, W, c) and the cube's pixel count in each rendered image."""
+    def _capture(self) -> tuple[NDArray[np.uint8], dict[CameraName, Capture]]:
+        """The observed frame (H, W, c) and each rendered camera's capture (cube pixels and centroid)."""
         height, width = self.config.image_size
         captures = {name: self._world.capture(name, height=height, width=width) for name in self._rendered_cameras()}
-        pixels = {name: shot.target_pixels for name, shot in captures.items()}
         observed: tuple[CameraName, ...] = (
             CAMERA_NAMES if self.config.sensor_mode == "both" else (CAMERA_NAMES[self._camera],)
         )
         images = [captures[name].gray for name in observed]
         if self.config.domain.touches_images:
             images = [degrade_image(image, self.config.domain, self._rng) for image in images]
-        return np.stack(images, axis=-1), pixels
+        return np.stack(images, axis=-1), captures
 
-    def _info(self, pixels: dict[CameraName, int], end_effector: FloatArray, cube: FloatArray) -> dict[str, Any]:
+    def _info(self, captures: dict[CameraName, Capture], end_effector: FloatArray, cube: FloatArray) -> dict[str, Any]:
         height, width = self.config.image_size
+        pixels = {name: shot.target_pixels for name, shot in captures.items()}
         visible = {
             name: pixels[name] > 0
             if name in pixels
-            else self._world.cube_in_line_of_sight(name, aspect=width / height, cube=cube)
+            else self._world.cube_in_line_of_sight(name, height=height, width=width, cube=cube)
             for name in CAMERA_NAMES
         }
         current = self._last_distance
@@ -340,6 +347,7 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
             "camera": "both" if self.config.sensor_mode == "both" else CAMERA_NAMES[self._camera],
             "cube_visible": visible,
             "cube_pixels": pixels,
+            "cube_centroid": {name: shot.target_centroid for name, shot in captures.items()},
             "is_success": is_success(current, self.config.success_radius),
             "step": self._steps,
         }

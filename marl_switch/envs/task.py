@@ -1,6 +1,6 @@
 """The tracking task as pure functions: distance, reward, success, tracking error.
 
-The task gets positions, never the robot: the env passes the flange and cube positions.
+The task gets positions, never the robot: the env passes the end point and cube positions.
 """
 
 from __future__ import annotations
@@ -12,12 +12,12 @@ from marl_switch.sim.bullet import FloatArray
 
 
 def distance(end_point: FloatArray, cube: FloatArray) -> float:
-    """Euclidean distance (m) from the end point (the right_hand flange) to the cube centre."""
+    """Euclidean distance (m) from the end point (gripper tip or flange) to the cube centre."""
     return math.dist(end_point.tolist(), cube.tolist())
 
 
 def extrinsic_reward(previous_distance: float, new_distance: float) -> float:
-    """r_ext = d_k - d_(k+1): how much closer the step brought the flange (paper 3.2 (a)).
+    """r_ext = d_k - d_(k+1): how much closer the step brought the end point (paper 3.2 (a)).
 
     Over an episode these telescope to d_0 - d_final.
     """

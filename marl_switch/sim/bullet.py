@@ -254,11 +254,17 @@ class BulletSim:
         width: int,
         height: int,
         light: Light,
+        aspect: float | None = None,
     ) -> tuple[NDArray[np.uint8], NDArray[np.int32]]:
-        """Render RGBA (H, W, 4) uint8 and the segmentation mask (H, W) of body ids."""
+        """Render RGBA (H, W, 4) uint8 and the segmentation mask (H, W) of body ids.
+
+        ``aspect`` is tan(horizontal fov / 2) / tan(vertical fov / 2); the default,
+        width / height, gives square pixels.
+        """
         client = self.client
         view = client.computeViewMatrix(eye.tolist(), (eye + forward).tolist(), up.tolist())
-        projection = client.computeProjectionMatrixFOV(vertical_fov_deg, width / height, near, far)
+        ratio = width / height if aspect is None else aspect
+        projection = client.computeProjectionMatrixFOV(vertical_fov_deg, ratio, near, far)
         _, _, rgba, _, segmentation = client.getCameraImage(
             width,
             height,

@@ -4,9 +4,12 @@ Each camera is a fixed URDF frame in the ROS optical convention (+z looks along 
 view, +x is image right, +y is image down), so the view matrix follows from the frame
 alone: eye = frame origin, forward = +z, up = -y (facts sheet sections 4 and 12).
 
-The published sensors are not square (1280 x 800 head, 752 x 480 wrist). marl-switch
-keeps each camera's *vertical* field of view and renders the configured image shape,
-so an 80 x 80 image is the centre crop of the real sensor's view, resized.
+The published sensors are not square (1280 x 800 head, 752 x 480 wrist). With
+``field_of_view="full"`` (the default) an image shows the whole sensor, both published
+fields of view, resized to the configured shape (as the paper resizes the camera image
+to 80 x 80), so its pixels are not square. ``"vertical_crop"`` keeps the published
+*vertical* field of view with square pixels: an 80 x 80 image is then the centre crop of
+the sensor's view (marl-switch v0's images).
 """
 
 from __future__ import annotations
@@ -21,6 +24,8 @@ from numpy.typing import NDArray
 from marl_switch.sim.bullet import BulletSim, FloatArray, Light
 
 CameraName = Literal["head", "hand"]
+FieldOfView = Literal["full", "vertical_crop"]
+FIELDS_OF_VIEW: tuple[str, ...] = ("full", "vertical_crop")
 CAMERA_NAMES: tuple[CameraName, CameraName] = ("head", "hand")
 """Camera names in index order: the observation's ``camera`` value is an index into this."""
 
@@ -33,13 +38,27 @@ class CameraSpec:
     link: str
     """URDF frame of the camera (ROS optical convention)."""
     vertical_fov_deg: float
+    horizontal_fov_deg: float
     near: float
     far: float
 
+    @property
+    def sensor_aspect(self) -> float:
+        """tan(h/2) / tan(v/2): the width / height ratio of the full sensor image."""
+        return math.tan(math.radians(self.horizontal_fov_deg) / 2) / math.tan(math.radians(self.vertical_fov_deg) / 2)
 
-HEAD_CAMERA = CameraSpec(name="head", link="head_camera", vertical_fov_deg=88.95, near=0.1, far=50.0)
+    def projection_aspect(self, field_of_view: FieldOfView, *, height: int, width: int) -> float:
+        """The aspect the projection uses: the sensor's (full view) or the image's (square pixels)."""
+        return self.sensor_aspect if field_of_view == "full" else width / height
+
+
+HEAD_CAMERA = CameraSpec(
+    name="head", link="head_camera", vertical_fov_deg=88.95, horizontal_fov_deg=115.04, near=0.1, far=50.0
+)
 """Head camera: 115.04 deg horizontal over 1280 x 800, i.e. 88.95 deg vertical (sawyer_base.gazebo.xacro)."""
-HAND_CAMERA = CameraSpec(name="hand", link="right_hand_camera", vertical_fov_deg=42.71, near=0.02, far=10.0)
+HAND_CAMERA = CameraSpec(
+    name="hand", link="right_hand_camera", vertical_fov_deg=42.71, horizontal_fov_deg=62.99, near=0.02, far=10.0
+)
 """Wrist camera on right_l5: 62.99 deg horizontal over 752 x 480, i.e. 42.71 deg vertical."""
 CAMERAS: dict[CameraName, CameraSpec] = {"head": HEAD_CAMERA, "hand": HAND_CAMERA}
 
@@ -88,10 +107,13 @@ class CameraOffset:
 
 @dataclass(frozen=True, kw_only=True)
 class Capture:
-    """One rendered frame: the grayscale image and how many pixels show the target."""
+    """One rendered frame: the grayscale image, and where and how large the target is in it."""
 
     gray: NDArray[np.uint8]
     target_pixels: int
+    target_centroid: tuple[float, float] | None
+    """Mean (row, column) of the target's pixels, pixel centres at +0.5; None when unseen.
+    A perfect detector's output, from the segmentation mask."""
 
 
 def to_gray(rgba: NDArray[np.uint8]) -> NDArray[np.uint8]:
@@ -107,7 +129,7 @@ def to_gray(rgba: NDArray[np.uint8]) -> NDArray[np.uint8]:
 
 
 def _render(
-    sim: BulletSim, spec: CameraSpec, pose: CameraPose, *, height: int, width: int, light: Light
+    sim: BulletSim, spec: CameraSpec, pose: CameraPose, *, height: int, width: int, light: Light, aspect: float
 ) -> tuple[NDArray[np.uint8], NDArray[np.int32]]:
     """RGBA and segmentation of the camera's view: the eye at the frame, looking along +z, -y up."""
     return sim.render(
@@ -120,7 +142,15 @@ def _render(
         width=width,
         height=height,
         light=light,
+        aspect=aspect,
     )
+
+
+def _centroid(mask: NDArray[np.bool_]) -> tuple[float, float] | None:
+    rows, columns = np.nonzero(mask)
+    if rows.size == 0:
+        return None
+    return float(rows.mean()) + 0.5, float(columns.mean()) + 0.5
 
 
 def capture(
@@ -131,19 +161,59 @@ def capture(
     height: int,
     width: int,
     light: Light,
+    aspect: float,
     target_body: int,
 ) -> Capture:
-    """Render one grayscale frame and count the pixels the target body covers."""
-    rgba, mask = _render(sim, spec, pose, height=height, width=width, light=light)
-    return Capture(gray=to_gray(rgba), target_pixels=int(np.count_nonzero(mask == target_body)))
+    """Render one grayscale frame; count and locate the pixels the target body covers."""
+    rgba, mask = _render(sim, spec, pose, height=height, width=width, light=light, aspect=aspect)
+    target = mask == target_body
+    pixels = int(np.count_nonzero(target))
+    return Capture(gray=to_gray(rgba), target_pixels=pixels, target_centroid=_centroid(target) if pixels else None)
 
 
 def render_rgb(
-    sim: BulletSim, spec: CameraSpec, pose: CameraPose, *, height: int, width: int, light: Light
+    sim: BulletSim, spec: CameraSpec, pose: CameraPose, *, height: int, width: int, light: Light, aspect: float
 ) -> NDArray[np.uint8]:
     """A colour frame (H, W, 3) from the camera (for pictures; agents see ``capture``'s gray)."""
-    rgba, _ = _render(sim, spec, pose, height=height, width=width, light=light)
+    rgba, _ = _render(sim, spec, pose, height=height, width=width, light=light, aspect=aspect)
     return rgba[:, :, :3].copy()
+
+
+def pixel_ray(
+    spec: CameraSpec, pose: CameraPose, pixel: tuple[float, float], *, height: int, width: int, aspect: float
+) -> FloatArray:
+    """World direction (not normalised) of the ray through ``pixel`` = (row, column).
+
+    The inverse of the projection ``_render`` uses: normalised device coordinates from the
+    pixel, scaled by the tangents of the half fields of view, in the optical frame.
+    """
+    row, column = pixel
+    tan_v = math.tan(math.radians(spec.vertical_fov_deg) / 2)
+    x = (2.0 * column / width - 1.0) * tan_v * aspect
+    y = (2.0 * row / height - 1.0) * tan_v
+    direction: FloatArray = pose.rotation @ np.array([x, y, 1.0])
+    return direction
+
+
+def back_project(
+    spec: CameraSpec,
+    pose: CameraPose,
+    pixel: tuple[float, float],
+    *,
+    plane_z: float,
+    height: int,
+    width: int,
+    aspect: float,
+) -> FloatArray | None:
+    """Where the ray through ``pixel`` meets the horizontal plane z = ``plane_z`` (None if it never does)."""
+    direction = pixel_ray(spec, pose, pixel, height=height, width=width, aspect=aspect)
+    if abs(direction[2]) < 1e-12:
+        return None
+    scale = (plane_z - pose.eye[2]) / direction[2]
+    if scale <= 0:  # the plane is behind the camera along this ray
+        return None
+    point: FloatArray = pose.eye + scale * direction
+    return point
 
 
 def in_view(spec: CameraSpec, pose: CameraPose, points: FloatArray, aspect: float) -> NDArray[np.bool_]:

@@ -16,6 +16,10 @@ from marl_switch.sim.bullet import FloatArray
 
 MotionModel = Literal["static", "random_walk", "bounce"]
 MOTION_MODELS: tuple[str, ...] = ("static", "random_walk", "bounce")
+StartDistribution = Literal["normal", "sides"]
+START_DISTRIBUTIONS: tuple[str, ...] = ("normal", "sides")
+SIDE_OFFSET = 2.0 / 3.0
+"""``sides`` starts: each side's mean lies this fraction of the half-width off the centre line."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -51,6 +55,10 @@ class Workspace:
 class CubeMotionConfig:
     """The cube's start distribution and motion model."""
 
+    start: StartDistribution = "sides"
+    """``normal``: one normal centred on the workspace, 3 sigma at its edges (v0); ``sides``:
+    towards the left or the right of the robot with equal odds (the paper's test scenario),
+    a normal about y = centre +- 2/3 of the half-width (sigma 1/6 of it) and x as ``normal``."""
     model: MotionModel = "random_walk"
     """``static``: never moves; ``random_walk``: velocity with momentum plus Gaussian kicks,
     speed capped at ``max_speed``; ``bounce``: constant ``max_speed`` in a random heading,
@@ -63,6 +71,8 @@ class CubeMotionConfig:
     """random_walk: standard deviation (m/s) of the velocity kick added each step."""
 
     def __post_init__(self) -> None:
+        if self.start not in START_DISTRIBUTIONS:
+            raise ValueError(f"CubeMotionConfig.start must be one of {START_DISTRIBUTIONS}, got {self.start!r}")
         if self.model not in MOTION_MODELS:
             raise ValueError(f"CubeMotionConfig.model must be one of {MOTION_MODELS}, got {self.model!r}")
         if not self.max_speed >= 0:
@@ -73,15 +83,22 @@ class CubeMotionConfig:
             raise ValueError(f"CubeMotionConfig.kick must be >= 0 m/s, got {self.kick}")
 
 
-def sample_start(rng: np.random.Generator, workspace: Workspace) -> FloatArray:
-    """A start (x, y) from a normal centred on the workspace, 3 sigma at its edges.
+def sample_start(rng: np.random.Generator, workspace: Workspace, start: StartDistribution = "normal") -> FloatArray:
+    """A start (x, y) from ``start`` (see ``CubeMotionConfig.start``).
 
-    Draws outside the 3-sigma box (0.27 % per axis) are redrawn, so the cube always
-    starts on the workspace and the distribution is the truncated normal.
+    ``normal``: centred on the workspace, 3 sigma at its edges. ``sides``: a fair coin
+    picks left or right, then a normal about that side's mean. Draws outside the
+    workspace are redrawn, so the cube always starts on it (a truncated normal).
     """
-    sigma = np.asarray(workspace.half_extents) / 3.0
+    half = np.asarray(workspace.half_extents, dtype=np.float64)
+    mean = np.asarray(workspace.center, dtype=np.float64)
+    sigma = half / 3.0
+    if start == "sides":
+        side = 1.0 if rng.random() < 0.5 else -1.0
+        mean = mean + np.array([0.0, side * SIDE_OFFSET * half[1]])
+        sigma = np.array([half[0] / 3.0, half[1] / 6.0])
     while True:
-        xy = rng.normal(workspace.center, sigma)
+        xy = rng.normal(mean, sigma)
         if workspace.contains(xy):
             return np.asarray(xy, dtype=np.float64)
 

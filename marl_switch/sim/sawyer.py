@@ -6,9 +6,13 @@ configs can be validated without starting a simulator; a test checks the two agr
 
 from __future__ import annotations
 
+import hashlib
 import math
+import os
+import tempfile
 from importlib import resources
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 
@@ -49,8 +53,12 @@ NAMED_POSES: dict[str, tuple[float, ...]] = {
 }
 """Joint angles (rad) of the poses in Rethink's named_poses.yaml, plus marl-switch's start pose."""
 
-END_EFFECTOR_LINK = "right_hand"
-"""The end point whose distance to the cube defines the reward: the flange (no gripper)."""
+EndEffector = Literal["gripper_tip", "flange"]
+END_EFFECTORS: tuple[str, ...] = ("gripper_tip", "flange")
+END_EFFECTOR_LINKS: dict[str, str] = {"gripper_tip": "right_gripper_tip", "flange": "right_hand"}
+"""The URDF frame of each end point whose distance to the cube defines reward and success."""
+GRIPPER_TIP_OFFSET = 0.13562
+"""right_gripper_tip lies this far (m) along the flange's +z from right_hand (facts sheet 5)."""
 
 HEAD_PAN_JOINT = "head_pan"
 HEAD_PAN_LIMITS = (-5.0952, 0.9064)
@@ -58,8 +66,40 @@ HEAD_PAN_LIMITS = (-5.0952, 0.9064)
 
 
 def urdf_path() -> Path:
-    """Path of the packaged Sawyer URDF."""
+    """Path of the packaged Sawyer URDF (the bare arm, flange without a tool)."""
     return Path(str(resources.files("marl_switch.sim") / "assets" / "sawyer.urdf"))
+
+
+def gripper_fragment_path() -> Path:
+    """Path of the electric gripper's links and joints, to be appended to the arm."""
+    return Path(str(resources.files("marl_switch.sim") / "assets" / "electric_gripper.urdf"))
+
+
+def _body_of(urdf: str) -> str:
+    """What lies between a URDF's <robot ...> and </robot> tags."""
+    start = urdf.index(">", urdf.index("<robot")) + 1
+    return urdf[start : urdf.rindex("</robot>")]
+
+
+def robot_urdf(*, gripper: bool) -> Path:
+    """The URDF to load: the bare arm, or the arm with the electric gripper on its flange.
+
+    The composed file (as sawyer.urdf.xacro composes the arm and gripper xacros) is
+    written once per content into the temp folder, atomically, and reused.
+    """
+    arm = urdf_path()
+    if not gripper:
+        return arm
+    arm_text = arm.read_text()
+    composed = arm_text[: arm_text.rindex("</robot>")] + _body_of(gripper_fragment_path().read_text()) + "</robot>\n"
+    digest = hashlib.sha256(composed.encode()).hexdigest()[:16]
+    target = Path(tempfile.gettempdir()) / f"marl_switch_sawyer_gripper_{digest}.urdf"
+    if not target.exists():
+        handle, temporary = tempfile.mkstemp(dir=target.parent, suffix=".urdf.tmp")
+        with os.fdopen(handle, "w") as file:
+            file.write(composed)
+        os.replace(temporary, target)
+    return target
 
 
 class SawyerArm:
@@ -67,9 +107,19 @@ class SawyerArm:
 
     BODY = "sawyer"
 
-    def __init__(self, sim: BulletSim, *, position_gain: float, head_pan: float) -> None:
+    def __init__(
+        self,
+        sim: BulletSim,
+        *,
+        position_gain: float,
+        head_pan: float,
+        gripper: bool = False,
+        end_effector: EndEffector = "flange",
+    ) -> None:
+        if end_effector == "gripper_tip" and not gripper:
+            raise ValueError("end_effector='gripper_tip' needs the gripper (gripper=True)")
         self._sim = sim
-        sim.load_urdf(self.BODY, urdf_path(), fixed_base=True)
+        sim.load_urdf(self.BODY, robot_urdf(gripper=gripper), fixed_base=True)
         self.joints: tuple[JointInfo, ...] = sim.revolute_joints(self.BODY, ARM_JOINTS)
         (self._head,) = sim.revolute_joints(self.BODY, (HEAD_PAN_JOINT,))
         self._indices = [joint.index for joint in self.joints]
@@ -79,7 +129,7 @@ class SawyerArm:
         self._head_pan = head_pan
         self.lower = np.array([joint.lower for joint in self.joints])
         self.upper = np.array([joint.upper for joint in self.joints])
-        self._ee_link = sim.link_index(self.BODY, END_EFFECTOR_LINK)
+        self._ee_link = sim.link_index(self.BODY, END_EFFECTOR_LINKS[end_effector])
         self._targets = np.zeros(len(self.joints))
 
     @property
@@ -93,6 +143,10 @@ class SawyerArm:
         self._sim.reset_joints(self.BODY, self._indices, self._targets)
         self._sim.reset_joints(self.BODY, [self._head.index], np.array([self._head_pan]))
         self._hold()
+
+    def teleport(self, angles: FloatArray) -> None:
+        """Set the joints to ``angles`` (clipped) without touching the controller targets."""
+        self._sim.reset_joints(self.BODY, self._indices, np.clip(angles, self.lower, self.upper))
 
     def move_by(self, deltas: FloatArray, *, kinematic: bool) -> None:
         """Shift the joint targets by ``deltas`` (clipped at the limits).
@@ -127,7 +181,7 @@ class SawyerArm:
         return self._sim.joint_angles(self.BODY, self._indices)
 
     def end_effector_position(self) -> FloatArray:
-        """World position of the ``right_hand`` flange frame."""
+        """World position of the end point's frame (the gripper tip or the flange)."""
         return self._sim.link_position(self.BODY, self._ee_link)
 
     def link_frame(self, link: str) -> tuple[FloatArray, FloatArray]:

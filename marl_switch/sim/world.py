@@ -15,16 +15,18 @@ from numpy.typing import NDArray
 from marl_switch.sim.bullet import BulletSim, FloatArray, Light
 from marl_switch.sim.cameras import (
     CAMERAS,
+    FIELDS_OF_VIEW,
     CameraName,
     CameraOffset,
     CameraPose,
     Capture,
+    FieldOfView,
     capture,
     line_of_sight,
     render_rgb,
 )
-from marl_switch.sim.sawyer import HEAD_PAN_LIMITS, SawyerArm
-from marl_switch.sim.scene import Scene, SceneColors, cube_corners
+from marl_switch.sim.sawyer import END_EFFECTORS, HEAD_PAN_LIMITS, EndEffector, SawyerArm
+from marl_switch.sim.scene import SCENE_LAYOUTS, Scene, SceneColors, SceneLayout, cube_corners
 
 ControlMode = Literal["position", "kinematic"]
 CONTROL_MODES: tuple[str, ...] = ("position", "kinematic")
@@ -52,6 +54,22 @@ class SimConfig:
     """Mounting error of the head camera (rendering only)."""
     hand_camera_offset: CameraOffset = field(default_factory=CameraOffset)
     """Mounting error of the wrist camera (rendering only)."""
+    field_of_view: FieldOfView = "full"
+    """``full``: each image shows the camera's whole published field of view (115 x 89 deg
+    head, 63 x 43 deg wrist), resized to the image shape as the paper does; ``vertical_crop``:
+    the published vertical field of view with square pixels, i.e. the centre of the sensor
+    (v0's images: 89 and 43 deg horizontally at 80 x 80)."""
+    gripper: bool = True
+    """Mount the Rethink electric gripper (standard narrow fingers, open) on the flange: it
+    renders, occludes the cameras and collides with the table; ``False``: the bare flange (v0)."""
+    end_effector: EndEffector = "gripper_tip"
+    """The end point whose distance to the cube gives reward and success: ``gripper_tip``
+    (right_gripper_tip, 0.13562 m beyond the flange; needs ``gripper``) or ``flange``
+    (right_hand, v0's end point)."""
+    scene: SceneLayout = "open_table"
+    """Furniture around the table: ``open_table`` (none), ``shelf`` (a board on posts above
+    the table's right-hand part), ``clutter`` (a tall crate left of centre and a tray); see
+    sim/scene.py and docs/sensor-value.md for what each does to the cameras' worth."""
 
     def __post_init__(self) -> None:
         if not 0 < self.timestep <= 0.05:
@@ -65,6 +83,20 @@ class SimConfig:
         low, high = HEAD_PAN_LIMITS
         if not low <= self.head_pan <= high:
             raise ValueError(f"SimConfig.head_pan must be within its limits [{low}, {high}] rad, got {self.head_pan}")
+        for name, allowed in (
+            ("field_of_view", FIELDS_OF_VIEW),
+            ("end_effector", END_EFFECTORS),
+            ("scene", SCENE_LAYOUTS),
+        ):
+            if getattr(self, name) not in allowed:
+                raise ValueError(f"SimConfig.{name} must be one of {allowed}, got {getattr(self, name)!r}")
+        if not isinstance(self.gripper, bool):
+            raise TypeError(f"SimConfig.gripper must be true or false, got {self.gripper!r}")
+        if self.end_effector == "gripper_tip" and not self.gripper:
+            raise ValueError(
+                "SimConfig.end_effector='gripper_tip' needs the gripper mounted (gripper=True); "
+                "use end_effector='flange' for the bare arm"
+            )
 
     @property
     def control_period(self) -> float:
@@ -82,8 +114,14 @@ class SawyerWorld:
     def __init__(self, config: SimConfig) -> None:
         self.config = config
         self._sim = BulletSim(timestep=config.timestep)
-        self._arm = SawyerArm(self._sim, position_gain=config.position_gain, head_pan=config.head_pan)
-        self._scene = Scene(self._sim, config.colors)
+        self._arm = SawyerArm(
+            self._sim,
+            position_gain=config.position_gain,
+            head_pan=config.head_pan,
+            gripper=config.gripper,
+            end_effector=config.end_effector,
+        )
+        self._scene = Scene(self._sim, config.colors, config.scene)
         # The cube is a tracked target, not an obstacle: the arm passes through it.
         self._sim.disable_collisions(SawyerArm.BODY, Scene.CUBE)
         self._cube_id = self._scene.cube_body_id()
@@ -120,6 +158,10 @@ class SawyerWorld:
         if not kinematic:
             self._sim.step(self.config.substeps)
 
+    def place_arm(self, joint_angles: FloatArray) -> None:
+        """Teleport the joints (no physics, no controller change): for kinematic models."""
+        self._arm.teleport(joint_angles)
+
     def joint_angles(self) -> FloatArray:
         return self._arm.angles()
 
@@ -139,8 +181,12 @@ class SawyerWorld:
         offset = self._camera_offsets[camera]
         return pose if offset.is_zero else offset.apply(pose)
 
+    def projection_aspect(self, camera: CameraName, *, height: int, width: int) -> float:
+        """tan(h/2) / tan(v/2) of the camera's images at this size (see ``SimConfig.field_of_view``)."""
+        return CAMERAS[camera].projection_aspect(self.config.field_of_view, height=height, width=width)
+
     def capture(self, camera: CameraName, *, height: int, width: int) -> Capture:
-        """The grayscale image the camera sees now, and the cube's pixel count in it."""
+        """The grayscale image the camera sees now, and the cube's pixel count and centroid in it."""
         return capture(
             self._sim,
             CAMERAS[camera],
@@ -148,23 +194,32 @@ class SawyerWorld:
             height=height,
             width=width,
             light=self.config.light,
+            aspect=self.projection_aspect(camera, height=height, width=width),
             target_body=self._cube_id,
         )
 
-    def cube_in_line_of_sight(self, camera: CameraName, *, aspect: float, cube: FloatArray | None = None) -> bool:
+    def cube_in_line_of_sight(
+        self, camera: CameraName, *, height: int, width: int, cube: FloatArray | None = None
+    ) -> bool:
         """Render-free visibility: the cube (at ``cube``, default: where it is) is in view, unoccluded."""
         return line_of_sight(
             self._sim,
             CAMERAS[camera],
             self.camera_pose(camera),
             cube_corners(self.cube_position() if cube is None else cube),
-            aspect=aspect,
+            aspect=self.projection_aspect(camera, height=height, width=width),
             target_body=self._cube_id,
         )
 
     def camera_rgb(self, camera: CameraName, *, height: int, width: int) -> NDArray[np.uint8]:
         return render_rgb(
-            self._sim, CAMERAS[camera], self.camera_pose(camera), height=height, width=width, light=self.config.light
+            self._sim,
+            CAMERAS[camera],
+            self.camera_pose(camera),
+            height=height,
+            width=width,
+            light=self.config.light,
+            aspect=self.projection_aspect(camera, height=height, width=width),
         )
 
     def third_person_rgb(self, *, height: int, width: int) -> NDArray[np.uint8]:

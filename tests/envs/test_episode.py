@@ -13,6 +13,7 @@ from marl_switch.envs.actions import JOINT_AGENTS, SWITCHER
 from marl_switch.envs.sawyer_switch import SawyerSwitchEnv
 from marl_switch.sim.cube_motion import CubeMotionConfig
 from marl_switch.sim.scene import CUBE_CENTER_Z, TABLE_CENTER_XY, TABLE_SIZE
+from marl_switch.sim.world import SimConfig
 from tests.conftest import random_actions
 
 
@@ -178,16 +179,22 @@ def test_fixed_modes_have_no_switcher_and_a_fixed_camera(make_env, mode, camera)
         observations, _, _, _, _ = env.step(dict.fromkeys(env.agents, 2))
 
 
-def test_joints_follow_their_agents_and_settle(make_env):
-    env = make_env()
+@pytest.mark.parametrize(("gripper", "first_step_tolerance"), [(False, 5e-3), (True, 2e-2)])
+def test_joints_follow_their_agents_and_settle(make_env, gripper, first_step_tolerance):
+    """The bare arm settles within 5 mrad in one step; with the gripper's 0.39 kg on the wrist,
+    right_j4 (9 N m) overshoots by up to 20 mrad in the first step and settles in the next."""
+    sim = SimConfig(gripper=gripper, end_effector="gripper_tip" if gripper else "flange")
+    env = make_env(sim=sim)
     observations, _ = env.reset(seed=0)
     start = observations["joint_0"]["joints"].copy()
     actions = {"joint_0": 2, "joint_1": 0, "joint_2": 1, "joint_3": 2, "joint_4": 0, "joint_5": 1, "joint_6": 2}
     observations, _, _, _, infos = env.step({**actions, SWITCHER: 1})
     moved = observations["joint_0"]["joints"] - start
     expected = np.array([0.05, -0.05, 0, 0.05, -0.05, 0, 0.05])
-    np.testing.assert_allclose(moved, expected, atol=5e-3)  # position control settles within 5 mrad
+    np.testing.assert_allclose(moved, expected, atol=first_step_tolerance)
     assert {agent: infos[agent]["action"] for agent in actions} == actions
+    observations, _, _, _, _ = env.step(dict.fromkeys(env.agents, 1))  # hold
+    np.testing.assert_allclose(observations["joint_0"]["joints"] - start, expected, atol=5e-3)
 
 
 def test_visibility_info_matches_the_rendered_mask(make_env):

@@ -65,7 +65,7 @@ def test_hand_camera_sees_the_cube_only_below_the_wrist(world):
     close_up = world.capture("hand", height=80, width=80).target_pixels
     world.reset(START, np.array([0.45, 0.1]))
     far = world.capture("head", height=80, width=80).target_pixels
-    assert close_up > 10 * max(far, 1)  # from above, the cube is far larger in the wrist image
+    assert close_up > 5 * max(far, 1)  # from above, the cube is far larger in the wrist image (full views)
     world.reset(np.array(NAMED_POSES["neutral"]), np.array([0.45, 0.1]))
     assert world.capture("hand", height=80, width=80).target_pixels == 0  # wrist camera looks back at the robot
 
@@ -79,6 +79,6 @@ def test_line_of_sight_agrees_with_the_segmentation_mask(world):
         world.reset(rng.uniform(low, high), rng.uniform((0.35, -0.25), (0.85, 0.35)))
         for camera in CAMERA_NAMES:
             visible = world.capture(camera, height=80, width=80).target_pixels > 0
-            agree += visible == world.cube_in_line_of_sight(camera, aspect=1.0)
+            agree += visible == world.cube_in_line_of_sight(camera, height=80, width=80)
             total += 1
     assert agree / total >= 0.95

@@ -1,7 +1,9 @@
 """Learning happens: short runs beat the random policy on the same held-out episodes.
 
-A simpler setting than the default keeps this in test time: a static cube, 40 x 40
-images, kinematic joints and smaller heads. Runs are seeded, but float rounding differs
+A simpler setting than the default keeps this in test time: marl-switch v0's task (the
+``v0`` preset: bare flange, centre-crop images, the open table, one start distribution;
+the budgets below were measured on it) with a static cube, 40 x 40 images, kinematic
+joints and smaller heads. Runs are seeded, but float rounding differs
 between CPUs and a few thousand DQN updates amplify it, so a run's outcome is fixed only
 per platform: the budgets and margins below hold for every seed tried. Measured while
 choosing them (greedy evaluation, 10 held-out episodes; random policy: return -0.24 m,
@@ -21,9 +23,7 @@ from pathlib import Path
 import pytest
 
 from marl_switch.agents.config import LearnerConfig, NetworkConfig
-from marl_switch.envs.config import SawyerSwitchConfig
-from marl_switch.sim.cube_motion import CubeMotionConfig
-from marl_switch.sim.world import SimConfig
+from marl_switch.envs.presets import task_preset
 from marl_switch.train import TrainConfig, evaluate, train
 from marl_switch.train.config import AgentKind
 from marl_switch.train.trainer import CHECKPOINT, Evaluation
@@ -33,8 +33,11 @@ SIMPLE = TrainConfig(
     seed=0,
     tensorboard=False,
     checkpoint_every=1000,
-    env=SawyerSwitchConfig(
-        image_size=(40, 40), cube=CubeMotionConfig(model="static"), sim=SimConfig(control="kinematic")
+    env=task_preset(
+        "v0",
+        image_size=(40, 40),
+        cube=dataclasses.replace(task_preset("v0").cube, model="static"),
+        sim=dataclasses.replace(task_preset("v0").sim, control="kinematic"),
     ),
     network=NetworkConfig(head_hidden=(64, 32)),
     learner=LearnerConfig(epsilon_decay=0.97),

@@ -1,0 +1,318 @@
+"""``marl-switch diagnose``: what each camera is worth in a task, bounded by reference controllers.
+
+It runs the controllers of ``controllers.py`` (oracle, blind, head-, hand- and
+switching-perception) over the same seeded episodes of one env config and writes
+
+    OUT/episodes.csv       one row per controller and episode
+    OUT/sensor_value.csv   per controller: mean and 95 % interval of each metric
+    OUT/sensor_value.md    that table, Welch tests between every pair, and the issue's targets
+    OUT/sensor_value.png   the four metrics with their intervals
+
+Episode i of every controller is ``env.reset(seed=seed + i)``: the same cube start, the
+same start pose and the same cube motion (the cube's random walk does not depend on the
+actions), so differences come from what the controllers see.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import itertools
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+from tqdm import tqdm
+
+from marl_switch.envs.actions import JOINT_AGENTS
+from marl_switch.envs.config import SawyerSwitchConfig
+from marl_switch.envs.sawyer_switch import SawyerSwitchEnv
+from marl_switch.experiments.controllers import CONTROLLERS, Controller, ControllerName, make_controller
+from marl_switch.experiments.reaching import ArmModel
+from marl_switch.experiments.stats import Comparison, Interval, mean_ci, welch
+from marl_switch.train.checkpoint import atomic_write_bytes, atomic_write_text
+
+METRICS: tuple[str, ...] = ("success", "reward", "tracking_error", "final_distance")
+"""The per-episode numbers the table summarises, in column order."""
+METRIC_LABELS = {
+    "success": "success rate",
+    "reward": "reward (m)",
+    "tracking_error": "tracking error (eq. 15)",
+    "final_distance": "final distance (m)",
+}
+HIGHER_IS_BETTER = {"success": True, "reward": True, "tracking_error": False, "final_distance": False}
+LABELS = {
+    "oracle": "oracle (true cube position)",
+    "blind": "blind (fixed reach)",
+    "head": "head-perception",
+    "hand": "hand-perception",
+    "switching": "switching-perception",
+}
+EPISODE_COLUMNS = ("controller", "episode", "seed", *METRICS, "steps", "seen_fraction", "hand_fraction")
+DEFAULT_EPISODES = 200
+ALPHA = 0.01
+"""Significance level of the targets: switching must beat both cameras with p < 0.01."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class Targets:
+    """The issue's bars for a task in which switching has room to help."""
+
+    oracle_success: float = 0.9
+    blind_success: float = 0.3
+
+
+def run_episode(env: SawyerSwitchEnv, controller: Controller, seed: int) -> dict[str, float]:
+    """One episode of ``controller``; its reward, success, tracking error, final distance."""
+    observations, infos = env.reset(seed=seed)
+    controller.reset(observations, infos)
+    total = 0.0
+    seen = hand = steps = 0
+    while env.agents:
+        actions = controller.act(observations, infos)
+        observations, rewards, _, _, infos = env.step(actions)
+        info = infos[JOINT_AGENTS[0]]
+        total += rewards[JOINT_AGENTS[0]]
+        steps += 1
+        seen += bool(info["cube_visible"][info["camera"]]) if info["camera"] != "both" else 0
+        hand += info["camera"] == "hand"
+    last = infos[JOINT_AGENTS[0]]
+    return {
+        "success": float(last["is_success"]),
+        "reward": total,
+        "tracking_error": float(last["tracking_error"]),
+        "final_distance": float(last["distance"]),
+        "steps": float(steps),
+        "seen_fraction": seen / steps,
+        "hand_fraction": hand / steps,
+    }
+
+
+def run_diagnosis(
+    config: SawyerSwitchConfig,
+    *,
+    episodes: int = DEFAULT_EPISODES,
+    seed: int = 0,
+    controllers: Sequence[ControllerName] = CONTROLLERS,
+    progress: bool = True,
+) -> list[dict[str, Any]]:
+    """Every controller over episodes ``seed .. seed + episodes - 1``: one row per episode."""
+    if episodes < 2:
+        raise ValueError(f"diagnose needs at least 2 episodes per controller for intervals, got {episodes}")
+    unknown = [name for name in controllers if name not in CONTROLLERS]
+    if unknown:
+        raise ValueError(f"unknown controller(s) {unknown}; controllers are {list(CONTROLLERS)}")
+    env = SawyerSwitchEnv(config)
+    model = ArmModel(config)
+    rows: list[dict[str, Any]] = []
+    bar = tqdm(total=episodes * len(controllers), desc="diagnose", unit="episode", disable=not progress)
+    try:
+        for name in controllers:
+            controller = make_controller(name, config, model)
+            bar.set_postfix_str(name)
+            for episode in range(episodes):
+                result = run_episode(env, controller, seed + episode)
+                rows.append({"controller": name, "episode": episode, "seed": seed + episode, **result})
+                bar.update()
+    finally:
+        bar.close()
+        model.close()
+        env.close()
+    return rows
+
+
+def _grouped(rows: Sequence[dict[str, Any]]) -> dict[str, dict[str, list[float]]]:
+    groups: dict[str, dict[str, list[float]]] = {}
+    for row in rows:
+        metrics = groups.setdefault(str(row["controller"]), {metric: [] for metric in METRICS})
+        for metric in METRICS:
+            metrics[metric].append(float(row[metric]))
+    return groups
+
+
+def intervals(rows: Sequence[dict[str, Any]]) -> dict[str, dict[str, Interval]]:
+    """Per controller and metric, the mean and 95 % interval."""
+    return {name: {m: mean_ci(v) for m, v in metrics.items()} for name, metrics in _grouped(rows).items()}
+
+
+def comparisons(rows: Sequence[dict[str, Any]]) -> dict[tuple[str, str], dict[str, Comparison]]:
+    """Welch tests of a - b for every pair of controllers and every metric."""
+    groups = _grouped(rows)
+    return {
+        (a, b): {metric: welch(groups[a][metric], groups[b][metric]) for metric in METRICS}
+        for a, b in itertools.combinations(groups, 2)
+    }
+
+
+def _better(comparison: Comparison, metric: str) -> bool:
+    """Whether a is better than b in ``metric`` at the targets' significance level."""
+    sign = 1 if HIGHER_IS_BETTER[metric] else -1
+    return comparison.p_value < ALPHA and sign * comparison.difference > 0
+
+
+def target_checks(rows: Sequence[dict[str, Any]], targets: Targets | None = None) -> list[tuple[str, bool, str]]:
+    """The issue's targets as (statement, met, evidence); only those whose controllers ran."""
+    targets = targets or Targets()
+    table = intervals(rows)
+    tests = comparisons(rows)
+
+    def test(a: str, b: str, metric: str) -> tuple[bool, Comparison]:
+        if (a, b) in tests:
+            comparison = tests[(a, b)][metric]
+            return _better(comparison, metric), comparison
+        flipped = tests[(b, a)][metric]
+        reverse = Comparison(
+            difference=-flipped.difference,
+            t=-flipped.t,
+            dof=flipped.dof,
+            p_value=flipped.p_value,
+            low=-flipped.high,
+            high=-flipped.low,
+        )
+        return _better(reverse, metric), reverse
+
+    checks: list[tuple[str, bool, str]] = []
+    if "oracle" in table:
+        success = table["oracle"]["success"].mean
+        checks.append(
+            (f"oracle success >= {targets.oracle_success}", success >= targets.oracle_success, f"{success:.3f}")
+        )
+    if "blind" in table:
+        success = table["blind"]["success"].mean
+        checks.append((f"blind success <= {targets.blind_success}", success <= targets.blind_success, f"{success:.3f}"))
+        if "oracle" in table:
+            met, comparison = test("oracle", "blind", "reward")
+            checks.append(("blind reward clearly below the oracle's", met, _evidence(comparison)))
+    for camera in ("head", "hand"):
+        if camera in table and "oracle" in table:
+            met, comparison = test("oracle", camera, "success")
+            checks.append((f"{camera}-perception success clearly short of the oracle's", met, _evidence(comparison)))
+    for camera in ("head", "hand"):
+        if camera in table and "switching" in table:
+            by_success, on_success = test("switching", camera, "success")
+            by_error, on_error = test("switching", camera, "tracking_error")
+            checks.append(
+                (
+                    f"switching beats {camera}-perception (success or tracking error, p < {ALPHA})",
+                    by_success or by_error,
+                    f"success {_evidence(on_success)}; tracking error {_evidence(on_error)}",
+                )
+            )
+    return checks
+
+
+def _evidence(comparison: Comparison) -> str:
+    return f"diff {comparison.difference:+.4g} [{comparison.low:+.4g}, {comparison.high:+.4g}], p = {_p(comparison)}"
+
+
+def _p(comparison: Comparison) -> str:
+    return f"{comparison.p_value:.2g}" if comparison.p_value >= 1e-4 else "< 1e-4"
+
+
+def _fmt(interval: Interval) -> str:
+    digits = 3 if abs(interval.mean) >= 0.01 or interval.mean == 0 else 5
+    return f"{interval.mean:.{digits}f} [{interval.low:.{digits}f}, {interval.high:.{digits}f}]"
+
+
+def _csv(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(header)
+    writer.writerows(rows)
+    return buffer.getvalue()
+
+
+def summary_csv(rows: Sequence[dict[str, Any]]) -> str:
+    header = ["controller", "episodes"] + [f"{m}_{part}" for m in METRICS for part in ("mean", "low", "high")]
+    lines = []
+    for name, metrics in intervals(rows).items():
+        first = next(iter(metrics.values()))
+        values: list[Any] = [name, first.n]
+        for metric in METRICS:
+            interval = metrics[metric]
+            values += [f"{interval.mean:.6g}", f"{interval.low:.6g}", f"{interval.high:.6g}"]
+        lines.append(values)
+    return _csv(header, lines)
+
+
+def summary_markdown(rows: Sequence[dict[str, Any]], command: str | None = None) -> str:
+    """The table, the pairwise Welch tests and the targets, as Markdown."""
+    table = intervals(rows)
+    out = []
+    if command:
+        out += ["Made by:", "", "```bash", command, "```", ""]
+    n = next(iter(next(iter(table.values())).values())).n
+    out += [f"Mean and 95 % interval over {n} episodes per controller (the same seeded episodes for all).", ""]
+    out.append("| controller | " + " | ".join(METRIC_LABELS[m] for m in METRICS) + " |")
+    out.append("|---|" + "---|" * len(METRICS))
+    for name, metrics in table.items():
+        out.append(f"| {LABELS.get(name, name)} | " + " | ".join(_fmt(metrics[m]) for m in METRICS) + " |")
+    out += ["", "Welch tests, a - b: difference of means [95 % interval], p.", ""]
+    out.append("| a - b | " + " | ".join(METRIC_LABELS[m] for m in METRICS) + " |")
+    out.append("|---|" + "---|" * len(METRICS))
+    for (a, b), tests in comparisons(rows).items():
+        cells = [
+            f"{tests[m].difference:+.4g} [{tests[m].low:+.4g}, {tests[m].high:+.4g}], p {_p(tests[m])}" for m in METRICS
+        ]
+        out.append(f"| {a} - {b} | " + " | ".join(cells) + " |")
+    checks = target_checks(rows)
+    if checks:
+        out += ["", "Targets of issue 10:", ""]
+        out += [f"- [{'x' if met else ' '}] {statement}: {evidence}" for statement, met, evidence in checks]
+    return "\n".join(out) + "\n"
+
+
+def plot(rows: Sequence[dict[str, Any]], path: Path) -> Path:
+    """One panel per metric: each controller's mean with its 95 % interval."""
+    table = intervals(rows)
+    names = list(table)
+    figure, axes = plt.subplots(1, len(METRICS), figsize=(3.2 * len(METRICS), 3.4))
+    colors = {"oracle": "0.35", "blind": "0.7", "head": "C0", "hand": "C2", "switching": "C1"}
+    for axis, metric in zip(axes, METRICS, strict=True):
+        means = [table[name][metric].mean for name in names]
+        errors = np.array(
+            [
+                [table[n][metric].mean - table[n][metric].low, table[n][metric].high - table[n][metric].mean]
+                for n in names
+            ]
+        ).T
+        axis.bar(range(len(names)), means, yerr=errors, capsize=3, color=[colors.get(n, "C7") for n in names])
+        axis.set_xticks(range(len(names)), names, rotation=35, ha="right")
+        axis.set_title(METRIC_LABELS[metric], fontsize=10)
+        axis.grid(axis="y", alpha=0.3)
+    n = next(iter(table[names[0]].values())).n
+    figure.suptitle(
+        f"What each camera is worth: reference controllers, {n} episodes each (95 % intervals)", fontsize=11
+    )
+    figure.tight_layout()
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format="png", dpi=110)
+    plt.close(figure)
+    atomic_write_bytes(path, buffer.getvalue())
+    return path
+
+
+def write_report(rows: Sequence[dict[str, Any]], out: Path, command: str | None = None) -> list[Path]:
+    """Write the episode rows, the table (CSV and Markdown) and the figure under ``out``."""
+    episodes = out / "episodes.csv"
+    atomic_write_text(
+        episodes,
+        _csv(EPISODE_COLUMNS, [[_cell(row[c]) for c in EPISODE_COLUMNS] for row in rows]),
+    )
+    table_csv, table_md = out / "sensor_value.csv", out / "sensor_value.md"
+    atomic_write_text(table_csv, summary_csv(rows))
+    atomic_write_text(table_md, summary_markdown(rows, command))
+    return [episodes, table_csv, table_md, plot(rows, out / "sensor_value.png")]
+
+
+def _cell(value: Any) -> Any:
+    if isinstance(value, float):
+        return "nan" if math.isnan(value) else f"{value:.6g}"
+    return value
