@@ -25,7 +25,7 @@ from marl_switch.sim.world import SimConfig
         ({"success_radius": 0.0}, r"success_radius must be in \(0, 1\) m, got 0.0"),
         ({"joint_step": -0.1}, r"joint_step must be in \(0, 0.5\] rad, got -0.1"),
         ({"joint_step": float("nan")}, r"joint_step must be in"),
-        ({"joint_step": 0.12}, r"allows \|r_ext\| up to 1.181 m per step, above the paper's 1.0 m"),
+        ({"joint_step": 0.12}, r"allows \|r_ext\| up to 1.295 m per step, above the paper's 1.0 m"),
         ({"start_pose": (0.0,) * 6}, r"start_pose must have 7 angles, got 6"),
         ({"start_pose": (0.0, 3.0, 0, 0, 0, 0, 0)}, r"start_pose\[1\]=3.0 rad is outside right_j1's limits"),
         ({"start_joint_noise": 1.0}, r"start_joint_noise must be in \[0, 0.5\] rad"),
@@ -64,8 +64,10 @@ def test_defaults_follow_the_paper_and_derive_the_reward_bound():
     assert config.max_cycles == 50
     assert config.image_size == (80, 80)
     assert config.has_switcher
-    # 7 joints x 1.4 m x 0.05 rad + 0.05 m/s x 0.1 s
-    assert config.extrinsic_reward_bound == pytest.approx(7 * 1.4 * 0.05 + 0.005)
+    # 7 joints x (1.4 m + the gripper's 0.13562 m) x 0.05 rad + 0.05 m/s x 0.1 s
+    assert config.extrinsic_reward_bound == pytest.approx(7 * (1.4 + 0.13562) * 0.05 + 0.005)
+    flange = make_config(sim=SimConfig(gripper=False, end_effector="flange"))
+    assert flange.extrinsic_reward_bound == pytest.approx(7 * 1.4 * 0.05 + 0.005)
     assert make_config(image_size=64).image_size == (64, 64)
     assert make_config(config, cube=CubeMotionConfig(model="static")).cube.model == "static"
     assert config.replace(max_cycles=7).max_cycles == 7

@@ -85,5 +85,5 @@ def test_images_show_the_scene_not_a_blank(make_env):
     env = make_env(sensor_mode="hand")
     observations, infos = env.reset(seed=0, options={"cube_position": (0.45, 0.1)})
     image = observations["joint_0"]["image"][..., 0]
-    assert infos["joint_0"]["cube_pixels"]["hand"] > 50
-    assert image.std() > 5  # table and cube differ in brightness
+    assert infos["joint_0"]["cube_pixels"]["hand"] > 25  # the full 63 x 43 deg view in 80 x 80 pixels
+    assert int(image.max()) - int(image.min()) > 30 and image.std() > 2  # table and cube differ in brightness

@@ -56,7 +56,7 @@ def test_estimate_from_rendered_scene_is_within_a_few_mm(camera, size, tolerance
     )
     env, model = SawyerSwitchEnv(config), ArmModel(config)
     for xy in positions:
-        observations, infos = env.reset(seed=0, options={"cube_position": xy})
+        observations, infos = env.reset(seed=0, options={"cube_position": xy, "joint_angles": config.start_pose})
         info = infos["joint_0"]
         pixel = info["cube_centroid"][camera]
         assert pixel is not None, f"the {camera} camera should see the cube at {xy}"
