@@ -27,7 +27,7 @@ from marl_switch.envs.config import SawyerSwitchConfig
 from marl_switch.envs.presets import TASK_PRESETS, task_preset
 from marl_switch.experiments.compare import run_comparison, timing_report
 from marl_switch.experiments.controllers import CONTROLLERS
-from marl_switch.experiments.diagnose import DEFAULT_EPISODES, run_diagnosis, write_report
+from marl_switch.experiments.diagnose import DEFAULT_EPISODES, TABLE_MD, run_diagnosis, write_report
 from marl_switch.experiments.figures import plot_all
 from marl_switch.experiments.profiles import AGENTS, PROFILES
 from marl_switch.experiments.transfer import run_transfer
@@ -207,7 +207,7 @@ def _diagnose(args: argparse.Namespace) -> int:
     )
     command = " ".join(["marl-switch", *sys.argv[1:]]) if sys.argv[1:2] == ["diagnose"] else None
     written = write_report(rows, Path(args.out), command)
-    print((Path(args.out) / "sensor_value.md").read_text())
+    print((Path(args.out) / TABLE_MD).read_text())
     print("\n".join(f"wrote {path}" for path in written))
     return 0
 

@@ -56,6 +56,11 @@ LABELS = {
     "switching": "switching-perception",
 }
 EPISODE_COLUMNS = ("controller", "episode", "seed", *METRICS, "steps", "seen_fraction", "hand_fraction")
+EPISODES_FILE = "episodes.csv"
+TABLE_CSV = "sensor_value.csv"
+TABLE_MD = "sensor_value.md"
+FIGURE = "sensor_value.png"
+"""The files ``write_report`` puts in its folder."""
 DEFAULT_EPISODES = 200
 ALPHA = 0.01
 """Significance level of the targets: switching must beat both cameras with p < 0.01."""
@@ -301,15 +306,15 @@ def plot(rows: Sequence[dict[str, Any]], path: Path) -> Path:
 
 def write_report(rows: Sequence[dict[str, Any]], out: Path, command: str | None = None) -> list[Path]:
     """Write the episode rows, the table (CSV and Markdown) and the figure under ``out``."""
-    episodes = out / "episodes.csv"
+    episodes = out / EPISODES_FILE
     atomic_write_text(
         episodes,
         _csv(EPISODE_COLUMNS, [[_cell(row[c]) for c in EPISODE_COLUMNS] for row in rows]),
     )
-    table_csv, table_md = out / "sensor_value.csv", out / "sensor_value.md"
+    table_csv, table_md = out / TABLE_CSV, out / TABLE_MD
     atomic_write_text(table_csv, summary_csv(rows))
     atomic_write_text(table_md, summary_markdown(rows, command))
-    return [episodes, table_csv, table_md, plot(rows, out / "sensor_value.png")]
+    return [episodes, table_csv, table_md, plot(rows, out / FIGURE)]
 
 
 def _cell(value: Any) -> Any:
