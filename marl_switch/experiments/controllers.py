@@ -26,7 +26,7 @@ joint angles, and for the oracle the true cube position.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any, Literal, Protocol
 
 import numpy as np
@@ -51,6 +51,7 @@ CONTROLLERS: tuple[ControllerName, ...] = ("oracle", "blind", "head", "hand", "s
 
 Observations = Mapping[str, Any]
 Infos = Mapping[str, Mapping[str, Any]]
+Info = Mapping[str, Any]
 
 
 class Controller(Protocol):
@@ -63,6 +64,20 @@ class Controller(Protocol):
     def act(self, observations: Observations, infos: Infos) -> dict[str, int]: ...
 
 
+class TargetSource(Protocol):
+    """Where a controller thinks the cube is, updated from what it is given each step."""
+
+    def reset(self, joints: FloatArray, info: Info) -> None: ...
+
+    def update(self, joints: FloatArray, info: Info) -> None: ...
+
+    def target(self, info: Info) -> FloatArray: ...
+
+
+CameraRule = Callable[[FloatArray, Info], int | None]
+"""(joint angles, info) -> camera index for the next observation, or None to keep the camera."""
+
+
 def _joints(observations: Observations) -> FloatArray:
     observation = observations[JOINT_AGENTS[0]]
     if not isinstance(observation, Mapping) or "joints" not in observation:
@@ -70,87 +85,57 @@ def _joints(observations: Observations) -> FloatArray:
     return np.asarray(observation["joints"], dtype=np.float64)
 
 
-def _camera_index(info: Mapping[str, Any]) -> int:
+def _camera_index(info: Info) -> int:
     return CAMERA_NAMES.index(info["camera"])
 
 
-class ReachController:
-    """Shared machinery: reach greedily for ``target()``, steer the camera by ``camera_wanted()``."""
+class TruePosition:
+    """The oracle's knowledge: the cube's true position."""
 
-    name = "reach"
+    def reset(self, joints: FloatArray, info: Info) -> None:
+        """Nothing to remember."""
 
-    def __init__(self, config: SawyerSwitchConfig, model: ArmModel) -> None:
-        if config.obs_layout != "dict":
-            raise ValueError(f"reference controllers need obs_layout='dict', got {config.obs_layout!r}")
-        self.config = config
-        self.model = model
-        self._reacher = GreedyReacher(model, config.joint_step)
-        self.prior = np.array([*config.workspace.center, CUBE_CENTER_Z])
-        """The mean of the cube's start distribution: the estimate before any sighting."""
+    def update(self, joints: FloatArray, info: Info) -> None:
+        """Nothing to remember."""
 
-    def reset(self, observations: Observations, infos: Infos) -> None:
-        """Start of an episode: nothing remembered."""
-
-    def target(self, joints: FloatArray, info: Mapping[str, Any]) -> FloatArray:
-        raise NotImplementedError
-
-    def camera_wanted(self, info: Mapping[str, Any]) -> int | None:
-        """Camera index for the next observation; None keeps the current one."""
-        return None
-
-    def act(self, observations: Observations, infos: Infos) -> dict[str, int]:
-        info = infos[JOINT_AGENTS[0]]
-        joints = _joints(observations)
-        deltas = self._reacher.deltas(joints, self.target(joints, info))
-        actions = dict(zip(JOINT_AGENTS, joint_actions_from_deltas(deltas, self.config.joint_step), strict=True))
-        if SWITCHER in observations:
-            current = _camera_index(info)
-            wanted = self.camera_wanted(info)
-            actions[SWITCHER] = switcher_action_for(
-                current, current if wanted is None else wanted, self.config.switcher_actions
-            )
-        return actions
-
-
-class OracleController(ReachController):
-    """Knows where the cube is."""
-
-    name = "oracle"
-
-    def target(self, joints: FloatArray, info: Mapping[str, Any]) -> FloatArray:
+    def target(self, info: Info) -> FloatArray:
         return np.asarray(info["cube"], dtype=np.float64)
 
 
-class BlindController(ReachController):
-    """Never looks: reaches for the mean of the cube's start distribution."""
+class FixedPoint:
+    """The blind reach's knowledge: one point, whatever happens."""
 
-    name = "blind"
+    def __init__(self, point: FloatArray) -> None:
+        self.point = point
 
-    def target(self, joints: FloatArray, info: Mapping[str, Any]) -> FloatArray:
-        return self.prior
+    def reset(self, joints: FloatArray, info: Info) -> None:
+        """Nothing to remember."""
+
+    def update(self, joints: FloatArray, info: Info) -> None:
+        """Nothing to remember."""
+
+    def target(self, info: Info) -> FloatArray:
+        return self.point
 
 
-class PerceptionController(ReachController):
-    """Reaches for where the observed camera last saw the cube (perfect detector, calibrated camera)."""
+class CameraEstimate:
+    """Where ``cameras`` last saw the cube: the observed camera's pixel centroid back-projected
+    through its pose (perfect detector, calibrated camera); the prior until the first sighting."""
 
-    def __init__(self, config: SawyerSwitchConfig, model: ArmModel, cameras: tuple[CameraName, ...]) -> None:
-        super().__init__(config, model)
-        if config.sensor_mode != "switch" and set(cameras) != {config.sensor_mode}:
-            raise ValueError(
-                f"a controller that looks through {cameras} needs sensor_mode='switch' "
-                f"(or that single camera), got {config.sensor_mode!r}"
-            )
+    def __init__(self, model: ArmModel, prior: FloatArray, cameras: tuple[CameraName, ...]) -> None:
+        self.model = model
+        self.prior = prior
         self.cameras = cameras
-        self.estimate = self.prior.copy()
+        self.estimate = prior.copy()
         self.sightings = 0
         self.saw_last_step = False
 
-    def reset(self, observations: Observations, infos: Infos) -> None:
+    def reset(self, joints: FloatArray, info: Info) -> None:
         self.estimate = self.prior.copy()
         self.sightings = 0
-        self._update(_joints(observations), infos[JOINT_AGENTS[0]])
+        self.update(joints, info)
 
-    def _update(self, joints: FloatArray, info: Mapping[str, Any]) -> None:
+    def update(self, joints: FloatArray, info: Info) -> None:
         camera: CameraName = info["camera"]
         self.saw_last_step = False
         if camera not in self.cameras:
@@ -164,58 +149,99 @@ class PerceptionController(ReachController):
             self.sightings += 1
             self.saw_last_step = True
 
-    def target(self, joints: FloatArray, info: Mapping[str, Any]) -> FloatArray:
+    def target(self, info: Info) -> FloatArray:
         return self.estimate
 
-    def act(self, observations: Observations, infos: Infos) -> dict[str, int]:
-        if infos[JOINT_AGENTS[0]]["step"] > 0:  # reset() already read the first observation
-            self._update(_joints(observations), infos[JOINT_AGENTS[0]])
-        return super().act(observations, infos)
+
+def keep_camera(joints: FloatArray, info: Info) -> int | None:
+    """Never switch (the cameras are not used)."""
+    return None
 
 
-class SingleCameraController(PerceptionController):
-    """Looks through one camera only."""
+def always(camera: CameraName) -> CameraRule:
+    """Always look through ``camera``."""
+    index = CAMERA_NAMES.index(camera)
 
-    def __init__(self, config: SawyerSwitchConfig, model: ArmModel, camera: CameraName) -> None:
-        super().__init__(config, model, (camera,))
-        self.name = camera
-        self._wanted = CAMERA_NAMES.index(camera)
+    def rule(joints: FloatArray, info: Info) -> int:
+        return index
 
-    def camera_wanted(self, info: Mapping[str, Any]) -> int | None:
-        return self._wanted
+    return rule
 
 
-class SwitchingController(PerceptionController):
-    """Keeps the camera that sees the cube; when it loses it, tries the other one where the
-    estimate says that one could see it, else the head camera."""
+def switch_on_loss(estimate: CameraEstimate) -> CameraRule:
+    """Keep the camera while it sees the cube; when it loses it, try the other camera if the
+    estimate lies in that camera's field of view, else the head camera."""
 
-    name = "switching"
-
-    def __init__(self, config: SawyerSwitchConfig, model: ArmModel) -> None:
-        super().__init__(config, model, CAMERA_NAMES)
-        self._joints = np.asarray(config.start_pose, dtype=np.float64)
-
-    def act(self, observations: Observations, infos: Infos) -> dict[str, int]:
-        self._joints = _joints(observations)
-        return super().act(observations, infos)
-
-    def camera_wanted(self, info: Mapping[str, Any]) -> int | None:
-        if self.saw_last_step:
+    def rule(joints: FloatArray, info: Info) -> int | None:
+        if estimate.saw_last_step:
             return None
         other = HAND if _camera_index(info) == HEAD else HEAD
-        if self.model.in_view(self._joints, CAMERA_NAMES[other], self.estimate):
+        if estimate.model.in_view(joints, CAMERA_NAMES[other], estimate.estimate):
             return other
         return HEAD
 
+    return rule
 
-def make_controller(name: ControllerName, config: SawyerSwitchConfig, model: ArmModel) -> Controller:
+
+class ReferenceController:
+    """Reach greedily for the ``source``'s target; steer the camera by ``camera_rule``."""
+
+    def __init__(
+        self,
+        name: str,
+        config: SawyerSwitchConfig,
+        model: ArmModel,
+        source: TargetSource,
+        camera_rule: CameraRule = keep_camera,
+    ) -> None:
+        if config.obs_layout != "dict":
+            raise ValueError(f"reference controllers need obs_layout='dict', got {config.obs_layout!r}")
+        self.name = name
+        self.config = config
+        self.source = source
+        self._camera_rule = camera_rule
+        self._reacher = GreedyReacher(model, config.joint_step)
+
+    def reset(self, observations: Observations, infos: Infos) -> None:
+        self.source.reset(_joints(observations), infos[JOINT_AGENTS[0]])
+
+    def act(self, observations: Observations, infos: Infos) -> dict[str, int]:
+        info = infos[JOINT_AGENTS[0]]
+        joints = _joints(observations)
+        if info["step"] > 0:  # reset() already read the first observation
+            self.source.update(joints, info)
+        deltas = self._reacher.deltas(joints, self.source.target(info))
+        actions = dict(zip(JOINT_AGENTS, joint_actions_from_deltas(deltas, self.config.joint_step), strict=True))
+        if SWITCHER in observations:
+            current = _camera_index(info)
+            wanted = self._camera_rule(joints, info)
+            actions[SWITCHER] = switcher_action_for(
+                current, current if wanted is None else wanted, self.config.switcher_actions
+            )
+        return actions
+
+
+def prior_mean(config: SawyerSwitchConfig) -> FloatArray:
+    """The mean of the cube's start distribution: the estimate before any sighting."""
+    return np.array([*config.workspace.center, CUBE_CENTER_Z])
+
+
+def make_controller(name: ControllerName, config: SawyerSwitchConfig, model: ArmModel) -> ReferenceController:
     """A reference controller by name, sharing ``model`` (the arm's kinematics)."""
     if name == "oracle":
-        return OracleController(config, model)
+        return ReferenceController(name, config, model, TruePosition())
     if name == "blind":
-        return BlindController(config, model)
+        return ReferenceController(name, config, model, FixedPoint(prior_mean(config)))
     if name in ("head", "hand"):
-        return SingleCameraController(config, model, name)
+        if config.sensor_mode not in ("switch", name):
+            raise ValueError(
+                f"the {name} controller needs sensor_mode 'switch' or {name!r}, got {config.sensor_mode!r}"
+            )
+        source = CameraEstimate(model, prior_mean(config), (name,))
+        return ReferenceController(name, config, model, source, always(name))
     if name == "switching":
-        return SwitchingController(config, model)
+        if config.sensor_mode != "switch":
+            raise ValueError(f"the switching controller needs sensor_mode='switch', got {config.sensor_mode!r}")
+        estimate = CameraEstimate(model, prior_mean(config), CAMERA_NAMES)
+        return ReferenceController(name, config, model, estimate, switch_on_loss(estimate))
     raise ValueError(f"unknown controller {name!r}; controllers are {CONTROLLERS}")

@@ -11,7 +11,7 @@ import pytest
 from marl_switch.cli import main
 from marl_switch.envs.config import SawyerSwitchConfig
 from marl_switch.envs.presets import task_preset
-from marl_switch.experiments.controllers import CONTROLLERS, SingleCameraController
+from marl_switch.experiments.controllers import CONTROLLERS, CameraEstimate, make_controller
 from marl_switch.experiments.diagnose import comparisons, intervals, run_diagnosis, target_checks
 from marl_switch.experiments.reaching import ArmModel
 from marl_switch.sim.cube_motion import CubeMotionConfig
@@ -47,12 +47,17 @@ def test_single_camera_controllers_look_only_through_their_camera(rows):
 def test_perception_uses_only_the_observed_camera_centroid():
     config = task_preset("default", **STATIC)
     model = ArmModel(config)
-    controller = SingleCameraController(config, model, "hand")
+    controller = make_controller("hand", config, model)
+    source = controller.source
+    assert isinstance(source, CameraEstimate)
     observations = {"joint_0": {"joints": np.array(config.start_pose)}}
     info = {"camera": "head", "cube_centroid": {"head": (40.0, 40.0)}, "step": 0}
     controller.reset(observations, {"joint_0": info})
-    np.testing.assert_allclose(controller.estimate, controller.prior)  # a head sighting is not the hand's
-    assert controller.sightings == 0
+    np.testing.assert_allclose(source.estimate, source.prior)  # a head sighting is not the hand's
+    assert source.sightings == 0
+    hand_info = {"camera": "hand", "cube_centroid": {"hand": (40.0, 40.0)}, "step": 1}
+    controller.act(observations, {"joint_0": hand_info})
+    assert source.sightings == 1 and source.estimate[0] != source.prior[0]  # its own camera's is
     model.close()
 
 
