@@ -16,10 +16,11 @@
 
 A simulated Rethink Sawyer arm with its electric gripper must bring the gripper tip
 (`right_gripper_tip`, 0.13562 m beyond the `right_hand` flange; `sim.end_effector="flange"`
-for the flange) to a 4.5 cm cube that moves randomly on a table. Seven agents each control one joint (decrease, keep
-or increase its angle by `joint_step`); an eighth, the `switcher`, picks which camera,
-head or wrist, gives the next observation. This is the task of "Learning State
-Switching for Improved Exploration in Multi-sensor Environments", section 3.
+for the flange) to a 4.5 cm cube that moves randomly on a table. Seven agents each
+control one joint (decrease, keep or increase its angle by `joint_step`); an eighth, the
+`switcher`, picks which camera, head or wrist, gives the next observation. This is the
+task of "Learning State Switching for Improved Exploration in Multi-sensor Environments",
+section 3.
 
 ### Observations
 Every agent observes the image of the active camera (grayscale, from the camera chosen
