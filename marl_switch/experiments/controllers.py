@@ -196,6 +196,8 @@ class ReferenceController:
     ) -> None:
         if config.obs_layout != "dict":
             raise ValueError(f"reference controllers need obs_layout='dict', got {config.obs_layout!r}")
+        if config.info_format != "rich":
+            raise ValueError(f"reference controllers need info_format='rich', got {config.info_format!r}")
         self.name = name
         self.config = config
         self.source = source

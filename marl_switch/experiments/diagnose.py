@@ -114,13 +114,17 @@ def run_diagnosis(
     unknown = [name for name in controllers if name not in CONTROLLERS]
     if unknown:
         raise ValueError(f"unknown controller(s) {unknown}; controllers are {list(CONTROLLERS)}")
-    env = SawyerSwitchEnv(config)
     model = ArmModel(config)
+    try:
+        built = [make_controller(name, config, model) for name in controllers]  # refuse bad configs first
+    except ValueError:
+        model.close()
+        raise
+    env = SawyerSwitchEnv(config)
     rows: list[dict[str, Any]] = []
     bar = tqdm(total=episodes * len(controllers), desc="diagnose", unit="episode", disable=not progress)
     try:
-        for name in controllers:
-            controller = make_controller(name, config, model)
+        for name, controller in zip(controllers, built, strict=True):
             bar.set_postfix_str(name)
             for episode in range(episodes):
                 result = run_episode(env, controller, seed + episode)
