@@ -1,13 +1,15 @@
-"""A scripted reference policy that knows where the cube is: how well can the task be done?
+"""The reference controllers on a few episodes: how well can the task be done, and with which camera?
 
-Each step it picks every joint's action by greedy coordinate descent on a kinematic copy
-of the arm: for joint 0..6 in turn, keep the action (decrease / keep / increase) whose
-predicted flange position is closest to the cube's true current position. It never
-looks at the images, so it bounds what a learner that must find the cube can reach. It
-reacts to the cube at every step, so the closed-loop check (which ``--closed-loop`` runs
-on the same episodes and their twins) calls it closed-loop.
+``oracle`` knows the cube position and reaches greedily (coordinate descent on a
+kinematic model of the arm); ``blind`` reaches for the centre of the start distribution;
+``head`` / ``hand`` / ``switching`` see the cube only through their camera's
+segmentation mask (see marl_switch/experiments/controllers.py). ``marl-switch diagnose``
+runs the same controllers with intervals, tests and a figure.
 
-    python examples/scripted_reach.py --episodes 20 --seed 0 --closed-loop
+    python examples/scripted_reach.py --episodes 20 --seed 0 --controller oracle --closed-loop
+
+``--closed-loop`` also runs the closed-loop check (each episode beside a twin with the same
+start pose and another cube path): the oracle reacts to the cube, so it is called closed-loop.
 """
 
 from __future__ import annotations
@@ -17,100 +19,47 @@ import statistics
 from collections.abc import Mapping
 from typing import Any
 
-import numpy as np
 from tqdm import tqdm
 
 from marl_switch.envs import sawyer_switch_v0
-from marl_switch.envs.actions import JOINT_AGENTS, SWITCHER, joint_actions_from_deltas
-from marl_switch.envs.sawyer_switch import SawyerSwitchEnv
-from marl_switch.sim.world import SawyerWorld, SimConfig
+from marl_switch.envs.actions import JOINT_AGENTS
+from marl_switch.experiments.controllers import CONTROLLERS, ControllerName, make_controller
+from marl_switch.experiments.diagnose import run_episode
+from marl_switch.experiments.reaching import ArmModel
 from marl_switch.train.closed_loop import ClosedLoopFigures, pair_figures, play, summarize, twin_options
 from marl_switch.train.config import TWIN_SEED
 
 
-class GreedyReacher:
-    """Coordinate descent on joint increments, using forward kinematics of a model arm."""
-
-    def __init__(self, joint_step: float) -> None:
-        self._model = SawyerWorld(SimConfig(control="kinematic"))  # same arm; joints jump, no physics
-        self._step = joint_step
-        self._lower, self._upper = self._model.joint_lower, self._model.joint_upper
-
-    def _flange_at(self, joints: np.ndarray, cube: np.ndarray) -> np.ndarray:
-        self._model.reset(joints, cube[:2])
-        return np.asarray(self._model.end_effector_position())
-
-    def deltas(self, joints: np.ndarray, cube: np.ndarray) -> np.ndarray:
-        plan = joints.astype(np.float64).copy()
-        for joint in range(len(plan)):
-            candidates = []
-            for delta in (-self._step, 0.0, self._step):
-                trial = plan.copy()
-                trial[joint] = np.clip(trial[joint] + delta, self._lower[joint], self._upper[joint])
-                candidates.append((float(np.linalg.norm(self._flange_at(trial, cube) - cube)), delta))
-            best = min(candidates)[1]
-            plan[joint] = np.clip(plan[joint] + best, self._lower[joint], self._upper[joint])
-        return np.asarray(plan - joints)
-
-    def close(self) -> None:
-        self._model.close()
-
-
-class ScriptedPolicy:
-    """The reacher as a policy of every agent: (observations, infos) -> actions."""
-
-    def __init__(self, env: SawyerSwitchEnv) -> None:
-        self._reacher = GreedyReacher(env.config.joint_step)
-        self._joint_step = env.config.joint_step
-
-    def __call__(self, observations: Mapping[str, Any], infos: Mapping[str, Any]) -> dict[str, int]:
-        joints = np.asarray(observations[JOINT_AGENTS[0]]["joints"], dtype=np.float64)
-        deltas = self._reacher.deltas(joints, infos[JOINT_AGENTS[0]]["cube"])
-        actions = dict(zip(JOINT_AGENTS, joint_actions_from_deltas(deltas, self._joint_step), strict=True))
-        if SWITCHER in observations:
-            actions[SWITCHER] = 1  # keep the camera: the images are not used
-        return actions
-
-    def close(self) -> None:
-        self._reacher.close()
-
-
-def run(episodes: int, seed: int, **overrides: Any) -> list[dict[str, float]]:
-    """Run the scripted policy; return per-episode success, tracking error, return."""
-    env: SawyerSwitchEnv = sawyer_switch_v0.parallel_env(**overrides)
-    policy = ScriptedPolicy(env)
-    results = []
-    for episode in tqdm(range(episodes), desc="scripted reach", unit="episode"):
-        observations, infos = env.reset(seed=seed + episode)
-        total = 0.0
-        while env.agents:
-            observations, rewards, _, _, infos = env.step(policy(observations, infos))
-            total += rewards[JOINT_AGENTS[0]]
-        last = infos[JOINT_AGENTS[0]]
-        results.append(
-            {
-                "return": total,
-                "success": float(last["is_success"]),
-                "tracking_error": last["tracking_error"],
-                "steps": float(last["step"]),
-                "final_distance": last["distance"],
-            }
-        )
-    policy.close()
+def run(episodes: int, seed: int, controller: ControllerName = "oracle", **overrides: Any) -> list[dict[str, float]]:
+    """Run one reference controller; per-episode success, tracking error, reward, steps, final distance."""
+    env = sawyer_switch_v0.parallel_env(**overrides)
+    model = ArmModel(env.config)
+    policy = make_controller(controller, env.config, model)
+    results = [run_episode(env, policy, seed + episode) for episode in tqdm(range(episodes), desc=controller)]
+    model.close()
     env.close()
     return results
 
 
-def closed_loop_check(episodes: int, seed: int, **overrides: Any) -> ClosedLoopFigures:
-    """The closed-loop check of the scripted policy: each episode beside its twin."""
-    env: SawyerSwitchEnv = sawyer_switch_v0.parallel_env(**overrides)
-    policy = ScriptedPolicy(env)
+def closed_loop_check(
+    episodes: int, seed: int, controller: ControllerName = "oracle", **overrides: Any
+) -> ClosedLoopFigures:
+    """The closed-loop check of one reference controller: each episode beside its twin."""
+    env = sawyer_switch_v0.parallel_env(**overrides)
+    model = ArmModel(env.config)
+    reference = make_controller(controller, env.config, model)
+
+    def policy(observations: Mapping[str, Any], infos: Mapping[str, Any]) -> dict[str, int]:
+        if infos[JOINT_AGENTS[0]]["step"] == 0:  # a new episode: the controller forgets the last one
+            reference.reset(observations, infos)
+        return reference.act(observations, infos)
+
     rows = []
     for episode in tqdm(range(episodes), desc="closed-loop check", unit="pair"):
         trace = play(env, policy, seed=seed + episode)
         twin = play(env, policy, seed=TWIN_SEED + seed + episode, options=twin_options(trace))
         rows.append(pair_figures(trace, twin))
-    policy.close()
+    model.close()
     env.close()
     return summarize(rows)
 
@@ -119,14 +68,15 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--episodes", type=int, default=20)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--controller", choices=CONTROLLERS, default="oracle")
     parser.add_argument("--closed-loop", action="store_true", help="also run the closed-loop check (twin episodes)")
     args = parser.parse_args()
-    results = run(args.episodes, args.seed)
-    for key in ("success", "tracking_error", "return", "steps", "final_distance"):
+    results = run(args.episodes, args.seed, args.controller)
+    for key in ("success", "tracking_error", "reward", "steps", "final_distance"):
         values = [r[key] for r in results]
         print(f"{key:>15}: mean {statistics.fmean(values):.4f}  (min {min(values):.4f}, max {max(values):.4f})")
     if args.closed_loop:
-        print(closed_loop_check(args.episodes, args.seed).describe())
+        print(closed_loop_check(args.episodes, args.seed, args.controller).describe())
 
 
 if __name__ == "__main__":
