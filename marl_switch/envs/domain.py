@@ -85,6 +85,18 @@ class Actuation:
     def reset(self) -> None:
         self._queue = deque(np.zeros(self._n) for _ in range(self._config.actuation_delay))
 
+    def pending(self) -> tuple[tuple[float, ...], ...]:
+        """The queued increments, oldest first (what ``restore`` takes back)."""
+        return tuple(tuple(float(v) for v in command) for command in self._queue)
+
+    def restore(self, pending: tuple[tuple[float, ...], ...]) -> None:
+        if len(pending) != self._config.actuation_delay:
+            raise ValueError(
+                f"the actuation queue holds {self._config.actuation_delay} commands (actuation_delay), "
+                f"got {len(pending)}"
+            )
+        self._queue = deque(np.array(command, dtype=np.float64) for command in pending)
+
     def __call__(self, commanded: FloatArray, rng: np.random.Generator) -> FloatArray:
         self._queue.append(commanded)
         applied = self._queue.popleft()

@@ -65,6 +65,15 @@ class FrameStack:
         self._frames.append(frame)
         return self.stacked()
 
+    def frames(self) -> tuple[NDArray[np.uint8], ...]:
+        return tuple(self._frames)
+
+    def restore(self, frames: tuple[NDArray[np.uint8], ...]) -> None:
+        if frames and len(frames) != self._depth:
+            raise ValueError(f"the frame stack holds {self._depth} frames (frame_stack), got {len(frames)}")
+        self._frames.clear()
+        self._frames.extend(frames)
+
     def stacked(self) -> NDArray[np.uint8]:
         if self._depth == 1:
             return self._frames[0]
@@ -123,6 +132,13 @@ class ObservationBuilder:
 
     def step(self, frame: NDArray[np.uint8], joints: FloatArray, camera: int) -> dict[str, Observation]:
         return self._observe(self._stack.push(frame), joints, camera)
+
+    def frames(self) -> tuple[NDArray[np.uint8], ...]:
+        """The stacked frames, oldest first (empty before the first reset)."""
+        return self._stack.frames()
+
+    def restore_frames(self, frames: tuple[NDArray[np.uint8], ...]) -> None:
+        self._stack.restore(frames)
 
     def _format_image(self, stacked: NDArray[np.uint8]) -> NDArray[Any]:
         image: NDArray[Any] = stacked

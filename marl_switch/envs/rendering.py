@@ -1,7 +1,9 @@
 """Pictures for people: the third-person view with both camera images beside it.
 
 ``rgb_array`` returns the composed frame; ``human`` shows it in a matplotlib window,
-which needs a display: on a headless machine the env refuses ``human`` at construction.
+which needs a display: on a headless machine the env warns once, at construction, and
+``render()`` then draws nothing (as matplotlib does with a non-interactive backend), so
+code and tests that build the env in every mode (PettingZoo's ``render_test``) run on CI.
 """
 
 from __future__ import annotations
@@ -16,6 +18,10 @@ from numpy.typing import NDArray
 ACTIVE_BORDER = np.array([40, 200, 60], dtype=np.uint8)
 IDLE_BORDER = np.array([90, 90, 90], dtype=np.uint8)
 BORDER = 3
+HEADLESS_HUMAN_WARNING = (
+    "render_mode='human' opens a window, but no display was found (DISPLAY and WAYLAND_DISPLAY are unset): "
+    "render() will show nothing; use render_mode='rgb_array' to get frames on a headless machine"
+)
 
 
 def display_available() -> bool:

@@ -60,6 +60,19 @@ the segmentation mask of each camera rendered this step, else a render-free ray 
 `info_format="numeric"` flattens these into fixed numeric keys for libraries that turn
 infos into tensors (TorchRL, BenchMARL).
 
+### Saved state
+`state = env.save_state()` / `env.restore_state(state)`: joint positions and velocities,
+motor targets, the cube and its motion, the RNG, step counter, active camera, frame stack
+and actuation delay queue, as one picklable `EnvState`; the same actions after a restore
+give bit-identical observations, rewards and infos. `copy.deepcopy` and `pickle` of a
+running env (parallel or AEC) go through it, so a copy carries on mid-episode and then
+branches independently of the original (planning, replay checks, debugging).
+
+### Rendering
+`render_mode="rgb_array"` returns the third-person view with both camera images beside
+it; `"human"` shows it in a window, or, with no display, warns once and draws nothing.
+`render()` ignores a positional mode (the mode is fixed at construction).
+
 ### Arguments
 `sawyer_switch_v0.parallel_env(config=None, render_mode=None, **overrides)`: `config` is
 a `SawyerSwitchConfig`; keyword overrides replace its fields (see that class for all of
@@ -71,6 +84,8 @@ them, e.g. `sensor_mode`, `switcher_actions`, `max_cycles`, `obs_layout`, `cube`
 
 from __future__ import annotations
 
+import copy
+import warnings
 from collections.abc import Mapping
 from typing import Any
 
@@ -86,7 +101,8 @@ from marl_switch.envs.domain import Actuation, degrade_image
 from marl_switch.envs.errors import EpisodeStateError, MissingActionError, UnknownAgentError
 from marl_switch.envs.infos import numeric_info
 from marl_switch.envs.observations import Observation, ObservationBuilder, has_camera_field
-from marl_switch.envs.rendering import HumanViewer, compose_frame, display_available
+from marl_switch.envs.rendering import HEADLESS_HUMAN_WARNING, HumanViewer, compose_frame, display_available
+from marl_switch.envs.saved_state import EnvState, frozen_copy
 from marl_switch.envs.task import distance, extrinsic_reward, is_success, tracking_error
 from marl_switch.sim.bullet import FloatArray
 from marl_switch.sim.cameras import CAMERA_NAMES, CameraName
@@ -117,13 +133,11 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
             raise TypeError(f"config must be a SawyerSwitchConfig, got {type(config).__name__}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
-        if render_mode == "human" and not display_available():
-            raise RuntimeError(
-                "render_mode='human' opens a window, but no display was found (DISPLAY and WAYLAND_DISPLAY are unset); "
-                "use render_mode='rgb_array' on a headless machine"
-            )
         self.config = config
         self.render_mode = render_mode
+        self._headless = render_mode == "human" and not display_available()
+        if self._headless:  # as matplotlib does on a non-interactive backend: say so once, draw nothing
+            warnings.warn(HEADLESS_HUMAN_WARNING, UserWarning, stacklevel=2)
         # Instance copy: the class-level metadata is shared and never written to.
         self.metadata = {**type(self).metadata, "render_fps": round(1.0 / config.sim.control_period, 6)}
         self.possible_agents: list[str] = list(act.agent_names(config.sensor_mode))
@@ -359,13 +373,71 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
             parts.append(np.array([self._camera], dtype=np.float64))
         return np.concatenate(parts).astype(np.float32)
 
+    # -- saved state ------------------------------------------------------------------------------
+    def save_state(self) -> EnvState:
+        """Everything that changes while the env runs, as one picklable value (see ``restore_state``)."""
+        if self._world.closed:
+            raise EpisodeStateError("save_state() called on a closed env")
+        return EnvState(
+            config=self.config,
+            started=self._started,
+            agents=tuple(self.agents),
+            world=self._world.save_state(),
+            rng=copy.deepcopy(self._rng),
+            steps=self._steps,
+            camera=self._camera,
+            distances=tuple(self._distances),
+            initial_distance=self._initial_distance,
+            last_distance=self._last_distance,
+            cube_position=(float(self._cube_motion.position[0]), float(self._cube_motion.position[1])),
+            cube_velocity=(float(self._cube_motion.velocity[0]), float(self._cube_motion.velocity[1])),
+            actuation_queue=self._actuation.pending(),
+            frames=tuple(frozen_copy(frame) for frame in self._builder.frames()),
+        )
+
+    def restore_state(self, state: EnvState) -> None:
+        """Put back a state from ``save_state`` of this env or one built with the same config.
+
+        The same actions then give bit-identical observations, rewards and infos. A state can
+        be restored any number of times; restoring does not change it.
+        """
+        if not isinstance(state, EnvState):
+            raise TypeError(f"restore_state() takes an EnvState from save_state(), got {type(state).__name__}")
+        if state.config != self.config:
+            raise ValueError(
+                "restore_state() needs a state saved by an env with the same config; "
+                f"this env's config is {self.config!r}, the state's is {state.config!r}"
+            )
+        if self._world.closed:
+            raise EpisodeStateError("restore_state() called on a closed env")
+        self._world.restore_state(state.world)
+        self._rng = copy.deepcopy(state.rng)
+        self._cube_motion.position = np.array(state.cube_position, dtype=np.float64)
+        self._cube_motion.velocity = np.array(state.cube_velocity, dtype=np.float64)
+        self._actuation.restore(state.actuation_queue)
+        self._builder.restore_frames(state.frames)
+        self._started = state.started
+        self.agents = list(state.agents)
+        self._steps = state.steps
+        self._camera = state.camera
+        self._distances = list(state.distances)
+        self._initial_distance = state.initial_distance
+        self._last_distance = state.last_distance
+
     # -- rendering and lifecycle ----------------------------------------------------------------
-    def render(self) -> NDArray[np.uint8] | None:
+    def render(self, mode: str | None = None) -> NDArray[np.uint8] | None:
+        """The frame in ``rgb_array`` mode; the window in ``human`` mode (nothing when headless).
+
+        ``mode`` is accepted and ignored (the mode is fixed at construction, as in Gymnasium):
+        RLlib's ``ParallelPettingZooEnv.render()`` still passes one.
+        """
         if self.render_mode is None:
             gymnasium.logger.warn("render() called without a render_mode; build the env with render_mode='rgb_array'")
             return None
         if not self._started:
             raise EpisodeStateError("render() called before reset()")
+        if self._headless:
+            return None
         height, width = self.config.image_size
         third = self._world.third_person_rgb(height=RENDER_HEIGHT, width=RENDER_HEIGHT * 4 // 3)
         head = self._world.capture("head", height=height, width=width).gray
@@ -389,11 +461,20 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
         self.agents = []
 
     def __getstate__(self) -> dict[str, Any]:
-        """Pickle the recipe, not the physics client: an unpickled env is new and needs reset()."""
-        return {"config": self.config, "render_mode": self.render_mode}
+        """Pickle (and deepcopy) the recipe and the saved state, never the physics client.
+
+        The copy builds its own PyBullet client and restores the state into it, so a copy of a
+        running env carries on where the original was, and then independently of it.
+        """
+        state = None if self._world.closed else self.save_state()
+        return {"config": self.config, "render_mode": self.render_mode, "state": state}
 
     def __setstate__(self, state: dict[str, Any]) -> None:
-        self.__init__(state["config"], state["render_mode"])  # type: ignore[misc]
+        with warnings.catch_warnings():  # the original already said it is headless
+            warnings.simplefilter("ignore", UserWarning)
+            self.__init__(state["config"], state["render_mode"])  # type: ignore[misc]
+        if state.get("state") is not None:
+            self.restore_state(state["state"])
 
     def __del__(self) -> None:
         world = getattr(self, "_world", None)

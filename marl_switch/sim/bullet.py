@@ -12,6 +12,7 @@ from __future__ import annotations
 import contextlib
 import os
 import sys
+import tempfile
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -109,6 +110,24 @@ class BulletSim:
 
     def restore_state(self, state_id: int) -> None:
         self.client.restoreState(stateId=state_id)
+
+    def snapshot(self) -> bytes:
+        """The whole world (positions, velocities, contacts) as bytes that outlive this client.
+
+        PyBullet's ``saveBullet`` file, read back: unlike ``save_state``'s in-memory id it
+        pickles and restores into another client that holds the same bodies.
+        """
+        with tempfile.TemporaryDirectory(prefix="marl-switch-state-") as folder:
+            path = Path(folder) / "world.bullet"
+            self.client.saveBullet(str(path))
+            return path.read_bytes()
+
+    def restore_snapshot(self, snapshot: bytes) -> None:
+        """Put back a world saved by ``snapshot`` (this client must hold the same bodies)."""
+        with tempfile.TemporaryDirectory(prefix="marl-switch-state-") as folder:
+            path = Path(folder) / "world.bullet"
+            path.write_bytes(snapshot)
+            self.client.restoreState(fileName=str(path))
 
     # -- bodies ----------------------------------------------------------------------
     def load_urdf(self, name: str, path: Path, *, fixed_base: bool) -> None:

@@ -94,6 +94,11 @@ class SawyerArm:
         self._sim.reset_joints(self.BODY, [self._head.index], np.array([self._head_pan]))
         self._hold()
 
+    def restore_targets(self, targets: FloatArray) -> None:
+        """Drive to ``targets`` again, as after a saved state (motor targets are not in PyBullet's state)."""
+        self._targets = np.clip(np.asarray(targets, dtype=np.float64), self.lower, self.upper)
+        self._hold()
+
     def move_by(self, deltas: FloatArray, *, kinematic: bool) -> None:
         """Shift the joint targets by ``deltas`` (clipped at the limits).
 

@@ -72,6 +72,16 @@ class SimConfig:
         return self.timestep * self.substeps
 
 
+@dataclass(frozen=True, kw_only=True, eq=False)
+class WorldState:
+    """Everything the world needs to carry on bit for bit: PyBullet's world and the motor targets."""
+
+    bullet: bytes
+    """PyBullet's ``saveBullet`` file: joint positions and velocities, the cube's pose, contacts."""
+    joint_targets: tuple[float, ...]
+    """The seven position-control targets (PyBullet keeps motor commands outside its state)."""
+
+
 THIRD_PERSON_EYE = np.array([2.0, -1.55, 1.05])
 THIRD_PERSON_TARGET = np.array([0.4, 0.05, 0.0])
 
@@ -111,6 +121,14 @@ class SawyerWorld:
         self._sim.restore_state(self._initial_state)
         self._arm.reset(joint_angles)
         self._scene.place_cube(cube_xy)
+
+    def save_state(self) -> WorldState:
+        """A picklable snapshot that ``restore_state`` puts back into this or a like-built world."""
+        return WorldState(bullet=self._sim.snapshot(), joint_targets=tuple(self._arm.targets.tolist()))
+
+    def restore_state(self, state: WorldState) -> None:
+        self._sim.restore_snapshot(state.bullet)
+        self._arm.restore_targets(np.array(state.joint_targets))
 
     def advance(self, joint_deltas: FloatArray, cube_xy: FloatArray) -> None:
         """One control period: move the cube, shift the joint targets, settle the arm."""

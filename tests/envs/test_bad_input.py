@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -109,9 +111,17 @@ def test_bad_construction_arguments():
         sawyer_switch_v0.parallel_env(max_cycles=-3)
 
 
-def test_human_render_needs_a_display(monkeypatch):
+def test_human_render_without_a_display_warns_once_and_draws_nothing(monkeypatch):
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     monkeypatch.setattr("sys.platform", "linux")
-    with pytest.raises(RuntimeError, match=r"no display was found.*use render_mode='rgb_array'"):
-        sawyer_switch_v0.parallel_env(render_mode="human")
+    with pytest.warns(UserWarning, match=r"no display was found.*use render_mode='rgb_array'") as caught:
+        env = sawyer_switch_v0.parallel_env(render_mode="human", max_cycles=3)
+    assert len(caught) == 1
+    env.reset(seed=0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no more warnings: once is enough
+        assert env.render() is None
+        env.step(dict.fromkeys(env.agents, 1))  # human mode renders every step: nothing, silently
+    assert env._viewer is None  # no window was opened
+    env.close()

@@ -123,6 +123,18 @@ def test_render_headless(name, monkeypatch):
     assert all(three_channel_frame(frame) for frame in RecordingViewer.frames)
 
 
+def test_render_test_passes_headless(monkeypatch):
+    """PettingZoo's render_test builds every listed mode, ``human`` included, on a machine with no display."""
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    monkeypatch.setattr("sys.platform", "linux")
+    monkeypatch.setattr(env_module, "HumanViewer", RecordingViewer)
+    RecordingViewer.frames = []
+    with pytest.warns(UserWarning, match="no display was found"):
+        render_test(module_for(CONFIGS["default"]).env)
+    assert RecordingViewer.frames == []  # nothing was drawn
+
+
 def test_save_obs_equivalent_on_the_image(tmp_path: Path):
     """PettingZoo's test_save_obs, checked for real: the saved PNG reads back as the observation."""
     env = sawyer_switch_v0.env(obs_layout="image")

@@ -54,3 +54,12 @@ def test_render_without_a_mode_warns_and_returns_none(make_env):
     env.reset(seed=0)
     with pytest.warns(UserWarning, match="render\\(\\) called without a render_mode"):
         assert env.render() is None
+
+
+def test_render_accepts_and_ignores_a_positional_mode(make_env):
+    """RLlib's ParallelPettingZooEnv.render() passes the mode positionally; the env's own mode wins."""
+    env = make_env(render_mode="rgb_array")
+    env.reset(seed=0)
+    expected = env.render()
+    for mode in ("rgb_array", "human", None):
+        assert np.array_equal(env.render(mode), expected)
