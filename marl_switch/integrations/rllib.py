@@ -27,6 +27,7 @@ from ray.tune.registry import register_env
 from torch import nn
 
 from marl_switch.envs import sawyer_switch_v0
+from marl_switch.integrations.encoder import DEFAULT_CHANNELS, DEFAULT_HIDDEN, DictObservationEncoder
 
 ENV_NAME = "marl_switch_sawyer"
 GROUPS = ("joint", "switcher")
@@ -54,36 +55,17 @@ class SawyerCNNModule(TorchRLModule, ValueFunctionAPI):  # type: ignore[misc]
     def setup(self) -> None:
         assert isinstance(self.observation_space, gym.spaces.Dict), "expects the env's dict observation layout"
         assert isinstance(self.action_space, gym.spaces.Discrete)
-        spaces = self.observation_space.spaces
-        shapes = {name: tuple(space.shape or ()) for name, space in spaces.items()}
-        height, width, channels = shapes["image"]
         model_config: dict[str, Any] = dict(self.model_config) if isinstance(self.model_config, dict) else {}
-        widths = model_config.get("conv_channels", (16, 32, 32))
-        hidden = int(model_config.get("hidden", 256))
-        layers: list[nn.Module] = []
-        for out_channels in widths:
-            layers += [nn.Conv2d(channels, out_channels, 3, stride=2, padding=1), nn.ReLU()]
-            channels = out_channels
-        self._cnn = nn.Sequential(*layers, nn.Flatten())
-        with torch.no_grad():
-            image_features = self._cnn(torch.zeros(1, shapes["image"][2], height, width)).shape[1]
-        extra = shapes["joints"][0]
-        camera = spaces.get("camera")
-        self._camera_n = int(camera.n) if isinstance(camera, gym.spaces.Discrete) else 0
-        extra += self._camera_n + (shapes["agent_id"][0] if "agent_id" in shapes else 0)
-        self._mlp = nn.Sequential(nn.Linear(image_features + extra, hidden), nn.ReLU())
-        self._logits = nn.Linear(hidden, int(self.action_space.n))
-        self._value = nn.Linear(hidden, 1)
+        self._encoder = DictObservationEncoder(
+            self.observation_space,
+            channels=model_config.get("conv_channels", DEFAULT_CHANNELS),
+            hidden=int(model_config.get("hidden", DEFAULT_HIDDEN)),
+        )
+        self._logits = nn.Linear(self._encoder.features, int(self.action_space.n))
+        self._value = nn.Linear(self._encoder.features, 1)
 
     def _embed(self, batch: dict[str, Any]) -> torch.Tensor:
-        obs = batch[Columns.OBS]
-        pixels = obs["image"].permute(0, 3, 1, 2).float() / 255.0
-        parts = [self._cnn(pixels), obs["joints"].float()]
-        if self._camera_n:
-            parts.append(nn.functional.one_hot(obs["camera"].long().view(-1), self._camera_n).float())
-        if "agent_id" in obs:
-            parts.append(obs["agent_id"].float())
-        embedded: torch.Tensor = self._mlp(torch.cat(parts, dim=1))
+        embedded: torch.Tensor = self._encoder(batch[Columns.OBS])
         return embedded
 
     def _forward(self, batch: dict[str, Any], **kwargs: Any) -> dict[str, Any]:
