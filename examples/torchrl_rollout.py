@@ -1,10 +1,7 @@
 """TorchRL: the Sawyer env as a TorchRL env, grouped two ways, rolled out in worker processes.
 
-``PettingZooWrapper`` groups agents by name prefix by default: a ``joint`` group (seven
-agents stacked on one tensor dimension, one shared network in a MARL algorithm) and a
-``switcher`` group. ``MarlGroupMapType.ALL_IN_ONE_GROUP`` stacks all eight agents, which
-needs identical specs: the default ternary switcher gives that. TorchRL builds info specs
-from the reset's infos, so the env is built with ``info_format="numeric"``.
+The wrapper is ``marl_switch.integrations.torchrl.make_env`` (``PettingZooWrapper`` with
+numeric infos); this script checks the specs of both groupings and runs a rollout.
 
     python examples/torchrl_rollout.py --workers 2 --steps 20
 """
@@ -12,32 +9,10 @@ from the reset's infos, so the env is built with ``info_format="numeric"``.
 from __future__ import annotations
 
 import argparse
-from typing import Any
 
-from torchrl.envs import EnvBase, ParallelEnv
-from torchrl.envs.libs.pettingzoo import PettingZooWrapper
-from torchrl.envs.utils import MarlGroupMapType, check_env_specs
+from torchrl.envs.utils import check_env_specs
 
-from marl_switch.envs import sawyer_switch_v0
-
-
-def make_env(*, one_group: bool = False, **overrides: Any) -> EnvBase:
-    """A TorchRL env: groups ``joint`` and ``switcher``, or one group ``agents`` with ``one_group``."""
-    overrides.setdefault("info_format", "numeric")
-    if not one_group:
-        overrides.setdefault("switcher_actions", "binary")  # per-group specs may differ
-    env = sawyer_switch_v0.parallel_env(**overrides)
-    group_map = MarlGroupMapType.ALL_IN_ONE_GROUP if one_group else None
-    return PettingZooWrapper(env=env, group_map=group_map, categorical_actions=True)
-
-
-def parallel_rollout(workers: int, steps: int, **overrides: Any) -> Any:
-    """A random-action rollout of ``workers`` envs, each in its own process."""
-    env = ParallelEnv(workers, lambda: make_env(**overrides))
-    try:
-        return env.rollout(steps)
-    finally:
-        env.close()
+from marl_switch.integrations.torchrl import make_env, parallel_rollout
 
 
 def main() -> None:

@@ -1,7 +1,7 @@
 """BenchMARL: the Sawyer env as a BenchMARL task (a ``TaskClass`` over the TorchRL wrapper).
 
-BenchMARL runs TorchRL envs; this task builds the ``PettingZooWrapper`` of
-examples/torchrl_rollout.py (groups ``joint`` and ``switcher``, numeric infos) and tells
+BenchMARL runs TorchRL envs; this task builds the TorchRL env of
+``marl_switch.integrations.torchrl`` (groups ``joint`` and ``switcher``, numeric infos) and tells
 BenchMARL which parts of the specs are observations and which are infos. Use it with
 IPPO or MAPPO and BenchMARL's CNN model on the image.
 """
@@ -16,9 +16,8 @@ from typing import Any
 from benchmarl.environments.common import Task, TaskClass
 from torchrl.data import Composite
 from torchrl.envs import EnvBase
-from torchrl.envs.libs.pettingzoo import PettingZooWrapper
 
-from marl_switch.envs import sawyer_switch_v0
+from marl_switch.integrations.torchrl import make_env
 
 DEFAULT_CONFIG: dict[str, Any] = {"max_cycles": 50, "switcher_actions": "binary", "info_format": "numeric"}
 
@@ -32,9 +31,7 @@ class SawyerSwitchTaskClass(TaskClass):  # type: ignore[misc]
         if continuous_actions:
             raise ValueError("the Sawyer switching task has discrete actions only; use continuous_actions=False")
         overrides = {**DEFAULT_CONFIG, **copy.deepcopy(dict(self.config))}
-        return lambda: PettingZooWrapper(
-            env=sawyer_switch_v0.parallel_env(**overrides), categorical_actions=True, seed=seed, device=device
-        )
+        return lambda: make_env(seed=seed, device=device, **overrides)
 
     def supports_continuous_actions(self) -> bool:
         return False

@@ -8,15 +8,16 @@ import numpy as np
 import pytest
 
 pytest.importorskip("stable_baselines3", reason="install marl-switch[sb3] for the Stable-Baselines3 integration")
+import supersuit as ss
 import torch
 
-from examples import sb3_supersuit
 from marl_switch.envs.actions import JOINT_AGENTS
+from marl_switch.integrations import sb3
 
 
 @pytest.fixture
 def vector():
-    vec = sb3_supersuit.make_vec_env(envs=2, cpus=2, max_cycles=8)
+    vec = sb3.make_vec_env(envs=2, cpus=2, max_cycles=8)
     yield vec
     vec.close()
 
@@ -34,7 +35,7 @@ def test_vector_env_has_one_slot_per_agent_and_passes_actions_and_rewards(vector
 
 @pytest.mark.parametrize("algo", ["ppo", "dqn"])
 def test_ppo_and_dqn_train_on_the_dict_observation(vector, algo):
-    model = sb3_supersuit.train(algo, 512, vector)
+    model = sb3.train(algo, 512, vector)
     assert model.num_timesteps >= 512
     observations = vector.reset()
     actions, _ = model.predict(observations, deterministic=True)
@@ -42,7 +43,7 @@ def test_ppo_and_dqn_train_on_the_dict_observation(vector, algo):
 
 
 def test_agent_id_gives_each_joint_its_own_action_distribution(vector):
-    model = sb3_supersuit.train("ppo", 256, vector)
+    model = sb3.train("ppo", 256, vector)
     observations = vector.reset()
     joint_rows = slice(0, len(JOINT_AGENTS))  # the first env's joint agents: same image and joints
     assert np.all(observations["image"][joint_rows] == observations["image"][0])
@@ -54,7 +55,7 @@ def test_agent_id_gives_each_joint_its_own_action_distribution(vector):
 
 
 def test_supersuit_observation_wrappers_on_the_image_layout():
-    env = sb3_supersuit.image_pipeline(size=40, stack=4, max_cycles=5)
+    env = sb3.image_pipeline(size=40, stack=4, max_cycles=5)
     space = env.observation_space("joint_0")
     assert space.shape == (40, 40, 4) and space.dtype == np.float32
     observations, _ = env.reset(seed=0)
@@ -63,3 +64,33 @@ def test_supersuit_observation_wrappers_on_the_image_layout():
     stacked = observations["joint_0"]
     assert stacked.shape == (40, 40, 4) and stacked.min() >= 0.0 and stacked.max() <= 1.0
     env.close()
+
+
+def test_cnn_policy_trains_on_the_image_pipeline():
+    """Float images in [0, 1] from the pipeline feed CnnPolicy with normalize_images=False."""
+    vector = ss.concat_vec_envs_v1(
+        ss.pettingzoo_env_to_vec_env_v1(sb3.image_pipeline(size=40, stack=4, channels_first_output=True, max_cycles=5)),
+        1,
+        num_cpus=1,
+        base_class="stable_baselines3",
+    )
+    try:
+        model = sb3.train("ppo", 128, vector, policy="CnnPolicy")
+        assert model.policy.normalize_images is False
+        assert model.observation_space.shape == (4, 40, 40)
+        assert model.num_timesteps >= 128
+    finally:
+        vector.close()
+
+
+@pytest.mark.parametrize(
+    ("overrides", "message"),
+    [
+        ({"channels_first": True}, "assume channels-last"),
+        ({"obs_layout": "flat"}, "use obs_layout='image'"),
+        ({"float_images": True}, "drop float_images"),
+    ],
+)
+def test_image_pipeline_refuses_what_supersuit_gets_wrong(overrides, message):
+    with pytest.raises(ValueError, match=message):
+        sb3.image_pipeline(**overrides)

@@ -8,12 +8,12 @@ pytest.importorskip("torchrl", reason="install marl-switch[torchrl] for the Torc
 import torch
 from torchrl.envs.utils import check_env_specs
 
-from examples import torchrl_rollout
+from marl_switch.integrations import torchrl as sawyer_torchrl
 
 
 @pytest.mark.parametrize("one_group", [False, True])
 def test_specs_check_out(one_group):
-    env = torchrl_rollout.make_env(one_group=one_group, max_cycles=6)
+    env = sawyer_torchrl.make_env(one_group=one_group, max_cycles=6)
     expected = {"agents": 8} if one_group else {"joint": 7, "switcher": 1}
     assert {group: len(agents) for group, agents in env.group_map.items()} == expected
     check_env_specs(env)
@@ -21,7 +21,7 @@ def test_specs_check_out(one_group):
 
 
 def test_actions_reach_the_env_and_rewards_come_back():
-    env = torchrl_rollout.make_env(max_cycles=6)
+    env = sawyer_torchrl.make_env(max_cycles=6)
     state = env.reset()
     state["joint", "action"] = torch.tensor([[0], [1], [2], [0], [1], [2], [0]]).squeeze(-1)
     state["switcher", "action"] = torch.tensor([1])
@@ -36,7 +36,7 @@ def test_actions_reach_the_env_and_rewards_come_back():
 
 
 def test_rollout_in_worker_processes():
-    rollout = torchrl_rollout.parallel_rollout(2, 5, max_cycles=5)
+    rollout = sawyer_torchrl.parallel_rollout(2, 5, max_cycles=5)
     assert rollout["next", "joint", "reward"].shape == (2, 5, 7, 1)
     assert rollout["next", "joint", "observation", "image"].shape == (2, 5, 7, 80, 80, 1)
     assert bool(rollout["next", "done"][:, -1].all())
