@@ -63,8 +63,11 @@ def finished_episodes(run_dir: Path) -> int:
     return int(load_checkpoint(path)["episode"]) if path.is_file() else 0
 
 
-def execute_run(spec: RunSpec) -> dict[str, Any]:
-    """Train (fresh, resumed or skipped when complete), then evaluate; returns timings."""
+def execute_run(spec: RunSpec, on_checkpoint: Callable[[Path], None] | None = None) -> dict[str, Any]:
+    """Train (fresh, resumed or skipped when complete), then evaluate; returns timings.
+
+    ``on_checkpoint(run_dir)`` runs after each checkpoint (see ``train``).
+    """
     import torch
 
     torch.set_num_threads(max(1, spec.threads))
@@ -79,6 +82,7 @@ def execute_run(spec: RunSpec) -> dict[str, Any]:
             resume=done > 0,
             init_from=Path(spec.init_from) if spec.init_from and done == 0 else None,
             progress=False,
+            on_checkpoint=on_checkpoint,
         )
         seconds = time.perf_counter() - started
         atomic_write_text(

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import statistics
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -95,8 +96,13 @@ def train(
     init_from: Path | None = None,
     progress: bool = True,
     timer: LoopTimer | None = None,
+    on_checkpoint: Callable[[Path], None] | None = None,
 ) -> RunResult:
-    """Train (or continue training) ``config`` in ``run_dir``; returns the metric rows."""
+    """Train (or continue training) ``config`` in ``run_dir``; returns the metric rows.
+
+    ``on_checkpoint(run_dir)`` runs after every checkpoint is written: the Ray backend
+    copies the run folder off a node that may be lost there.
+    """
     run_dir.mkdir(parents=True, exist_ok=True)
     checkpoint_path = run_dir / CHECKPOINT
     env = build_env(config)
@@ -166,6 +172,8 @@ def train(
                         "learner": learner.state_dict() if learner is not None else {},
                     },
                 )
+                if on_checkpoint is not None:
+                    on_checkpoint(run_dir)
     finally:
         bar.close()
         log.close()
