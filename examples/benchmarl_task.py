@@ -21,8 +21,11 @@ from marl_switch.integrations.benchmarl import SawyerSwitchTask
 
 def make_experiment(frames: int, folder: str, max_cycles: int = 50) -> Experiment:
     config = ExperimentConfig.get_from_yaml()
-    config.max_n_frames = frames
-    config.on_policy_collected_frames_per_batch = max(100, frames // 4)
+    # A batch holds at least one whole episode per env: BenchMARL's progress bar shows
+    # "mean return = nan" for a batch in which no episode finished.
+    batch = max(frames // 4, config.on_policy_n_envs_per_worker * max_cycles)
+    config.on_policy_collected_frames_per_batch = batch
+    config.max_n_frames = max(frames, batch)
     config.on_policy_n_minibatch_iters = 1
     config.on_policy_minibatch_size = 50
     config.evaluation = False

@@ -1,4 +1,4 @@
-"""AgileRL IPPO with channels-first images (skips unless AgileRL is installed: it needs its own env)."""
+"""AgileRL IPPO with channels-first images (run in its own environment: see requirements.py)."""
 
 from __future__ import annotations
 
@@ -7,10 +7,12 @@ import math
 import numpy as np
 import pytest
 
-pytest.importorskip(
+from tests.integrations.requirements import require
+
+require(
     "agilerl", reason="AgileRL is not installed: it pins tensordict 0.13 and pettingzoo<1.27, see docs/integrations.md"
 )
-pytest.importorskip("peft", reason="AgileRL 2.58 imports peft without declaring it: pip install peft beside it")
+require("peft", reason="AgileRL 2.58 imports peft without declaring it: pip install peft beside it")
 
 from examples import agilerl_ippo
 

@@ -1,12 +1,10 @@
-"""BenchMARL task (skips unless BenchMARL is installed: it needs an environment of its own)."""
+"""BenchMARL task (run in its own environment: see requirements.py)."""
 
 from __future__ import annotations
 
-import pytest
+from tests.integrations.requirements import require
 
-pytest.importorskip(
-    "benchmarl", reason="BenchMARL is not installed: it pins its own torch / TorchRL, see docs/integrations.md"
-)
+require("benchmarl", reason="BenchMARL is not installed: it pins its own torch / TorchRL, see docs/integrations.md")
 
 from torchrl.envs.utils import check_env_specs
 
@@ -24,7 +22,11 @@ def test_task_builds_a_torchrl_env_with_split_specs():
     assert ("joint", "observation") not in task.info_spec(env).keys(True)
 
 
-def test_ippo_with_a_cnn_runs(tmp_path):
+def test_ippo_with_a_cnn_runs_whole_episodes_per_batch(tmp_path):
     experiment = benchmarl_task.make_experiment(frames=400, folder=str(tmp_path), max_cycles=10)
+    config = experiment.config
+    per_env = config.on_policy_collected_frames_per_batch // config.on_policy_n_envs_per_worker
+    assert per_env >= 10  # every env finishes an episode in each batch: no "mean return = nan"
     experiment.run()
     assert experiment.total_frames >= 400
+    assert experiment.n_iters_performed >= 1

@@ -7,17 +7,19 @@ import json
 import numpy as np
 import pytest
 
-ray = pytest.importorskip("ray", reason="install marl-switch[rllib] for the RLlib / Ray integration")
-pytest.importorskip("ray.rllib", reason="install marl-switch[rllib] for the RLlib / Ray integration")
-import torch  # noqa: E402
-from ray.cluster_utils import Cluster  # noqa: E402
-from ray.rllib.core.columns import Columns  # noqa: E402
+from tests.integrations.requirements import require
 
-from marl_switch.envs.actions import JOINT_AGENTS  # noqa: E402
-from marl_switch.experiments import PROFILES, run_comparison, run_transfer  # noqa: E402
-from marl_switch.experiments.ray_backend import ray_submitter  # noqa: E402
-from marl_switch.integrations import rllib as sawyer_rllib  # noqa: E402
-from tests.train.helpers import FAST  # noqa: E402
+ray = require("ray", reason="install marl-switch[rllib] for the RLlib / Ray integration")
+require("ray.rllib", reason="install marl-switch[rllib] for the RLlib / Ray integration")
+import torch
+from ray.cluster_utils import Cluster
+from ray.rllib.core.columns import Columns
+
+from marl_switch.envs.actions import JOINT_AGENTS
+from marl_switch.experiments import PROFILES, run_comparison, run_transfer
+from marl_switch.experiments.ray_backend import ray_submitter
+from marl_switch.integrations import rllib as sawyer_rllib
+from tests.train.helpers import FAST
 
 
 @pytest.fixture(scope="module")

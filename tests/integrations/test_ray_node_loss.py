@@ -9,14 +9,16 @@ from pathlib import Path
 
 import pytest
 
-ray = pytest.importorskip("ray", reason="install marl-switch[rllib] for the Ray integration")
-from ray.cluster_utils import Cluster  # noqa: E402
+from tests.integrations.requirements import require
 
-from marl_switch.experiments import run_comparison  # noqa: E402
-from marl_switch.experiments.profiles import Profile  # noqa: E402
-from marl_switch.experiments.ray_backend import ATTEMPTS, ray_submitter  # noqa: E402
-from marl_switch.experiments.runs import finished_episodes  # noqa: E402
-from tests.train.helpers import FAST  # noqa: E402
+ray = require("ray", reason="install marl-switch[rllib] for the Ray integration")
+from ray.cluster_utils import Cluster
+
+from marl_switch.experiments import run_comparison
+from marl_switch.experiments.profiles import Profile
+from marl_switch.experiments.ray_backend import ATTEMPTS, ray_submitter
+from marl_switch.experiments.runs import finished_episodes
+from tests.train.helpers import FAST
 
 PROFILE = Profile(
     name="node-loss", episodes=10, seeds=2, evaluation_episodes=1, transfer_episodes=1, checkpoint_every=2

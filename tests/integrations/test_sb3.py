@@ -7,7 +7,9 @@ from typing import Any
 import numpy as np
 import pytest
 
-pytest.importorskip("stable_baselines3", reason="install marl-switch[sb3] for the Stable-Baselines3 integration")
+from tests.integrations.requirements import require
+
+require("stable_baselines3", reason="install marl-switch[sb3] for the Stable-Baselines3 integration")
 import supersuit as ss
 import torch
 

@@ -5,7 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-pytest.importorskip("tianshou", reason="install marl-switch[tianshou] for the Tianshou integration")
+from tests.integrations.requirements import require
+
+require("tianshou", reason="install marl-switch[tianshou] for the Tianshou integration")
 import torch
 from tianshou.data import Batch
 from tianshou.env import SubprocVectorEnv

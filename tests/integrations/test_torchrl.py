@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-pytest.importorskip("torchrl", reason="install marl-switch[torchrl] for the TorchRL integration")
+from tests.integrations.requirements import require
+
+require("torchrl", reason="install marl-switch[torchrl] for the TorchRL integration")
 import torch
 from torchrl.envs.utils import check_env_specs
 
