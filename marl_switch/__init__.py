@@ -1,12 +1,16 @@
 """marl-switch: state switching for multi-sensor robot control, as cooperative MARL.
 
-Importing the package registers the env with PettingZoo:
+Importing the package registers the env with PettingZoo (1.27 and newer):
 
     import marl_switch, pettingzoo
     env = pettingzoo.make("parallel", "marl_switch/SawyerSwitch-v0")
+
+and ``marl_switch.make("parallel")`` (or ``"aec"``) builds it with any PettingZoo version,
+registry or not (AgileRL pins PettingZoo 1.26, which has none).
 """
 
 from importlib.metadata import PackageNotFoundError, version
+from typing import Any
 
 import pettingzoo
 
@@ -25,4 +29,22 @@ if hasattr(pettingzoo, "register"):
         if ENV_ID not in _registry:
             pettingzoo.register(_kind, ENV_ID, entry_point=f"marl_switch.envs.sawyer_switch_v0:{_entry}")
 
-__all__ = ["ENV_ID", "__version__"]
+API_NAMES = ("parallel", "aec")
+
+
+def make(api: str = "parallel", **kwargs: Any) -> Any:
+    """The env in PettingZoo's ``parallel`` or ``aec`` API, whatever the PettingZoo version.
+
+    ``kwargs`` are those of ``sawyer_switch_v0.parallel_env`` / ``env``: ``config``,
+    ``render_mode`` and ``SawyerSwitchConfig`` field overrides.
+    """
+    from marl_switch.envs import sawyer_switch_v0
+
+    if api == "parallel":
+        return sawyer_switch_v0.parallel_env(**kwargs)
+    if api == "aec":
+        return sawyer_switch_v0.env(**kwargs)
+    raise ValueError(f"api must be one of {API_NAMES}, got {api!r}")
+
+
+__all__ = ["API_NAMES", "ENV_ID", "__version__", "make"]

@@ -1,10 +1,13 @@
 """RLlib (new API stack): the env as a multi-agent env, and a CNN RLModule for its Dict observation.
 
 Why a custom RLModule rather than the connector route: RLlib's default catalog builds a
-CNN encoder only for a plain image Box, and its ``FlattenObservations`` connector would
-flatten the 80 x 80 image into a vector, losing the spatial structure. The RLModule
-below runs a small CNN on ``image`` and concatenates joints, camera and agent id
-before the policy and value heads, so it reads the env's default observation as is.
+CNN encoder only for a plain image Box, and not even for this env's image alone: it has
+no default CNN for 80 x 80, and crashes on uint8 input even with ``conv_filters``
+(``obs_layout="image", float_images=True`` with ``conv_filters``, or an 84 x 84 float
+image, do work; see docs/integrations.md). Its ``FlattenObservations`` connector would
+flatten the image into a vector, losing the spatial structure. The RLModule below runs
+``DictObservationEncoder`` (a small CNN on ``image``, concatenated with joints, camera and
+agent id) before the policy and value heads, so it reads the default observation as is.
 
 Two modules, mapped by agent-name prefix: ``joint`` (shared by the seven joint agents,
 told apart by their agent id) and ``switcher``.

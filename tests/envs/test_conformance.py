@@ -158,6 +158,19 @@ def test_registered_with_pettingzoo():
     aec.close()
 
 
+def test_make_builds_either_api_without_pettingzoos_registry(monkeypatch):
+    monkeypatch.delattr(pettingzoo, "make", raising=False)  # as in PettingZoo 1.26 (AgileRL's pin)
+    parallel = marl_switch.make("parallel", max_cycles=3)
+    aec = marl_switch.make("aec", sensor_mode="head")
+    assert isinstance(parallel, env_module.SawyerSwitchEnv) and parallel.config.max_cycles == 3
+    assert aec.unwrapped.config.sensor_mode == "head"
+    assert isinstance(aec, pettingzoo.AECEnv)
+    parallel.close()
+    aec.close()
+    with pytest.raises(ValueError, match=r"api must be one of \('parallel', 'aec'\), got 'gym'"):
+        marl_switch.make("gym")
+
+
 def test_metadata_follows_pettingzoo_conventions():
     env = sawyer_switch_v0.parallel_env()
     assert env.metadata["name"] == "sawyer_switch_v0"
