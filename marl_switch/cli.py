@@ -8,6 +8,7 @@
     marl-switch compare results/quick --profile quick    # all agents x 3 seeds, figures, table
     marl-switch transfer results/quick --profile quick   # fine-tune in a shifted domain vs scratch
     marl-switch plot results/quick                       # figures and tables from the CSVs alone
+    marl-switch diagnose --episodes 200                  # what each camera is worth in the task
 
 Every field of the training config is a flag (``--env.cube.model static``,
 ``--network.head-hidden 512,100``; underscores are accepted too), with its meaning, choices
@@ -26,7 +27,11 @@ from pathlib import Path
 from typing import Any
 
 try:
+    from marl_switch.envs.config import SawyerSwitchConfig
+    from marl_switch.envs.presets import TASK_PRESETS, task_preset
     from marl_switch.experiments.compare import run_comparison
+    from marl_switch.experiments.controllers import CONTROLLERS
+    from marl_switch.experiments.diagnose import DEFAULT_EPISODES, DiagnoseTask, run_diagnosis, write_report
     from marl_switch.experiments.figures import plot_all
     from marl_switch.experiments.profiles import AGENTS, PROFILES
     from marl_switch.experiments.transfer import run_transfer
@@ -205,6 +210,25 @@ def _add_config_args(parser: argparse.ArgumentParser, config_help: str) -> None:
     parser.set_defaults(config_flags=config_io.add_config_flags(parser, TrainConfig, title=CONFIG_FLAGS_TITLE))
 
 
+def _env_config_from(args: argparse.Namespace) -> SawyerSwitchConfig:
+    """The preset with the ``--env.*`` flags applied (the same flags as train's)."""
+    flags: ConfigFlags = args.config_flags
+    return config_io.apply_overrides(DiagnoseTask(env=task_preset(args.preset)), flags.overrides(args)).env
+
+
+def _diagnose(args: argparse.Namespace) -> int:
+    config = _env_config_from(args)
+    controllers = args.controllers.split(",") if args.controllers else list(CONTROLLERS)
+    rows = run_diagnosis(
+        config, episodes=args.episodes, seed=args.seed, controllers=controllers, progress=not args.no_progress
+    )
+    command = " ".join(["marl-switch", *sys.argv[1:]]) if sys.argv[1:2] == ["diagnose"] else None
+    report = write_report(rows, Path(args.out), command)
+    print(report.table)
+    print("\n".join(f"wrote {path}" for path in report.written))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="marl-switch", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -263,6 +287,17 @@ def build_parser() -> argparse.ArgumentParser:
     plot_parser = commands.add_parser("plot", help="regenerate every figure and table from a results folder's CSVs")
     plot_parser.add_argument("results", help="a results folder written by compare / transfer")
     plot_parser.set_defaults(handler=_plot)
+    diagnose_parser = commands.add_parser("diagnose", help="what each camera is worth: reference controllers")
+    diagnose_parser.add_argument("--episodes", type=int, default=DEFAULT_EPISODES, help="per controller")
+    diagnose_parser.add_argument("--seed", type=int, default=0, help="episode i is reset with seed + i")
+    diagnose_parser.add_argument("--out", default="diagnose", help="folder for the table, CSVs and figure")
+    diagnose_parser.add_argument("--preset", choices=sorted(TASK_PRESETS), default="default", help="task to start from")
+    diagnose_parser.add_argument("--controllers", help=f"comma-separated subset of {','.join(CONTROLLERS)}")
+    add_dashed_flag(diagnose_parser, "--no-progress", action="store_true", help="no progress bar")
+    diagnose_parser.set_defaults(
+        config_flags=config_io.add_config_flags(diagnose_parser, DiagnoseTask, title="task (every env field)")
+    )
+    diagnose_parser.set_defaults(handler=_diagnose)
     return parser
 
 

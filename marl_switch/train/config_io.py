@@ -280,8 +280,10 @@ class ConfigFlags:
         return {dotted: getattr(args, dotted) for dotted in self.kinds if getattr(args, dotted) is not None}
 
 
-def add_config_flags(parser: argparse.ArgumentParser, cls: type, *, title: str) -> ConfigFlags:
+def add_config_flags(parser: argparse.ArgumentParser, cls: type, *, title: str, prefix: str = "") -> ConfigFlags:
     """One flag per leaf field of ``cls``: ``--section.field-name`` (underscores also accepted).
+
+    ``prefix`` keeps only the fields whose dotted name starts with it (``"env."``: the task).
 
     Help comes from the field's docstring, choices from its ``Literal`` type, the default
     from ``cls()``; a value is parsed (and type-checked) by ``parse_text`` for that field.
@@ -290,6 +292,8 @@ def add_config_flags(parser: argparse.ArgumentParser, cls: type, *, title: str) 
     defaults = to_dict(cls())
     kinds: dict[str, Any] = {}
     for dotted, kind in flat_fields(cls):
+        if not dotted.startswith(prefix):
+            continue
         default: Any = defaults
         for part in dotted.split("."):
             default = default[part]

@@ -1,0 +1,242 @@
+"""Reference controllers that bound what each camera is worth, behind one small interface.
+
+Every controller has ``reset(observations, infos)`` at the start of an episode and
+``act(observations, infos) -> {agent: action}`` each step, taking the env's own dicts
+(keyed by agent) and returning one action per live agent, so any controller runs on any
+episode exactly as a learned policy would.
+
+- ``oracle`` knows the cube's true position (``infos["cube"]``) and reaches for it greedily.
+- ``blind`` ignores the cube and reaches for the centre of the cube's start distribution:
+  the best fixed reach, what a policy that never looks can do.
+- ``head`` / ``hand`` perception see only what that camera shows: each step the cube's
+  pixel centroid in the camera's segmentation mask (a perfect detector) is back-projected
+  through the camera's pose (a calibrated camera, from the joint angles) onto the plane of
+  cube centres. When the camera does not see the cube they keep their last estimate, or
+  the prior mean if there was none, and reach for the estimate like the oracle.
+- ``switching`` perception does the same with whichever camera it chose, and chooses by a
+  rule that uses only what it has seen and its own kinematics: keep the camera while it
+  sees the cube; when it loses it, look through the other camera if the estimate lies in
+  that camera's field of view, and otherwise come back to (or stay with) the head camera,
+  which covers the most table.
+
+A controller only ever reads the observed camera's centroid (``infos["cube_centroid"]``
+holds the rendered cameras'; in ``switch`` mode that is the observed one), the observed
+joint angles, and for the oracle the true cube position.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from typing import Any, Literal, Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from marl_switch.envs.actions import (
+    HAND,
+    HEAD,
+    joint_actions_from_deltas,
+    switcher_action_for,
+)
+from marl_switch.envs.config import SawyerSwitchConfig
+from marl_switch.envs.observations import Observation
+from marl_switch.experiments.reaching import ArmModel, GreedyReacher
+from marl_switch.sim.cameras import CAMERA_NAMES, CameraName
+from marl_switch.sim.scene import CUBE_CENTER_Z
+from marl_switch.sim.types import FloatArray
+from marl_switch.train.policy import Controller
+
+ControllerName = Literal["oracle", "blind", "head", "hand", "switching"]
+CONTROLLERS: tuple[ControllerName, ...] = ("oracle", "blind", "head", "hand", "switching")
+"""Controller names in table order."""
+
+Observations = Mapping[str, Any]
+Infos = Mapping[str, Mapping[str, Any]]
+Info = Mapping[str, Any]
+
+
+class TargetSource(Protocol):
+    """Where a controller thinks the cube is, updated from what it is given each step."""
+
+    def reset(self, joints: FloatArray, info: Info) -> None: ...
+
+    def update(self, joints: FloatArray, info: Info) -> None: ...
+
+    def target(self, info: Info) -> FloatArray: ...
+
+
+CameraRule = Callable[[FloatArray, Info], int | None]
+"""(joint angles, info) -> camera index for the next observation, or None to keep the camera."""
+
+
+def _joints(observation: Any) -> FloatArray:
+    if not isinstance(observation, Mapping) or "joints" not in observation:
+        raise ValueError("reference controllers need dict observations with joint angles (obs_layout='dict')")
+    return np.asarray(observation["joints"], dtype=np.float64)
+
+
+def _camera_index(info: Info) -> int:
+    return CAMERA_NAMES.index(info["camera"])
+
+
+class TruePosition:
+    """The oracle's knowledge: the cube's true position."""
+
+    def reset(self, joints: FloatArray, info: Info) -> None:
+        """Nothing to remember."""
+
+    def update(self, joints: FloatArray, info: Info) -> None:
+        """Nothing to remember."""
+
+    def target(self, info: Info) -> FloatArray:
+        return np.asarray(info["cube"], dtype=np.float64)
+
+
+class FixedPoint:
+    """The blind reach's knowledge: one point, whatever happens."""
+
+    def __init__(self, point: FloatArray) -> None:
+        self.point = point
+
+    def reset(self, joints: FloatArray, info: Info) -> None:
+        """Nothing to remember."""
+
+    def update(self, joints: FloatArray, info: Info) -> None:
+        """Nothing to remember."""
+
+    def target(self, info: Info) -> FloatArray:
+        return self.point
+
+
+class CameraEstimate:
+    """Where ``cameras`` last saw the cube: the observed camera's pixel centroid back-projected
+    through its pose (perfect detector, calibrated camera); the prior until the first sighting."""
+
+    def __init__(self, model: ArmModel, prior: FloatArray, cameras: tuple[CameraName, ...]) -> None:
+        self.model = model
+        self.prior = prior
+        self.cameras = cameras
+        self.estimate = prior.copy()
+        self.sightings = 0
+        self.saw_last_step = False
+
+    def reset(self, joints: FloatArray, info: Info) -> None:
+        self.estimate = self.prior.copy()
+        self.sightings = 0
+        self.update(joints, info)
+
+    def update(self, joints: FloatArray, info: Info) -> None:
+        camera: CameraName = info["camera"]
+        self.saw_last_step = False
+        if camera not in self.cameras:
+            return  # e.g. the hand controller's first observation comes from the initial camera
+        pixel = info["cube_centroid"].get(camera)
+        if pixel is None:
+            return
+        estimate = self.model.estimate_cube(joints, camera, pixel)
+        if estimate is not None:
+            self.estimate = estimate
+            self.sightings += 1
+            self.saw_last_step = True
+
+    def target(self, info: Info) -> FloatArray:
+        return self.estimate
+
+
+def keep_camera(joints: FloatArray, info: Info) -> int | None:
+    """Never switch (the cameras are not used)."""
+    return None
+
+
+def always(camera: CameraName) -> CameraRule:
+    """Always look through ``camera``."""
+    index = CAMERA_NAMES.index(camera)
+
+    def rule(joints: FloatArray, info: Info) -> int:
+        return index
+
+    return rule
+
+
+def switch_on_loss(estimate: CameraEstimate) -> CameraRule:
+    """Keep the camera while it sees the cube; when it loses it, try the other camera if the
+    estimate lies in that camera's field of view, else the head camera."""
+
+    def rule(joints: FloatArray, info: Info) -> int | None:
+        if estimate.saw_last_step:
+            return None
+        other = HAND if _camera_index(info) == HEAD else HEAD
+        if estimate.model.in_view(joints, CAMERA_NAMES[other], estimate.estimate):
+            return other
+        return HEAD
+
+    return rule
+
+
+class ReferenceController(Controller):
+    """Reach greedily for the ``source``'s target; steer the camera by ``camera_rule``.
+
+    A controller of the whole system through the policy interface (``train.policy``): it
+    reads the system's observation and info, and starts a new estimate at each episode's
+    first step (``info["step"] == 0``). It never explores: ``epsilon`` is ignored.
+    """
+
+    def __init__(
+        self,
+        name: str,
+        config: SawyerSwitchConfig,
+        model: ArmModel,
+        source: TargetSource,
+        camera_rule: CameraRule = keep_camera,
+    ) -> None:
+        if config.obs_layout != "dict":
+            raise ValueError(f"reference controllers need obs_layout='dict', got {config.obs_layout!r}")
+        if config.info_format != "rich":
+            raise ValueError(f"reference controllers need info_format='rich', got {config.info_format!r}")
+        self.name = name
+        self.config = config
+        self.source = source
+        self._camera_rule = camera_rule
+        self._reacher = GreedyReacher(model, config.joint_step)
+
+    def act(self, observation: Observation, info: Mapping[str, Any], epsilon: float) -> NDArray[np.int64]:
+        joints = _joints(observation)
+        if info["step"] == 0:  # a new episode: forget the last one's estimate
+            self.source.reset(joints, info)
+        else:
+            self.source.update(joints, info)
+        deltas = self._reacher.deltas(joints, self.source.target(info))
+        actions = list(joint_actions_from_deltas(deltas, self.config.joint_step))
+        if self.config.has_switcher:  # the switcher is the last agent (envs.actions.agent_names)
+            current = _camera_index(info)
+            wanted = self._camera_rule(joints, info)
+            actions.append(
+                switcher_action_for(current, current if wanted is None else wanted, self.config.switcher_actions)
+            )
+        return np.array(actions, dtype=np.int64)
+
+
+def prior_mean(config: SawyerSwitchConfig) -> FloatArray:
+    """The mean of the cube's start distribution: the estimate before any sighting."""
+    return np.array([*config.workspace.center, CUBE_CENTER_Z])
+
+
+def make_controller(name: ControllerName, config: SawyerSwitchConfig, model: ArmModel) -> ReferenceController:
+    """A reference controller by name, sharing ``model`` (the arm's kinematics)."""
+    if name == "oracle":
+        return ReferenceController(name, config, model, TruePosition())
+    if name == "blind":
+        return ReferenceController(name, config, model, FixedPoint(prior_mean(config)))
+    if name in ("head", "hand"):
+        if config.sensor_mode not in ("switch", name):
+            raise ValueError(
+                f"the {name} controller needs sensor_mode 'switch' or {name!r}, got {config.sensor_mode!r}"
+            )
+        source = CameraEstimate(model, prior_mean(config), (name,))
+        return ReferenceController(name, config, model, source, always(name))
+    if name == "switching":
+        if config.sensor_mode != "switch":
+            raise ValueError(f"the switching controller needs sensor_mode='switch', got {config.sensor_mode!r}")
+        estimate = CameraEstimate(model, prior_mean(config), CAMERA_NAMES)
+        return ReferenceController(name, config, model, estimate, switch_on_loss(estimate))
+    raise ValueError(f"unknown controller {name!r}; controllers are {CONTROLLERS}")
