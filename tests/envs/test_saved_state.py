@@ -57,7 +57,7 @@ def test_the_saved_state_is_what_changes(make_env):
     assert state.steps == 5 and len(state.distances) == 5 and len(state.frames) == 3
     assert len(state.actuation_queue) == 2 and state.agents == tuple(env.possible_agents)
     assert not any(frame.flags.writeable for frame in state.frames)
-    assert np.allclose(state.world.joint_targets, env._world.joint_targets())
+    assert np.allclose(state.world.joint_targets, env._world._arm.targets)  # the controller's live targets
 
 
 def test_restore_into_another_env_and_after_the_episode_ended(make_env):
