@@ -12,6 +12,7 @@ answers with one system action, an integer per env agent in agent order.
 from __future__ import annotations
 
 import copy
+from abc import ABC, abstractmethod
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, Protocol
@@ -60,11 +61,12 @@ class Policy(Protocol):
         ...
 
 
-class Controller:
+class Controller(ABC):
     """Base of fixed controllers (scripted, reference): they only ``act``; nothing is learned or kept."""
 
+    @abstractmethod
     def act(self, observation: Observation, info: Mapping[str, Any], epsilon: float) -> NDArray[np.int64]:
-        raise NotImplementedError
+        """The system action for this observation (a controller decides; it does not explore)."""
 
     def observe(self, step: SystemStep, *, learn: bool) -> Feedback:
         return Feedback()
@@ -73,10 +75,12 @@ class Controller:
         return {}
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
-        """Nothing to restore."""
+        """Nothing to restore: a controller keeps no state."""
+        return None
 
     def load_weights(self, state: dict[str, Any]) -> None:
-        """Nothing to load."""
+        """Nothing to load: a controller has no parameters."""
+        return None
 
 
 class RandomPolicy:

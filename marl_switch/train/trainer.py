@@ -10,6 +10,7 @@ from __future__ import annotations
 import statistics
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -238,35 +239,15 @@ def evaluate(
     policy.load_weights(payload["policy"])
     rows = []
     for index in tqdm(range(episodes), desc="evaluate", unit="ep", disable=not progress):
-        at_start = policy.state_dict()  # the twin starts from the same policy state (random draws)
+        greedy = partial(run_episode, system, policy, episode=index, epsilon=0.0, learn=False, total_steps=0)
+        at_start = policy.state_dict() if closed_loop else {}  # the twin starts from the same policy state
         trace = EpisodeTrace() if closed_loop else None
-        metrics = run_episode(
-            system,
-            policy,
-            episode=index,
-            env_seed=episode_seed(EVALUATION_SEED, index),
-            epsilon=0.0,
-            learn=False,
-            total_steps=0,
-            step_log=step_log,
-            trace=trace,
-        )
-        row = asdict(metrics)
+        row = asdict(greedy(env_seed=episode_seed(EVALUATION_SEED, index), step_log=step_log, trace=trace))
         if trace is not None:
             after = policy.state_dict()
             policy.load_state_dict(at_start)
             twin = EpisodeTrace()
-            run_episode(
-                system,
-                policy,
-                episode=index,
-                env_seed=episode_seed(TWIN_SEED, index),
-                epsilon=0.0,
-                learn=False,
-                total_steps=0,
-                trace=twin,
-                reset_options=twin_options(trace),
-            )
+            greedy(env_seed=episode_seed(TWIN_SEED, index), trace=twin, reset_options=twin_options(trace))
             policy.load_state_dict(after)  # the next episode goes on from this one, not from its twin
             row.update(pair_figures(trace, twin))
         rows.append(row)
