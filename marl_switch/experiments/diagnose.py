@@ -15,10 +15,8 @@ actions), so differences come from what the controllers see.
 
 from __future__ import annotations
 
-import csv
 import io
 import itertools
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -34,7 +32,7 @@ from marl_switch.envs.system import SystemView
 from marl_switch.experiments.controllers import CONTROLLERS, ControllerName, make_controller
 from marl_switch.experiments.reaching import ArmModel
 from marl_switch.experiments.stats import Comparison, Interval, mean_ci, welch
-from marl_switch.results import atomic_write_bytes, atomic_write_text
+from marl_switch.results import atomic_write_bytes, atomic_write_text, csv_text, records_csv
 from marl_switch.train.policy import Policy
 
 METRICS: tuple[str, ...] = ("success", "reward", "tracking_error", "final_distance")
@@ -225,14 +223,6 @@ def _fmt(interval: Interval) -> str:
     return f"{interval.mean:.{digits}f} [{interval.low:.{digits}f}, {interval.high:.{digits}f}]"
 
 
-def _csv(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
-    buffer = io.StringIO()
-    writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(header)
-    writer.writerows(rows)
-    return buffer.getvalue()
-
-
 def summary_csv(rows: Sequence[dict[str, Any]]) -> str:
     header = ["controller", "episodes"] + [f"{m}_{part}" for m in METRICS for part in ("mean", "low", "high")]
     lines = []
@@ -241,9 +231,9 @@ def summary_csv(rows: Sequence[dict[str, Any]]) -> str:
         values: list[Any] = [name, first.n]
         for metric in METRICS:
             interval = metrics[metric]
-            values += [f"{interval.mean:.6g}", f"{interval.low:.6g}", f"{interval.high:.6g}"]
+            values += [interval.mean, interval.low, interval.high]
         lines.append(values)
-    return _csv(header, lines)
+    return csv_text(header, lines)
 
 
 def summary_markdown(rows: Sequence[dict[str, Any]], command: str | None = None) -> str:
@@ -326,18 +316,9 @@ class DiagnoseReport:
 def write_report(rows: Sequence[dict[str, Any]], out: Path, command: str | None = None) -> DiagnoseReport:
     """Write the episode rows, the table (CSV and Markdown) and the figure under ``out``."""
     episodes = out / EPISODES_FILE
-    atomic_write_text(
-        episodes,
-        _csv(EPISODE_COLUMNS, [[_cell(row[c]) for c in EPISODE_COLUMNS] for row in rows]),
-    )
+    atomic_write_text(episodes, records_csv(EPISODE_COLUMNS, rows))
     table_csv, table_md = out / TABLE_CSV, out / TABLE_MD
     atomic_write_text(table_csv, summary_csv(rows))
     table = summary_markdown(rows, command)
     atomic_write_text(table_md, table)
     return DiagnoseReport(written=[episodes, table_csv, table_md, plot(rows, out / FIGURE)], table=table)
-
-
-def _cell(value: Any) -> Any:
-    if isinstance(value, float):
-        return "nan" if math.isnan(value) else f"{value:.6g}"
-    return value
