@@ -122,7 +122,7 @@ def main() -> None:
     args = parser.parse_args()
     config = SawyerSwitchConfig()
     env_rates, floor_rates = [], []
-    n_agents = len(agent_names(config.sensor_mode))
+    n_agents = len(agent_names(config.cameras))
     for repeat in range(args.repeats):  # interleaved, so machine noise hits both alike
         plan = np.random.default_rng(repeat).integers(0, 3, size=(args.steps, n_agents))
         floor_rates.append(floor_rate(config, plan))

@@ -24,7 +24,7 @@ from marl_switch.train.trainer import build_env, train
 
 
 def env_only_rate(config: TrainConfig, steps: int) -> float:
-    """Random actions in the env the trainer builds (same sensor mode and spaces)."""
+    """Random actions in the env the trainer builds (same camera setup and spaces)."""
     env = build_env(config)
     rng = np.random.default_rng(0)
     env.reset(seed=0)
@@ -59,7 +59,7 @@ def main() -> None:
         loop_rate, totals, steps, updates = loop_measurement(config)
         results.append((env_rate, loop_rate, totals, steps, updates))
     print(
-        f"default config: agent {config.agent}, {config.env.image_size[0]}x{config.env.image_size[1]} images, "
+        f"default config: agent {config.variant}, {config.env.image_size[0]}x{config.env.image_size[1]} images, "
         f"batch D={config.learner.batch_size}, conv {config.network.conv_channels}, heads {config.network.head_hidden}"
     )
     for index, (env_rate, loop_rate, totals, steps, updates) in enumerate(results):

@@ -1,11 +1,11 @@
 """The ``marl-switch`` command: train, evaluate.
 
-    marl-switch train                                  # the default switching agent
-    marl-switch train --agent head --episodes 300 --seed 1 --learner.learning-rate 0.0005
-    marl-switch train --agent blind                    # joint angles only: the baseline cameras must beat
+    marl-switch train                                  # the default variant: state switching
+    marl-switch train --variant head --episodes 300 --seed 1 --learner.learning-rate 0.0005
+    marl-switch train --variant blind                  # joint angles only: the baseline cameras must beat
     marl-switch train --run-dir runs/switching-seed0 --resume
     marl-switch evaluate runs/switching-seed0 --episodes 20    # greedy; closed-loop check and verdict
-    marl-switch compare results/quick --profile quick    # all agents x 3 seeds, figures, table
+    marl-switch compare results/quick --profile quick    # all variants x 3 seeds, figures, table
     marl-switch transfer results/quick --profile quick   # fine-tune in a shifted domain vs scratch
     marl-switch plot results/quick                       # figures and tables from the CSVs alone
     marl-switch diagnose --episodes 200                  # what each camera is worth in the task
@@ -33,7 +33,7 @@ try:
     from marl_switch.experiments.controllers import CONTROLLERS
     from marl_switch.experiments.diagnose import DEFAULT_EPISODES, DiagnoseTask, run_diagnosis, write_report
     from marl_switch.experiments.figures import plot_all
-    from marl_switch.experiments.profiles import AGENTS, PROFILES
+    from marl_switch.experiments.profiles import PROFILES
     from marl_switch.experiments.transfer import run_transfer
     from marl_switch.results import ResultsDir, RunDir, atomic_write_text, records_csv, run_name
     from marl_switch.train import config_io
@@ -42,6 +42,7 @@ try:
     from marl_switch.train.config_io import ConfigError, ConfigFlags, add_dashed_flag
     from marl_switch.train.metrics import EVALUATION_COLUMNS
     from marl_switch.train.trainer import evaluate, load_run_config, train
+    from marl_switch.train.variants import VARIANTS
 except ModuleNotFoundError as missing:  # the env alone was installed, without the [train] extra
     raise SystemExit(f"marl-switch needs the training extra ({missing}): pip install 'marl-switch[train]'") from missing
 
@@ -98,7 +99,7 @@ def _train(args: argparse.Namespace) -> int:
         config = _resumed_config(args, Path(args.run_dir))
     else:
         config = _config_from(args)
-    run_dir = Path(args.run_dir) if args.run_dir else Path("runs") / run_name(config.agent, config.seed)
+    run_dir = Path(args.run_dir) if args.run_dir else Path("runs") / run_name(config.variant, config.seed)
     result = train(
         config,
         run_dir,
@@ -159,11 +160,11 @@ def _submitter(args: argparse.Namespace) -> Any:
 def _compare(args: argparse.Namespace) -> int:
     profile = PROFILES[args.profile]
     seeds = list(range(args.seeds)) if args.seeds else None
-    agents = args.agents.split(",") if args.agents else list(AGENTS)
+    variants = args.variants.split(",") if args.variants else list(VARIANTS)
     report = run_comparison(
         Path(args.results),
         profile,
-        agents=agents,
+        variants=variants,
         seeds=seeds,
         base=_config_from(args),
         workers=args.workers,
@@ -199,7 +200,7 @@ def _plot(args: argparse.Namespace) -> int:
     report = plot_all(results)
     if not report.written:
         raise FileNotFoundError(
-            f"{results} holds no runs (expected AGENT-seedS run folders in {ResultsDir(results).runs_folder})"
+            f"{results} holds no runs (expected VARIANT-seedS run folders in {ResultsDir(results).runs_folder})"
         )
     print("\n".join(f"wrote {path}" for path in report.written))
     return 0
@@ -236,10 +237,10 @@ def build_parser() -> argparse.ArgumentParser:
     commands = parser.add_subparsers(dest="command", required=True)
     train_parser = commands.add_parser(
         "train",
-        help="train an agent (Algorithm 1, a baseline, or random)",
+        help="train a variant (Algorithm 1, a baseline, or random)",
         usage="%(prog)s [--run-dir DIR] [--resume] [--init-from CHECKPOINT] [--config FILE] [CONFIG FLAGS ...]",
     )
-    add_dashed_flag(train_parser, "--run-dir", help="results folder (default: runs/AGENT-seedSEED)")
+    add_dashed_flag(train_parser, "--run-dir", help="results folder (default: runs/VARIANT-seedSEED)")
     train_parser.add_argument(
         "--resume",
         action="store_true",
@@ -269,12 +270,12 @@ def build_parser() -> argparse.ArgumentParser:
     eval_parser.set_defaults(handler=_evaluate)
     compare_parser = commands.add_parser(
         "compare",
-        help="switching vs single-sensor agents (the paper's Figs. 5, 7)",
-        usage="%(prog)s RESULTS [--profile NAME] [--agents A,B] [--seeds N] [--workers N] [CONFIG FLAGS ...]",
+        help="switching vs single-sensor variants (the paper's Figs. 5, 7)",
+        usage="%(prog)s RESULTS [--profile NAME] [--variants A,B] [--seeds N] [--workers N] [CONFIG FLAGS ...]",
     )
     _experiment_args(compare_parser)
-    compare_parser.add_argument("--agents", help=f"comma-separated subset of {','.join(AGENTS)} (default: all)")
-    _add_config_args(compare_parser, "base config.json (agent, seed, episodes come from the profile)")
+    compare_parser.add_argument("--variants", help=f"comma-separated subset of {','.join(VARIANTS)} (default: all)")
+    _add_config_args(compare_parser, "base config.json (variant, seed, episodes come from the profile)")
     compare_parser.set_defaults(handler=_compare)
     transfer_parser = commands.add_parser(
         "transfer",
@@ -282,7 +283,7 @@ def build_parser() -> argparse.ArgumentParser:
         usage="%(prog)s RESULTS [--profile NAME] [--seeds N] [--workers N] [CONFIG FLAGS ...]",
     )
     _experiment_args(transfer_parser)
-    _add_config_args(transfer_parser, "base config.json (agent, seed, episodes come from the profile)")
+    _add_config_args(transfer_parser, "base config.json (variant, seed, episodes come from the profile)")
     transfer_parser.set_defaults(handler=_transfer)
     plot_parser = commands.add_parser("plot", help="regenerate every figure and table from a results folder's CSVs")
     plot_parser.add_argument("results", help="a results folder written by compare / transfer")

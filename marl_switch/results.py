@@ -12,7 +12,7 @@ A training run lives in one folder (``RunDir``)::
     RUN/training.png             the training curves
 
 and an experiment in a results folder (``ResultsDir``) whose ``runs/`` holds one
-``AGENT-seedS`` run folder per (agent kind, seed), with ``figures/``, ``summary.md``,
+``VARIANT-seedS`` run folder per (variant, seed), with ``figures/``, ``summary.md``,
 ``summary.csv``, ``experiment.json``, ``timing.md`` beside it and the transfer experiment
 in ``transfer/`` (``finetune/``, ``scratch/``, ``source/runs/``, ``transfer_summary.md``).
 
@@ -105,22 +105,22 @@ def count_rows(path: Path) -> int:
 
 # -- run naming ---------------------------------------------------------------------------------
 
-RUN_NAME = re.compile(r"^(?P<agent>[a-z]+)-seed(?P<seed>\d+)$")
-"""A run folder's name: its agent kind and seed, ``AGENT-seedS``."""
+RUN_NAME = re.compile(r"^(?P<variant>[a-z]+(?:-[a-z]+)*)-seed(?P<seed>\d+)$")
+"""A run folder's name: its variant and seed, ``VARIANT-seedS``."""
 
 
-def run_name(agent: str, seed: int) -> str:
-    """The folder name of the run of agent kind ``agent`` with ``seed``."""
-    name = f"{agent}-seed{seed}"
+def run_name(variant: str, seed: int) -> str:
+    """The folder name of the run of variant ``variant`` with ``seed``."""
+    name = f"{variant}-seed{seed}"
     if not RUN_NAME.match(name):
-        raise ValueError(f"agent kind {agent!r} and seed {seed!r} do not make a run name AGENT-seedS")
+        raise ValueError(f"variant {variant!r} and seed {seed!r} do not make a run name VARIANT-seedS")
     return name
 
 
 def parse_run_name(name: str) -> tuple[str, int] | None:
-    """(agent kind, seed) of a run folder name, or None for any other name."""
+    """(variant, seed) of a run folder name, or None for any other name."""
     match = RUN_NAME.match(name)
-    return (match["agent"], int(match["seed"])) if match else None
+    return (match["variant"], int(match["seed"])) if match else None
 
 
 # -- folders ------------------------------------------------------------------------------------
@@ -180,7 +180,7 @@ CHECKPOINT = Path("checkpoints") / "last.pt"
 
 @dataclass(frozen=True)
 class ResultsDir:
-    """An experiment's folder: runs by agent kind and seed, figures, tables, the transfer part."""
+    """An experiment's folder: runs by variant and seed, figures, tables, the transfer part."""
 
     path: Path
 
@@ -188,11 +188,11 @@ class ResultsDir:
     def runs_folder(self) -> Path:
         return self.path / "runs"
 
-    def run(self, agent: str, seed: int) -> RunDir:
-        return RunDir(self.runs_folder / run_name(agent, seed))
+    def run(self, variant: str, seed: int) -> RunDir:
+        return RunDir(self.runs_folder / run_name(variant, seed))
 
     def runs(self) -> Iterator[tuple[str, int, RunDir]]:
-        """(agent kind, seed, run) of every run folder that has metrics, in name order."""
+        """(variant, seed, run) of every run folder that has metrics, in name order."""
         folder = self.runs_folder
         for path in sorted(folder.iterdir()) if folder.is_dir() else []:
             parsed = parse_run_name(path.name)
@@ -235,7 +235,7 @@ class TransferDir(ResultsDir):
     GROUPS = ("finetune", "scratch")
 
     def group(self, name: str) -> ResultsDir:
-        """``finetune`` or ``scratch``: a folder of ``AGENT-seedS`` runs (no ``runs/`` level)."""
+        """``finetune`` or ``scratch``: a folder of ``VARIANT-seedS`` runs (no ``runs/`` level)."""
         return _FlatRuns(self.path / name)
 
     @property
@@ -250,7 +250,7 @@ class TransferDir(ResultsDir):
 
 @dataclass(frozen=True)
 class _FlatRuns(ResultsDir):
-    """A folder holding ``AGENT-seedS`` run folders directly."""
+    """A folder holding ``VARIANT-seedS`` run folders directly."""
 
     @property
     def runs_folder(self) -> Path:

@@ -25,7 +25,7 @@ def train_help(capsys) -> str:
 
 def test_help_gives_every_field_its_meaning_choices_and_default(capsys):
     text = train_help(capsys)
-    assert "--env.sensor-mode {switch,head,hand,both} 'switch': one camera at a time" in text
+    assert "--env.cameras {switch,head,hand,both} 'switch': one camera at a time" in text
     assert "--learner.gamma FLOAT Discount factor (paper: 0.9). (default: 0.9)" in text
     assert "--network.head-hidden INT[,INT...] Dense layers of every agent's head" in text
     for dotted, _ in config_io.flat_fields(TrainConfig):
@@ -40,6 +40,17 @@ def test_dashed_and_underscored_spellings_are_one_flag():
     assert dashed.config_flags.overrides(dashed) == underscored.config_flags.overrides(underscored)
     assert dashed.config_flags.overrides(dashed) == {"checkpoint_every": 3, "learner.batch_size": 4}
     assert dashed.run_dir == underscored.run_dir == "a"
+
+
+def test_flags_of_renamed_fields_still_work_and_are_not_listed(capsys):
+    parser = cli.build_parser()
+    old = parser.parse_args(["train", "--agent", "head", "--env.sensor-mode", "head"])
+    new = parser.parse_args(["train", "--variant", "head", "--env.cameras", "head"])
+    assert (
+        old.config_flags.overrides(old) == new.config_flags.overrides(new) == {"variant": "head", "env.cameras": "head"}
+    )
+    text = train_help(capsys)
+    assert "--agent" not in text and "sensor-mode" not in text
 
 
 def test_resume_accepts_the_same_command_line_and_names_each_change(tmp_path, capsys):

@@ -14,7 +14,7 @@ from numbers import Integral, Real
 import numpy as np
 from gymnasium.spaces import Discrete
 
-from marl_switch.envs.config import SensorMode, SwitcherActions
+from marl_switch.envs.config import CameraSetup, SwitcherActions
 from marl_switch.envs.errors import InvalidActionError
 from marl_switch.sim.cameras import CAMERA_NAMES
 from marl_switch.sim.sawyer import N_ARM_JOINTS
@@ -38,9 +38,9 @@ SWITCHER_MEANINGS: dict[str, tuple[str, ...]] = {
 }
 
 
-def agent_names(sensor_mode: SensorMode) -> tuple[str, ...]:
+def agent_names(cameras: CameraSetup) -> tuple[str, ...]:
     """The env's possible agents: the joints, plus the switcher in ``switch`` mode."""
-    return (*JOINT_AGENTS, SWITCHER) if sensor_mode == "switch" else JOINT_AGENTS
+    return (*JOINT_AGENTS, SWITCHER) if cameras == "switch" else JOINT_AGENTS
 
 
 def action_space(agent: str, switcher_actions: SwitcherActions) -> Discrete:

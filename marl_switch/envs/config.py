@@ -9,8 +9,9 @@ never hard-coded elsewhere.
 from __future__ import annotations
 
 import dataclasses
+import warnings
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 from marl_switch.choices import check_choice
 from marl_switch.envs.domain import DomainConfig
@@ -27,7 +28,7 @@ from marl_switch.sim.scene import CUBE_SIZE, TABLE_CENTER_XY, TABLE_SIZE, SceneC
 from marl_switch.sim.types import Light
 from marl_switch.sim.world import SimConfig
 
-SensorMode = Literal["switch", "head", "hand", "both"]
+CameraSetup = Literal["switch", "head", "hand", "both"]
 SwitcherActions = Literal["ternary", "binary"]
 ObsLayout = Literal["dict", "flat", "image"]
 MissingActions = Literal["error", "noop"]
@@ -42,7 +43,10 @@ MAX_EXTRINSIC_REWARD = 1.0
 class SawyerSwitchConfig:
     """Everything that shapes a ``SawyerSwitchEnv``. Defaults follow the paper."""
 
-    sensor_mode: SensorMode = "switch"
+    RENAMED_FIELDS: ClassVar[dict[str, str]] = {"sensor_mode": "cameras"}
+    """Fields renamed since 0.1 (old name -> new); old config files and keyword arguments still work."""
+
+    cameras: CameraSetup = "switch"
     """``switch``: one camera at a time, chosen by the ``switcher`` agent; ``head`` / ``hand``:
     that camera only and no switcher agent (the paper's single-sensor baselines); ``both``:
     both images at once as two channels, no switcher agent."""
@@ -110,7 +114,7 @@ class SawyerSwitchConfig:
 
     def _check_choices(self) -> None:
         for name, choices in (
-            ("sensor_mode", SensorMode),
+            ("cameras", CameraSetup),
             ("switcher_actions", SwitcherActions),
             ("obs_layout", ObsLayout),
             ("missing_actions", MissingActions),
@@ -194,7 +198,7 @@ class SawyerSwitchConfig:
     # -- derived -------------------------------------------------------------------------
     @property
     def has_switcher(self) -> bool:
-        return self.sensor_mode == "switch"
+        return self.cameras == "switch"
 
     @property
     def extrinsic_reward_bound(self) -> float:
@@ -219,6 +223,12 @@ CONFIG_FIELDS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(Sawyer
 
 def make_config(config: SawyerSwitchConfig | None = None, **overrides: Any) -> SawyerSwitchConfig:
     """``config`` (or the defaults) with ``overrides`` applied; unknown names are refused."""
+    for old, new in SawyerSwitchConfig.RENAMED_FIELDS.items():
+        if old in overrides:
+            if new in overrides:
+                raise TypeError(f"{old!r} is the old name of {new!r}; give only {new!r}")
+            warnings.warn(f"SawyerSwitchConfig field {old!r} is now called {new!r}", DeprecationWarning, stacklevel=3)
+            overrides[new] = overrides.pop(old)
     unknown = sorted(set(overrides) - set(CONFIG_FIELDS))
     if unknown:
         raise TypeError(f"unknown SawyerSwitchConfig field(s) {unknown}; valid fields are {list(CONFIG_FIELDS)}")

@@ -24,7 +24,7 @@ Observation = Any
 
 def frame_channels(config: SawyerSwitchConfig) -> int:
     """Channels of one frame: two (head, hand) in ``both`` mode, else one."""
-    return 2 if config.sensor_mode == "both" else 1
+    return 2 if config.cameras == "both" else 1
 
 
 def image_shape(config: SawyerSwitchConfig) -> tuple[int, int, int]:
@@ -41,7 +41,7 @@ def image_space(config: SawyerSwitchConfig) -> spaces.Box:
 
 def has_camera_field(config: SawyerSwitchConfig) -> bool:
     """``both`` mode has no single active camera, so no ``camera`` entry."""
-    return config.sensor_mode != "both"
+    return config.cameras != "both"
 
 
 def _read_only(array: NDArray[Any]) -> NDArray[Any]:

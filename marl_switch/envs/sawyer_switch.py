@@ -81,7 +81,7 @@ it; `"human"` shows it in a window, or, with no display, warns once and draws no
 ### Arguments
 `sawyer_switch_v0.parallel_env(config=None, render_mode=None, **overrides)`: `config` is
 a `SawyerSwitchConfig`; keyword overrides replace its fields (see that class for all of
-them, e.g. `sensor_mode`, `switcher_actions`, `max_cycles`, `obs_layout`, `cube`).
+them, e.g. `cameras`, `switcher_actions`, `max_cycles`, `obs_layout`, `cube`).
 
 ### Version history
 * v0: initial release. Its task is the `v0` preset (`marl_switch.envs.presets`); the
@@ -148,7 +148,7 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
             warnings.warn(HEADLESS_HUMAN_WARNING, UserWarning, stacklevel=2)
         # Instance copy: the class-level metadata is shared and never written to.
         self.metadata = {**type(self).metadata, "render_fps": round(1.0 / config.sim.control_period, 6)}
-        self.possible_agents: list[str] = list(act.agent_names(config.sensor_mode))
+        self.possible_agents: list[str] = list(act.agent_names(config.cameras))
         self.agents: list[str] = []
         self._world = SawyerWorld(config.sim)
         self._builder = ObservationBuilder(
@@ -245,16 +245,14 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
         camera = self._fixed_camera()
         if "camera" in options:
             if not config.has_switcher:
-                raise ValueError(
-                    f"reset option camera needs sensor_mode='switch'; this env's is {config.sensor_mode!r}"
-                )
+                raise ValueError(f"reset option camera needs cameras='switch'; this env's is {config.cameras!r}")
             if options["camera"] not in CAMERA_NAMES:
                 raise ValueError(f"reset option camera must be one of {CAMERA_NAMES}; got {options['camera']!r}")
             camera = CAMERA_NAMES.index(options["camera"])
         return joints, cube_xy, camera
 
     def _fixed_camera(self) -> int:
-        mode = self.config.sensor_mode
+        mode = self.config.cameras
         name: CameraName = self.config.initial_camera if mode in ("switch", "both") else mode  # type: ignore[assignment]
         return CAMERA_NAMES.index(name)
 
@@ -329,7 +327,7 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
 
     # -- what the world looks like now --------------------------------------------------------
     def _rendered_cameras(self) -> tuple[CameraName, ...]:
-        if self.config.sensor_mode == "both" or self.config.render_all_cameras:
+        if self.config.cameras == "both" or self.config.render_all_cameras:
             return CAMERA_NAMES
         return (CAMERA_NAMES[self._camera],)
 
@@ -338,7 +336,7 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
         height, width = self.config.image_size
         captures = {name: self._world.capture(name, height=height, width=width) for name in self._rendered_cameras()}
         observed: tuple[CameraName, ...] = (
-            CAMERA_NAMES if self.config.sensor_mode == "both" else (CAMERA_NAMES[self._camera],)
+            CAMERA_NAMES if self.config.cameras == "both" else (CAMERA_NAMES[self._camera],)
         )
         images = [captures[name].gray for name in observed]
         if self.config.domain.touches_images:
@@ -359,7 +357,7 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
             "distance": current,
             "end_effector": end_effector,
             "cube": cube,
-            "camera": "both" if self.config.sensor_mode == "both" else CAMERA_NAMES[self._camera],
+            "camera": "both" if self.config.cameras == "both" else CAMERA_NAMES[self._camera],
             "cube_visible": visible,
             "cube_pixels": pixels,
             "cube_centroid": {name: shot.target_centroid for name, shot in captures.items()},
@@ -451,7 +449,7 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
         third = self._world.third_person_rgb(height=RENDER_HEIGHT, width=RENDER_HEIGHT * 4 // 3)
         head = self._world.capture("head", height=height, width=width).gray
         hand = self._world.capture("hand", height=height, width=width).gray
-        both = self.config.sensor_mode == "both"
+        both = self.config.cameras == "both"
         active = (both or self._camera == act.HEAD, both or self._camera == act.HAND)
         frame = compose_frame(third, head, hand, active)
         if self.render_mode == "rgb_array":

@@ -1,7 +1,7 @@
 """PettingZoo-style module for the Sawyer camera-switching env, version 0.
 
     from marl_switch.envs import sawyer_switch_v0
-    env = sawyer_switch_v0.parallel_env(sensor_mode="switch", max_cycles=50)  # ParallelEnv
+    env = sawyer_switch_v0.parallel_env(cameras="switch", max_cycles=50)  # ParallelEnv
     aec = sawyer_switch_v0.env()                                             # AECEnv
 
 Keyword overrides are fields of ``SawyerSwitchConfig``; unknown names are refused.

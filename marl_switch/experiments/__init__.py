@@ -2,7 +2,7 @@
 
 from marl_switch.experiments.compare import run_comparison
 from marl_switch.experiments.figures import plot_all
-from marl_switch.experiments.profiles import AGENTS, PROFILES, Profile
+from marl_switch.experiments.profiles import PROFILES, Profile
 from marl_switch.experiments.transfer import run_transfer
 
-__all__ = ["AGENTS", "PROFILES", "Profile", "plot_all", "run_comparison", "run_transfer"]
+__all__ = ["PROFILES", "Profile", "plot_all", "run_comparison", "run_transfer"]

@@ -1,4 +1,4 @@
-"""``marl-switch compare``: every agent, several seeds, the same budget; then figures and tables."""
+"""``marl-switch compare``: every variant, several seeds, the same budget; then figures and tables."""
 
 from __future__ import annotations
 
@@ -13,11 +13,11 @@ from typing import Any
 
 import marl_switch
 from marl_switch.experiments.figures import Report, plot_all
-from marl_switch.experiments.profiles import AGENTS, PROFILES, Profile
+from marl_switch.experiments.profiles import PROFILES, Profile
 from marl_switch.experiments.runs import RunSpec, default_workers, run_all
 from marl_switch.results import ResultsDir, atomic_write_text, run_name
 from marl_switch.train import config_io
-from marl_switch.train.config import AGENT_KINDS, TrainConfig
+from marl_switch.train.config import VARIANTS, TrainConfig
 from marl_switch.train.config_io import ConfigError
 
 
@@ -50,38 +50,38 @@ def write_manifest(results: Path, kind: str, profile: Profile, **fields: Any) ->
 
 
 def comparison_specs(
-    results: Path, profile: Profile, agents: Sequence[str], seeds: Sequence[int], base: TrainConfig, threads: int
+    results: Path, profile: Profile, variants: Sequence[str], seeds: Sequence[int], base: TrainConfig, threads: int
 ) -> list[RunSpec]:
-    unknown = sorted(set(agents) - set(AGENT_KINDS))
+    unknown = sorted(set(variants) - set(VARIANTS))
     if unknown:
-        raise ConfigError(f"unknown agent(s) {unknown}; choose from {list(AGENT_KINDS)}")
+        raise ConfigError(f"unknown variant(s) {unknown}; choose from {list(VARIANTS)}")
     specs = []
-    for agent in agents:
+    for variant in variants:
         for seed in seeds:
-            config = base.for_agent(
-                agent,  # type: ignore[arg-type]  # checked against AGENT_KINDS above
+            config = base.for_variant(
+                variant,  # type: ignore[arg-type]  # checked against VARIANTS above
                 seed=seed,
                 episodes=profile.episodes,
                 checkpoint_every=profile.checkpoint_every,
             )
             specs.append(
                 RunSpec(
-                    name=run_name(agent, seed),
+                    name=run_name(variant, seed),
                     config=config_io.to_dict(config),
-                    run_dir=str(ResultsDir(results).run(agent, seed).path),
+                    run_dir=str(ResultsDir(results).run(variant, seed).path),
                     evaluation_episodes=profile.evaluation_episodes,
                     threads=threads,
                 )
             )
     # learning runs take longest: start them first so the pool stays busy to the end
-    return sorted(specs, key=lambda spec: spec.config["agent"] == "random")
+    return sorted(specs, key=lambda spec: spec.config["variant"] == "random")
 
 
 def run_comparison(
     results: Path,
     profile: Profile,
     *,
-    agents: Sequence[str] = AGENTS,
+    variants: Sequence[str] = VARIANTS,
     seeds: Sequence[int] | None = None,
     base: TrainConfig | None = None,
     workers: int | None = None,
@@ -89,14 +89,14 @@ def run_comparison(
     submit: Callable[[RunSpec], Future[dict[str, Any]]] | None = None,
     timing_profiles: Sequence[Profile] = (PROFILES["quick"], PROFILES["paper"]),
 ) -> Report:
-    """Train and evaluate every (agent, seed) run, resuming finished work; then every figure and
+    """Train and evaluate every (variant, seed) run, resuming finished work; then every figure and
     table, and the measured timing (``timing.md``). Returns what was written and the summaries."""
     workers = workers or default_workers()
     seeds = list(seeds) if seeds is not None else list(range(profile.seeds))
     threads = max(1, default_workers() // workers)
-    specs = comparison_specs(results, profile, agents, seeds, base or TrainConfig(), threads)
+    specs = comparison_specs(results, profile, variants, seeds, base or TrainConfig(), threads)
     results.mkdir(parents=True, exist_ok=True)
-    write_manifest(results, "compare", profile, agents=list(agents), seeds=seeds, workers=workers)
+    write_manifest(results, "compare", profile, variants=list(variants), seeds=seeds, workers=workers)
     run_all(specs, workers=workers, progress=progress, submit=submit)
     report = plot_all(results)
     timing = timing_report(results, timing_profiles)
@@ -111,19 +111,19 @@ def source_checkpoint(results: Path, seed: int) -> Path:
 
 
 def timing_report(results: Path, profiles: Sequence[Profile]) -> str:
-    """Measured seconds per training episode per agent, and what each profile would take."""
-    per_agent: dict[str, list[float]] = {}
-    for agent, _, run in ResultsDir(results).runs():
+    """Measured seconds per training episode per variant, and what each profile would take."""
+    per_variant: dict[str, list[float]] = {}
+    for variant, _, run in ResultsDir(results).runs():
         if not run.timing.is_file():
             continue
         data = json.loads(run.timing.read_text())
         if data["episodes"] > 0:
-            per_agent.setdefault(agent, []).append(data["seconds"] / data["episodes"])
-    if not per_agent:
+            per_variant.setdefault(variant, []).append(data["seconds"] / data["episodes"])
+    if not per_variant:
         return ""
-    lines = ["| agent | seconds per training episode (measured, one worker) |", "|---|---|"]
-    for agent, values in sorted(per_agent.items()):
-        lines.append(f"| {agent} | {sum(values) / len(values):.3f} |")
+    lines = ["| variant | seconds per training episode (measured, one worker) |", "|---|---|"]
+    for variant, values in sorted(per_variant.items()):
+        lines.append(f"| {variant} | {sum(values) / len(values):.3f} |")
     manifest = json.loads(ResultsDir(results).manifest.read_text())
     workers = int(manifest.get("workers", 1))
     lines += [
@@ -133,8 +133,8 @@ def timing_report(results: Path, profiles: Sequence[Profile]) -> str:
     ]
     for profile in profiles:
         seconds = sum(
-            profile.seeds * profile.episodes * sum(values) / len(values) for values in per_agent.values()
+            profile.seeds * profile.episodes * sum(values) / len(values) for values in per_variant.values()
         ) / max(workers, 1)
-        runs = profile.seeds * len(per_agent)
+        runs = profile.seeds * len(per_variant)
         lines.append(f"| {profile.name} | {profile.episodes} | {runs} | {seconds / 3600:.1f} h |")
     return "\n".join(lines) + "\n"

@@ -228,15 +228,13 @@ def make_controller(name: ControllerName, config: SawyerSwitchConfig, model: Arm
     if name == "blind":
         return ReferenceController(name, config, model, FixedPoint(prior_mean(config)))
     if name in ("head", "hand"):
-        if config.sensor_mode not in ("switch", name):
-            raise ValueError(
-                f"the {name} controller needs sensor_mode 'switch' or {name!r}, got {config.sensor_mode!r}"
-            )
+        if config.cameras not in ("switch", name):
+            raise ValueError(f"the {name} controller needs cameras 'switch' or {name!r}, got {config.cameras!r}")
         source = CameraEstimate(model, prior_mean(config), (name,))
         return ReferenceController(name, config, model, source, always(name))
     if name == "switching":
-        if config.sensor_mode != "switch":
-            raise ValueError(f"the switching controller needs sensor_mode='switch', got {config.sensor_mode!r}")
+        if config.cameras != "switch":
+            raise ValueError(f"the switching controller needs cameras='switch', got {config.cameras!r}")
         estimate = CameraEstimate(model, prior_mean(config), CAMERA_NAMES)
         return ReferenceController(name, config, model, estimate, switch_on_loss(estimate))
     raise ValueError(f"unknown controller {name!r}; controllers are {CONTROLLERS}")

@@ -31,40 +31,38 @@ from marl_switch.results import (
     read_text_rows,
 )
 from marl_switch.sim.cameras import CAMERA_NAMES
-from marl_switch.train.agent_kinds import AGENT_KIND_SPECS, AGENT_KINDS
 from marl_switch.train.closed_loop import summarize
 from marl_switch.train.plots import moving_average
+from marl_switch.train.variants import VARIANT_SPECS, VARIANTS
 
 TRANSFER_GROUPS: dict[str, tuple[str, str]] = {
     "finetune": ("fine-tuned from the default domain", "C3"),
     "scratch": ("trained from scratch", "C9"),
 }
-"""Label and colour of the transfer experiment's groups (agent kinds have theirs in their records)."""
-DISPLAY_ORDER: tuple[str, ...] = (*AGENT_KINDS, *TRANSFER_GROUPS)
-SINGLE_SENSOR = tuple(
-    name for name, spec in AGENT_KIND_SPECS.items() if spec.image_input and spec.sensor_mode in CAMERA_NAMES
-)
+"""Label and colour of the transfer experiment's groups (variants have theirs in their records)."""
+DISPLAY_ORDER: tuple[str, ...] = (*VARIANTS, *TRANSFER_GROUPS)
+SINGLE_SENSOR = tuple(name for name, spec in VARIANT_SPECS.items() if spec.image_input and spec.cameras in CAMERA_NAMES)
 """Agents that see one camera only: the state switching agent is tested against each."""
-CAMERA_AGENTS = tuple(name for name, spec in AGENT_KIND_SPECS.items() if spec.image_input)
+CAMERA_VARIANTS = tuple(name for name, spec in VARIANT_SPECS.items() if spec.image_input)
 """Agents whose networks read images: each is tested against the blind baseline."""
 
 
 def label_of(name: str) -> str:
-    """Display name of an agent kind or transfer group."""
-    if name in AGENT_KIND_SPECS:
-        return AGENT_KIND_SPECS[name].label
+    """Display name of a variant or transfer group."""
+    if name in VARIANT_SPECS:
+        return VARIANT_SPECS[name].label
     return TRANSFER_GROUPS[name][0] if name in TRANSFER_GROUPS else name
 
 
 def color_of(name: str) -> str:
-    if name in AGENT_KIND_SPECS:
-        return AGENT_KIND_SPECS[name].color
+    if name in VARIANT_SPECS:
+        return VARIANT_SPECS[name].color
     return TRANSFER_GROUPS[name][1] if name in TRANSFER_GROUPS else "C9"
 
 
 @dataclass(frozen=True, kw_only=True)
 class Run:
-    agent: str
+    variant: str
     seed: int
     metrics: list[dict[str, float]]
     evaluation: list[dict[str, float]]
@@ -72,12 +70,12 @@ class Run:
 
 
 def load_runs(folder: ResultsDir) -> dict[str, list[Run]]:
-    """Runs under ``folder`` grouped by agent, seeds in order."""
+    """Runs under ``folder`` grouped by variant, seeds in order."""
     runs: dict[str, list[Run]] = {}
-    for agent, seed, run in folder.runs():
-        runs.setdefault(agent, []).append(
+    for variant, seed, run in folder.runs():
+        runs.setdefault(variant, []).append(
             Run(
-                agent=agent,
+                variant=variant,
                 seed=seed,
                 metrics=read_numeric_rows(run.metrics),
                 evaluation=read_numeric_rows(run.evaluation) if run.evaluation.is_file() else [],
@@ -145,7 +143,7 @@ def plot_curves(
     axis.legend(fontsize=8)
     figure.tight_layout()
     _save(figure, path)
-    atomic_write_text(path.with_suffix(".csv"), csv_text(("episode", "agent", "mean", "low", "high", "seeds"), rows))
+    atomic_write_text(path.with_suffix(".csv"), csv_text(("episode", "variant", "mean", "low", "high", "seeds"), rows))
     return path
 
 
@@ -202,11 +200,11 @@ def _fmt(interval: Interval, digits: int) -> str:
 
 def summary(groups: dict[str, list[Run]]) -> tuple[str, str]:
     """The summary table as Markdown and CSV: greedy held-out scores, 95 % CIs over seeds,
-    and Welch tests of switching against each single-sensor agent and of every camera-using
-    agent against the blind baseline."""
+    and Welch tests of switching against each single-sensor variant and of every camera-using
+    variant against the blind baseline."""
     metrics = (("return_ext", "reward (m)", 3), ("tracking_error", "tracking error", 4), ("success", "success rate", 2))
     lines = [
-        "| agent | seeds | episodes | " + " | ".join(label for _, label, _ in metrics) + " |",
+        "| variant | seeds | episodes | " + " | ".join(label for _, label, _ in metrics) + " |",
         "|---|---|---|" + "---|" * len(metrics),
     ]
     rows: list[tuple[str, str, float, float, float, float]] = []
@@ -222,7 +220,7 @@ def summary(groups: dict[str, list[Run]]) -> tuple[str, str]:
         episodes = sum(len(run.evaluation) for run in runs)
         lines.append(f"| {label_of(name)} | {len(runs)} | {episodes} | " + " | ".join(cells) + " |")
     tests = []
-    pairs = [("switching", other) for other in SINGLE_SENSOR] + [(agent, "blind") for agent in CAMERA_AGENTS]
+    pairs = [("switching", other) for other in SINGLE_SENSOR] + [(variant, "blind") for variant in CAMERA_VARIANTS]
     for first, other in pairs:
         if first not in groups or other not in groups:
             continue
@@ -251,7 +249,7 @@ def summary(groups: dict[str, list[Run]]) -> tuple[str, str]:
 
 
 def closed_loop_table(groups: dict[str, list[Run]]) -> str:
-    """Per agent, the closed-loop check of each seed's evaluation (see marl_switch.train.closed_loop);
+    """Per variant, the closed-loop check of each seed's evaluation (see marl_switch.train.closed_loop);
     empty when the evaluation files predate the check."""
     lines = []
     for name in _ordered(groups):
@@ -269,7 +267,7 @@ def closed_loop_table(groups: dict[str, list[Run]]) -> str:
         "Closed-loop check (each evaluation episode beside a twin with the same start and another cube): "
         "share of paired steps with different joint actions, follow gain of the final flange on the final "
         "cube (1: follows it, 0: ignores it), each seed's verdict.\n\n"
-        "| agent | seeds | joint actions differ | follow gain | verdict per seed |\n|---|---|---|---|---|\n"
+        "| variant | seeds | joint actions differ | follow gain | verdict per seed |\n|---|---|---|---|---|\n"
     )
     return header + "\n".join(lines)
 

@@ -4,8 +4,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from marl_switch.train.agent_kinds import AGENT_KINDS
-
 
 @dataclass(frozen=True, kw_only=True)
 class Profile:
@@ -37,7 +35,3 @@ PROFILES: dict[str, Profile] = {
 }
 """``paper``: 18000 simulated episodes as the paper (section 4) and 6000 of fine-tuning, as its
 real-robot phase; ``tiny``: the smallest end-to-end run, for tests."""
-
-AGENTS: tuple[str, ...] = AGENT_KINDS
-"""Agents of the comparison: every agent kind (``train.agent_kinds``): the paper's three, plus both
-cameras at once, the blind baseline (joint angles only: what any camera must beat) and random."""

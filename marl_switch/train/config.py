@@ -1,16 +1,17 @@
-"""What a training run is: the agent kind, its budget, the env, network and learner configs."""
+"""What a training run is: the variant, its budget, the env, network and learner configs."""
 
 from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 from marl_switch.agents.config import LearnerConfig, NetworkConfig
 from marl_switch.choices import check_choice
 from marl_switch.envs.config import SawyerSwitchConfig
-from marl_switch.train.agent_kinds import AGENT_KIND_SPECS, AGENT_KINDS, AgentKind, AgentKindSpec
+from marl_switch.train.variants import VARIANT_SPECS, VARIANTS, Variant, VariantSpec
 
-__all__ = ["AGENT_KINDS", "EVALUATION_SEED", "TWIN_SEED", "AgentKind", "TrainConfig", "learner_env"]
+__all__ = ["EVALUATION_SEED", "TWIN_SEED", "VARIANTS", "TrainConfig", "Variant", "learner_env"]
 
 EVALUATION_SEED = 1_000_000
 """Run seed of the held-out evaluation episodes, shared by every run so that agents are
@@ -41,19 +42,22 @@ def learner_env() -> SawyerSwitchConfig:
 class TrainConfig:
     """A training run. Saved as ``config.json`` beside its results."""
 
-    agent: AgentKind = "switching"
+    RENAMED_FIELDS: ClassVar[dict[str, str]] = {"agent": "variant"}
+    """Fields renamed since 0.1 (old name -> new), so older ``config.json`` files and checkpoints load."""
+
+    variant: Variant = "switching"
     """``switching``: Algorithm 1 with head and hand networks and a switcher; ``head`` / ``hand``:
     one network on that camera only (the paper's baselines); ``both``: one network seeing both
     images; ``blind``: the same learner and network without the image input (joint angles only),
-    the baseline a camera-using agent must beat for its cameras to count; ``random``: uniform
+    the baseline a camera-using variant must beat for its cameras to count; ``random``: uniform
     random actions, no learning."""
     episodes: int = 150
     """Training episodes (150 x 50 steps: about a minute and a half on 2 CPU cores)."""
     seed: int = 0
     """Seeds the networks, exploration, replay sampling and each episode's env reset."""
     env: SawyerSwitchConfig = field(default_factory=learner_env)
-    """The env, exactly as it runs: its ``sensor_mode`` follows ``agent`` (a config given
-    ``switch`` for another agent kind holds that kind's mode once built), and the observation
+    """The env, exactly as it runs: its ``cameras`` follows ``variant`` (a config given
+    ``switch`` for another variant holds that kind's mode once built), and the observation
     format is the learner's (``LEARNER_ENV_FORMAT``; other values are refused)."""
     network: NetworkConfig = field(default_factory=NetworkConfig)
     """Shape of each mode's Q-network."""
@@ -65,7 +69,7 @@ class TrainConfig:
     """Also write the per-episode metrics as TensorBoard scalars."""
 
     def __post_init__(self) -> None:
-        check_choice("TrainConfig.agent", self.agent, AgentKind)
+        check_choice("TrainConfig.variant", self.variant, Variant)
         for name in ("episodes", "checkpoint_every"):
             value = getattr(self, name)
             if not (isinstance(value, int) and value >= 1):
@@ -76,37 +80,37 @@ class TrainConfig:
                 f"got {self.seed!r}"
             )
         env = self.env
-        sensor_mode = self.kind.sensor_mode
-        if env.sensor_mode not in ("switch", sensor_mode):
+        cameras = self.variant_spec.cameras
+        if env.cameras not in ("switch", cameras):
             raise ValueError(
-                f"TrainConfig.env.sensor_mode={env.sensor_mode!r} conflicts with agent={self.agent!r}; "
-                "choose the agent kind instead (it sets the sensor mode)"
+                f"TrainConfig.env.cameras={env.cameras!r} conflicts with variant={self.variant!r}; "
+                "choose the variant instead (it sets the camera setup)"
             )
         for name, wanted in LEARNER_ENV_FORMAT.items():
             if getattr(env, name) != wanted:
                 raise ValueError(
                     f"TrainConfig.env.{name}={getattr(env, name)!r}: the learner reads the {wanted!r} format"
                 )
-        if env.sensor_mode != sensor_mode:  # record the env that runs, not the default asked for
-            object.__setattr__(self, "env", dataclasses.replace(env, sensor_mode=sensor_mode))
+        if env.cameras != cameras:  # record the env that runs, not the default asked for
+            object.__setattr__(self, "env", dataclasses.replace(env, cameras=cameras))
 
-    def for_agent(self, agent: AgentKind, **changes: object) -> TrainConfig:
-        """This run for another agent kind (its env's sensor mode follows), other fields changed too."""
+    def for_variant(self, variant: Variant, **changes: object) -> TrainConfig:
+        """This run for another variant (its env's camera setup follows), other fields changed too."""
         env = changes.pop("env", self.env)
         assert isinstance(env, SawyerSwitchConfig)
-        changes["env"] = dataclasses.replace(env, sensor_mode="switch")
-        return dataclasses.replace(self, agent=agent, **changes)  # type: ignore[arg-type]
+        changes["env"] = dataclasses.replace(env, cameras="switch")
+        return dataclasses.replace(self, variant=variant, **changes)  # type: ignore[arg-type]
 
     @property
-    def kind(self) -> AgentKindSpec:
-        """The agent kind's record: sensor mode, network modes, label, colour."""
-        return AGENT_KIND_SPECS[self.agent]
+    def variant_spec(self) -> VariantSpec:
+        """The variant's record: camera setup, network modes, label, colour."""
+        return VARIANT_SPECS[self.variant]
 
     @property
     def modes(self) -> tuple[str, ...]:
-        return self.kind.modes
+        return self.variant_spec.modes
 
     @property
     def image_input(self) -> bool:
-        """Whether the agent's networks read the image (all learning agents but ``blind``)."""
-        return self.kind.image_input
+        """Whether the variant's networks read the image (all learning agents but ``blind``)."""
+        return self.variant_spec.image_input

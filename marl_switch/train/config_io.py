@@ -35,7 +35,29 @@ class ConfigError(ValueError):
 
 @functools.cache
 def _cached_hints(cls: Any) -> dict[str, Any]:
-    return typing.get_type_hints(cls)
+    hints = typing.get_type_hints(cls)
+    if dataclasses.is_dataclass(cls):  # fields only, not ClassVars such as RENAMED_FIELDS
+        return {field.name: hints[field.name] for field in dataclasses.fields(cls)}
+    return hints
+
+
+def renamed_fields(cls: type) -> Mapping[str, str]:
+    """Old field name -> new of ``cls`` (its ``RENAMED_FIELDS``), so files written before a rename load."""
+    return getattr(cls, "RENAMED_FIELDS", {})
+
+
+def _renamed(cls: type, data: Mapping[str, Any], where: str) -> Mapping[str, Any]:
+    """``data`` with ``cls``'s old field names replaced by the new ones; both at once is refused."""
+    renames = renamed_fields(cls)
+    if not any(old in data for old in renames):
+        return data
+    updated = dict(data)
+    for old, new in renames.items():
+        if old in updated:
+            if new in updated:
+                raise ConfigError(f"{where}{old} is the old name of {where}{new}; give only {where}{new}")
+            updated[new] = updated.pop(old)
+    return updated
 
 
 def _hints(cls: type) -> dict[str, Any]:
@@ -128,6 +150,7 @@ def from_dict(cls: type[T], data: Mapping[str, Any], where: str = "", base: T | 
     """
     if not isinstance(data, Mapping):
         raise ConfigError(f"{where or cls.__name__} must be a mapping of fields, got {data!r}")
+    data = _renamed(cls, data, where)
     hints = _hints(cls)
     names = {field.name for field in dataclasses.fields(cls)}  # type: ignore[arg-type]
     unknown = sorted(set(data) - names)
@@ -310,8 +333,28 @@ def add_config_flags(parser: argparse.ArgumentParser, cls: type, *, title: str, 
             metavar=_metavar(kind),
             help=f"{doc} (default: {_show_default(default)})".replace("%", "%%"),
         )
+        for old in _old_names(cls, dotted):  # a field's name before a rename still works, unlisted
+            add_dashed_flag(
+                group,
+                f"--{old.replace('_', '-')}",
+                dest=dotted,
+                type=_flag_parser(kind, dashed),
+                choices=choices,
+                default=None,
+                help=argparse.SUPPRESS,
+            )
         kinds[dotted] = kind
     return ConfigFlags(kinds=kinds)
+
+
+def _old_names(cls: type, dotted: str) -> list[str]:
+    """The dotted names ``dotted`` had before its field was renamed (``RENAMED_FIELDS`` of its owner)."""
+    *parents, leaf = dotted.split(".")
+    owner = cls
+    for parent in parents:
+        owner = _hints(owner)[parent]
+    stem = "".join(f"{parent}." for parent in parents)
+    return [stem + old for old, new in renamed_fields(owner).items() if new == leaf]
 
 
 def add_dashed_flag(parser: argparse.ArgumentParser | argparse._ArgumentGroup, dashed: str, **options: Any) -> None:

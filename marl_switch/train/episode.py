@@ -108,7 +108,7 @@ def run_episode(
         final_distance=info["distance"],
         min_distance=min(distances[1:]),
         switches=switches,
-        hand_fraction=hand_steps / steps if system.env.config.sensor_mode != "both" else math.nan,
+        hand_fraction=hand_steps / steps if system.env.config.cameras != "both" else math.nan,
         head_visible=head_seen / steps,
         hand_visible=hand_seen / steps,
         loss=float(np.mean(losses)) if losses else math.nan,

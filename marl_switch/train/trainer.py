@@ -53,9 +53,9 @@ def build_env(config: TrainConfig) -> SawyerSwitchEnv:
 
 
 def build_learner(config: TrainConfig, env: SawyerSwitchEnv) -> SwitchingDQN:
-    """The learner for ``config.agent`` (a learning kind) with heads and shapes read off the env's spaces."""
-    if not config.kind.learns:
-        raise ConfigError(f"agent kind {config.agent!r} does not learn: it has no networks")
+    """The learner for ``config.variant`` (a learning kind) with heads and shapes read off the env's spaces."""
+    if not config.variant_spec.learns:
+        raise ConfigError(f"variant {config.variant!r} does not learn: it has no networks")
     agents = env.possible_agents
     space = env.observation_space(agents[0])
     assert isinstance(space, spaces.Dict), "the trainer builds the env with the dict layout"
@@ -86,13 +86,13 @@ def build_learner(config: TrainConfig, env: SawyerSwitchEnv) -> SwitchingDQN:
 def build_policy(
     config: TrainConfig, system: SystemView, rng: np.random.Generator, timer: LoopTimer | None = None
 ) -> Policy:
-    """The policy of ``config.agent``: its learner behind the policy interface, or the random policy.
+    """The policy of ``config.variant``: its learner behind the policy interface, or the random policy.
 
     ``rng`` draws the random policy's actions (a learner has its own, seeded by the config).
     """
-    if not config.kind.learns:
+    if not config.variant_spec.learns:
         return RandomPolicy(system.action_sizes, rng)
-    return LearnedPolicy(build_learner(config, system.env), config.kind.network_modes, timer=timer)
+    return LearnedPolicy(build_learner(config, system.env), config.variant_spec.network_modes, timer=timer)
 
 
 def train(
@@ -128,8 +128,8 @@ def train(
             f"{run_dir} already holds a run; pass --resume to continue it or choose another --run-dir"
         )
     elif init_from is not None:
-        if not config.kind.learns:
-            raise ConfigError(f"--init-from needs a learning agent, not {config.agent!r}")
+        if not config.variant_spec.learns:
+            raise ConfigError(f"--init-from needs a learning variant, not {config.variant!r}")
         policy.load_weights(load_checkpoint(init_from)["policy"])
     atomic_write_text(files.config, config_io.save_json(config))
 
@@ -138,7 +138,7 @@ def train(
         range(start, config.episodes),
         initial=start,
         total=config.episodes,
-        desc=f"train {config.agent}",
+        desc=f"train {config.variant}",
         unit="ep",
         disable=not progress,
     )
@@ -179,7 +179,7 @@ def train(
         bar.close()
         log.close()
         system.env.close()
-    plot = plot_training(log.rows, files.plot, title=f"{config.agent} (seed {config.seed})")
+    plot = plot_training(log.rows, files.plot, title=f"{config.variant} (seed {config.seed})")
     return RunResult(run_dir=run_dir, rows=log.rows, plot=plot)
 
 

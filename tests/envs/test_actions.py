@@ -75,7 +75,7 @@ def test_split_actions_gives_deltas_and_next_camera():
     assert camera == act.HEAD
 
 
-def test_agent_names_per_sensor_mode():
+def test_agent_names_per_camera_setup():
     assert act.agent_names("switch") == (*(f"joint_{i}" for i in range(7)), "switcher")
     for mode in ("head", "hand", "both"):
         assert "switcher" not in act.agent_names(mode)

@@ -52,7 +52,7 @@ def test_bad_action_values(make_env, value, message):
 
 
 def test_unknown_agent(make_env):
-    env = make_env(sensor_mode="head")
+    env = make_env(cameras="head")
     env.reset(seed=0)
     with pytest.raises(UnknownAgentError, match=r"unknown agent\(s\) \['switcher'\]; live agents are \['joint_0'"):
         env.step(KEEP_ALL)
@@ -91,8 +91,8 @@ def test_bad_reset_options(make_env):
         env.reset(options={"joint_angles": [0.0] * 6})
     with pytest.raises(ValueError, match=r"camera must be one of \('head', 'hand'\); got 'tail'"):
         env.reset(options={"camera": "tail"})
-    head_only = make_env(sensor_mode="head")
-    with pytest.raises(ValueError, match="camera needs sensor_mode='switch'"):
+    head_only = make_env(cameras="head")
+    with pytest.raises(ValueError, match="camera needs cameras='switch'"):
         head_only.reset(options={"camera": "hand"})
 
 

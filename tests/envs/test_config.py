@@ -12,7 +12,7 @@ from marl_switch.sim.world import SimConfig
 @pytest.mark.parametrize(
     ("overrides", "message"),
     [
-        ({"sensor_mode": "depth"}, r"sensor_mode must be one of .* got 'depth'"),
+        ({"cameras": "depth"}, r"cameras must be one of .* got 'depth'"),
         ({"switcher_actions": "quaternary"}, r"switcher_actions must be one of"),
         ({"obs_layout": "tuple"}, r"obs_layout must be one of"),
         ({"initial_camera": "tail"}, r"initial_camera must be one of"),
@@ -71,3 +71,10 @@ def test_defaults_follow_the_paper_and_derive_the_reward_bound():
     assert make_config(image_size=64).image_size == (64, 64)
     assert make_config(config, cube=CubeMotionConfig(model="static")).cube.model == "static"
     assert config.replace(max_cycles=7).max_cycles == 7
+
+
+def test_the_old_name_of_cameras_still_works_with_a_deprecation_warning():
+    with pytest.warns(DeprecationWarning, match="'sensor_mode' is now called 'cameras'"):
+        assert make_config(sensor_mode="hand") == SawyerSwitchConfig(cameras="hand")
+    with pytest.raises(TypeError, match="'sensor_mode' is the old name of 'cameras'"):
+        make_config(sensor_mode="hand", cameras="head")

@@ -31,13 +31,13 @@ from marl_switch.sim.world import SimConfig
 CONFIGS = {
     "default": {},
     "binary": {"switcher_actions": "binary"},
-    "head": {"sensor_mode": "head"},
-    "hand": {"sensor_mode": "hand"},
-    "both": {"sensor_mode": "both"},
+    "head": {"cameras": "head"},
+    "hand": {"cameras": "hand"},
+    "both": {"cameras": "both"},
     "flat_binary": {"obs_layout": "flat", "switcher_actions": "binary"},
     "image_chw_float": {"obs_layout": "image", "channels_first": True, "float_images": True},
     "image_uint8_small": {"obs_layout": "image", "image_size": (48, 64)},
-    "both_stack3_noid": {"sensor_mode": "both", "frame_stack": 3, "agent_id": False},
+    "both_stack3_noid": {"cameras": "both", "frame_stack": 3, "agent_id": False},
     "kinematic_bounce_allcams": {
         "sim": SimConfig(control="kinematic"),
         "cube": CubeMotionConfig(model="bounce"),
@@ -150,10 +150,10 @@ def test_save_obs_equivalent_on_the_image(tmp_path: Path):
 
 def test_registered_with_pettingzoo():
     parallel = pettingzoo.make("parallel", marl_switch.ENV_ID, max_cycles=3)
-    aec = pettingzoo.make("aec", marl_switch.ENV_ID, sensor_mode="head")
+    aec = pettingzoo.make("aec", marl_switch.ENV_ID, cameras="head")
     assert isinstance(parallel, env_module.SawyerSwitchEnv)
     assert parallel.config.max_cycles == 3
-    assert aec.unwrapped.config.sensor_mode == "head"
+    assert aec.unwrapped.config.cameras == "head"
     parallel.close()
     aec.close()
 
@@ -161,9 +161,9 @@ def test_registered_with_pettingzoo():
 def test_make_builds_either_api_without_pettingzoos_registry(monkeypatch):
     monkeypatch.delattr(pettingzoo, "make", raising=False)  # as in PettingZoo 1.26 (AgileRL's pin)
     parallel = marl_switch.make("parallel", max_cycles=3)
-    aec = marl_switch.make("aec", sensor_mode="head")
+    aec = marl_switch.make("aec", cameras="head")
     assert isinstance(parallel, env_module.SawyerSwitchEnv) and parallel.config.max_cycles == 3
-    assert aec.unwrapped.config.sensor_mode == "head"
+    assert aec.unwrapped.config.cameras == "head"
     assert isinstance(aec, pettingzoo.AECEnv)
     parallel.close()
     aec.close()

@@ -16,7 +16,7 @@ from marl_switch.sim.cameras import CameraOffset, CameraPose
 from marl_switch.sim.types import Light
 from marl_switch.sim.world import SimConfig
 
-HEAD_ONLY = {"sensor_mode": "head"}
+HEAD_ONLY = {"cameras": "head"}
 KEEP = 1
 
 
@@ -79,7 +79,7 @@ def test_light_and_colours_change_the_picture(make_env):
     base, _ = first_image(make_env(**HEAD_ONLY))
     dim, _ = first_image(make_env(**HEAD_ONLY, sim=SimConfig(light=Light(ambient=0.3, diffuse=0.3))))
     assert dim.mean() < base.mean() - 10
-    env = make_env(sensor_mode="hand", sim=SimConfig(colors=SHIFTED_COLORS))
+    env = make_env(cameras="hand", sim=SimConfig(colors=SHIFTED_COLORS))
     image, info = first_image(env, cube_position=(0.45, 0.1))  # the cube below the wrist camera
     assert info["cube_pixels"]["hand"] > 50
     assert image.min() < 60 < np.median(image)  # a black cube on a lighter table

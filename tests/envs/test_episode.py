@@ -171,7 +171,7 @@ def test_switcher_chooses_the_next_camera(make_env):
 
 @pytest.mark.parametrize(("mode", "camera"), [("head", 0), ("hand", 1)])
 def test_fixed_modes_have_no_switcher_and_a_fixed_camera(make_env, mode, camera):
-    env = make_env(sensor_mode=mode)
+    env = make_env(cameras=mode)
     assert SWITCHER not in env.possible_agents
     observations, _ = env.reset(seed=0)
     for _ in range(3):
@@ -222,6 +222,6 @@ def test_state_holds_joints_flange_cube_and_camera(make_env):
     np.testing.assert_allclose(state[7:10], infos["joint_0"]["end_effector"], atol=1e-6)
     np.testing.assert_allclose(state[10:13], infos["joint_0"]["cube"], atol=1e-6)
     assert state[13] == 0
-    both = make_env(sensor_mode="both")
+    both = make_env(cameras="both")
     both.reset(seed=2)
     assert both.state().shape == (13,)

@@ -22,7 +22,7 @@ def test_close_twice_releases_the_client():
 
 
 def test_env_pickles_and_the_copy_replays_the_original(make_env):
-    env = make_env(max_cycles=6, sensor_mode="both")
+    env = make_env(max_cycles=6, cameras="both")
     clone = pickle.loads(pickle.dumps(env))
     assert clone.config == env.config
     traces = []

@@ -71,9 +71,9 @@ def test_frame_stack_keeps_the_last_frames_in_order(make_env):
 
 
 def test_both_mode_has_the_head_and_hand_images_as_channels(make_env):
-    both = make_env(sensor_mode="both")
-    head = make_env(sensor_mode="head")
-    hand = make_env(sensor_mode="hand")
+    both = make_env(cameras="both")
+    head = make_env(cameras="head")
+    hand = make_env(cameras="hand")
     image = both.reset(seed=9)[0]["joint_0"]["image"]
     assert image.shape == (80, 80, 2)
     assert "camera" not in both.observation_space("joint_0").spaces
@@ -82,7 +82,7 @@ def test_both_mode_has_the_head_and_hand_images_as_channels(make_env):
 
 
 def test_images_show_the_scene_not_a_blank(make_env):
-    env = make_env(sensor_mode="hand")
+    env = make_env(cameras="hand")
     observations, infos = env.reset(seed=0, options={"cube_position": (0.45, 0.1)})
     image = observations["joint_0"]["image"][..., 0]
     assert infos["joint_0"]["cube_pixels"]["hand"] > 25  # the full 63 x 43 deg view in 80 x 80 pixels

@@ -114,5 +114,5 @@ def test_bad_requests_are_refused():
         run_diagnosis(dataclasses.replace(config, obs_layout="flat"), episodes=2, progress=False)
     with pytest.raises(ValueError, match="info_format"):
         run_diagnosis(dataclasses.replace(config, info_format="numeric"), episodes=2, progress=False)
-    with pytest.raises(ValueError, match="controller needs sensor_mode"):
-        run_diagnosis(dataclasses.replace(config, sensor_mode="head"), episodes=2, progress=False)
+    with pytest.raises(ValueError, match="controller needs cameras"):
+        run_diagnosis(dataclasses.replace(config, cameras="head"), episodes=2, progress=False)

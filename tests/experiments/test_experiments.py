@@ -12,7 +12,7 @@ import pytest
 
 from marl_switch import cli
 from marl_switch.experiments import PROFILES, plot_all, run_comparison, run_transfer
-from marl_switch.experiments.profiles import AGENTS
+from marl_switch.train.variants import VARIANTS
 from tests.train.helpers import FAST
 
 TINY = PROFILES["tiny"]
@@ -20,7 +20,7 @@ TINY = PROFILES["tiny"]
 
 def plotted_series(path) -> set[str]:
     with open(path, newline="") as file:
-        return {row["agent"] for row in csv.DictReader(file)}
+        return {row["variant"] for row in csv.DictReader(file)}
 
 
 @pytest.fixture(scope="module")
@@ -31,7 +31,7 @@ def results(tmp_path_factory):
 
 
 def test_comparison_trains_and_evaluates_every_agent_and_seed(results):
-    for agent in AGENTS:
+    for agent in VARIANTS:
         for seed in range(TINY.seeds):
             run = results / "runs" / f"{agent}-seed{seed}"
             assert len((run / "metrics.csv").read_text().splitlines()) == TINY.episodes + 1
@@ -44,11 +44,11 @@ def test_comparison_trains_and_evaluates_every_agent_and_seed(results):
 def test_figures_have_one_line_per_agent(results):
     for name in ("reward", "tracking_error"):
         assert (results / "figures" / f"{name}.png").stat().st_size > 5_000
-        assert plotted_series(results / "figures" / f"{name}.csv") == set(AGENTS)
+        assert plotted_series(results / "figures" / f"{name}.csv") == set(VARIANTS)
     assert (results / "figures" / "camera_usage.png").is_file()
 
 
-def test_summary_has_every_agent_and_the_significance_tests(results):
+def test_summary_has_every_variant_and_the_significance_tests(results):
     summary = (results / "summary.md").read_text()
     labels = ("state switching", "head camera only", "hand camera only", "both cameras", "blind (joint angles only)")
     for label in (*labels, "random policy"):
@@ -56,7 +56,7 @@ def test_summary_has_every_agent_and_the_significance_tests(results):
     assert "| switching - head | reward (m) |" in summary and "| switching - hand | tracking error |" in summary
     for camera_agent in ("switching", "head", "hand", "both"):  # every camera must beat the blind baseline
         assert f"| {camera_agent} - blind | reward (m) |" in summary
-    assert "| agent | seeds | joint actions differ | follow gain | verdict per seed |" in summary
+    assert "| variant | seeds | joint actions differ | follow gain | verdict per seed |" in summary
     assert re.search(r"\| random policy \| 2 \| 0\.0% \| [-0-9.]+ \| open-loop, open-loop \|", summary)
 
 

@@ -69,7 +69,7 @@ def test_multi_agent_ppo_with_a_cnn_module_per_group(cluster):
 def test_compare_and_transfer_runs_spread_over_the_cluster(cluster, tmp_path):
     submit = ray_submitter(cluster.address)
     tiny = PROFILES["tiny"]
-    run_comparison(tmp_path, tiny, agents=("switching", "head"), base=FAST, progress=False, submit=submit)
+    run_comparison(tmp_path, tiny, variants=("switching", "head"), base=FAST, progress=False, submit=submit)
     nodes = set()
     for agent in ("switching", "head"):
         for seed in range(tiny.seeds):

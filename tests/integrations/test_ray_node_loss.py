@@ -52,7 +52,7 @@ def test_losing_the_worker_node_mid_run_loses_no_run(cluster, tmp_path):
 
     def compare() -> None:
         try:
-            run_comparison(tmp_path, PROFILE, agents=("head",), base=FAST, progress=False, submit=submit)
+            run_comparison(tmp_path, PROFILE, variants=("head",), base=FAST, progress=False, submit=submit)
         except BaseException as error:
             errors.append(error)
 

@@ -133,7 +133,7 @@ def test_the_scripted_reference_controller_is_closed_loop():
 
 def test_evaluate_flags_the_random_policy_open_loop(tmp_path):
     """Its twins replay the same random draws, so its actions do not depend on the cube."""
-    train(fast(agent="random", episodes=1), tmp_path, progress=False)
+    train(fast(variant="random", episodes=1), tmp_path, progress=False)
     result = evaluate(tmp_path / CHECKPOINT, episodes=2, progress=False)
     assert result.closed_loop is not None
     assert result.closed_loop.action_divergence == 0.0 and result.closed_loop.verdict == "open-loop"

@@ -18,7 +18,7 @@ def test_json_round_trip_is_exact():
 
 def test_every_leaf_field_has_a_dotted_name():
     names = dict(config_io.flat_fields(TrainConfig))
-    assert {"agent", "episodes", "env.cube.model", "env.sim.substeps", "learner.gamma", "network.head_hidden"} <= set(
+    assert {"variant", "episodes", "env.cube.model", "env.sim.substeps", "learner.gamma", "network.head_hidden"} <= set(
         names
     )
 
@@ -52,7 +52,7 @@ def test_overrides_reach_nested_fields_and_are_validated():
     ("data", "message"),
     [
         ({"episodes": "ten"}, "episodes must be an integer"),
-        ({"agent": "genius"}, r"agent must be one of"),
+        ({"variant": "genius"}, r"variant must be one of"),
         ({"learner": {"gamma": True}}, "learner.gamma must be a number"),
         ({"env": {"cube": {"speed": 1}}}, r"unknown field\(s\) \['env.cube.speed'\]"),
         ({"network": {"head_hidden": [1, "x"]}}, r"network.head_hidden\[1\] must be an integer"),
@@ -64,8 +64,8 @@ def test_bad_json_names_the_field(data, message):
 
 
 def test_train_config_refuses_conflicting_env_settings():
-    with pytest.raises(ValueError, match=r"env.sensor_mode='hand' conflicts with agent='head'"):
-        config_io.apply_overrides(TrainConfig(agent="head"), {"env.sensor_mode": "hand"})
+    with pytest.raises(ValueError, match=r"env.cameras='hand' conflicts with variant='head'"):
+        config_io.apply_overrides(TrainConfig(variant="head"), {"env.cameras": "hand"})
     with pytest.raises(ValueError, match=r"env.obs_layout='flat': the learner reads the 'dict' format"):
         config_io.apply_overrides(TrainConfig(), {"env.obs_layout": "flat"})
     with pytest.raises(ValueError, match="seed must be an integer in"):
@@ -73,10 +73,10 @@ def test_train_config_refuses_conflicting_env_settings():
 
 
 def test_the_config_holds_the_env_that_runs_and_refuses_what_the_trainer_cannot_honour():
-    assert TrainConfig(agent="head").env.sensor_mode == "head"
-    assert TrainConfig(agent="random").env.sensor_mode == "switch"
-    saved = json.loads(config_io.save_json(TrainConfig(agent="both")))
-    assert saved["env"]["sensor_mode"] == "both" and saved["env"]["switcher_actions"] == "binary"
+    assert TrainConfig(variant="head").env.cameras == "head"
+    assert TrainConfig(variant="random").env.cameras == "switch"
+    saved = json.loads(config_io.save_json(TrainConfig(variant="both")))
+    assert saved["env"]["cameras"] == "both" and saved["env"]["switcher_actions"] == "binary"
     assert not saved["env"]["agent_id"]
     for field, value in (("switcher_actions", "ternary"), ("agent_id", True)):
         with pytest.raises(ValueError, match=rf"env.{field}={value!r}: the learner reads"):
@@ -86,3 +86,13 @@ def test_the_config_holds_the_env_that_runs_and_refuses_what_the_trainer_cannot_
 def test_a_partial_config_file_changes_only_the_fields_it_names():
     config = config_io.from_dict(TrainConfig, {"env": {"max_cycles": 5}})
     assert config == config_io.apply_overrides(TrainConfig(), {"env.max_cycles": 5})
+
+
+def test_config_files_written_before_the_vocabulary_rename_still_load():
+    """config.json files and checkpoints of 0.1 say ``agent`` and ``env.sensor_mode``."""
+    old = config_io.from_dict(TrainConfig, {"agent": "hand", "env": {"sensor_mode": "hand", "max_cycles": 7}})
+    assert old == config_io.apply_overrides(TrainConfig(variant="hand"), {"env.max_cycles": 7})
+    with pytest.raises(config_io.ConfigError, match=r"agent is the old name of variant; give only variant"):
+        config_io.from_dict(TrainConfig, {"agent": "hand", "variant": "head"})
+    with pytest.raises(config_io.ConfigError, match=r"env.sensor_mode is the old name of env.cameras"):
+        config_io.from_dict(TrainConfig, {"env": {"sensor_mode": "hand", "cameras": "hand"}})

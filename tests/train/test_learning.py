@@ -25,7 +25,7 @@ import pytest
 from marl_switch.agents.config import LearnerConfig, NetworkConfig
 from marl_switch.envs.presets import task_preset
 from marl_switch.train import TrainConfig, evaluate, train
-from marl_switch.train.config import LEARNER_ENV_FORMAT, AgentKind
+from marl_switch.train.config import LEARNER_ENV_FORMAT, Variant
 from marl_switch.train.trainer import CHECKPOINT, Evaluation
 
 SIMPLE = TrainConfig(
@@ -46,8 +46,8 @@ SIMPLE = TrainConfig(
 EPISODES = 10
 
 
-def trained(agent: AgentKind, episodes: int, folder: Path) -> Evaluation:
-    config = dataclasses.replace(SIMPLE, agent=agent, episodes=episodes)
+def trained(agent: Variant, episodes: int, folder: Path) -> Evaluation:
+    config = dataclasses.replace(SIMPLE, variant=agent, episodes=episodes)
     train(config, folder, progress=False)
     return evaluate(folder / CHECKPOINT, episodes=EPISODES, progress=False)
 

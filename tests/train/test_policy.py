@@ -11,23 +11,23 @@ from marl_switch.envs import sawyer_switch_v0
 from marl_switch.envs.actions import JOINT_AGENTS, SWITCHER
 from marl_switch.envs.system import SystemView
 from marl_switch.experiments.figures import DISPLAY_ORDER
-from marl_switch.train.agent_kinds import AGENT_KIND_SPECS, AGENT_KINDS, AgentKind
 from marl_switch.train.episode import episode_seed, run_episode
 from marl_switch.train.policy import LearnedPolicy, RandomPolicy
 from marl_switch.train.trainer import build_env, build_policy
+from marl_switch.train.variants import VARIANT_SPECS, VARIANTS, Variant
 from tests.train.helpers import FAST, fast
 
 
 def test_the_agent_kind_table_lists_every_kind_once_in_display_order():
-    assert get_args(AgentKind) == AGENT_KINDS
-    assert all(spec.name == name for name, spec in AGENT_KIND_SPECS.items())
-    assert DISPLAY_ORDER[: len(AGENT_KINDS)] == AGENT_KINDS
-    assert len({spec.color for spec in AGENT_KIND_SPECS.values()}) == len(AGENT_KINDS)
+    assert get_args(Variant) == VARIANTS
+    assert all(spec.name == name for name, spec in VARIANT_SPECS.items())
+    assert DISPLAY_ORDER[: len(VARIANTS)] == VARIANTS
+    assert len({spec.color for spec in VARIANT_SPECS.values()}) == len(VARIANTS)
 
 
-@pytest.mark.parametrize("agent", [kind for kind in AGENT_KINDS if AGENT_KIND_SPECS[kind].learns])
+@pytest.mark.parametrize("agent", [kind for kind in VARIANTS if VARIANT_SPECS[kind].learns])
 def test_each_learning_kind_maps_every_camera_its_env_reports_to_one_of_its_modes(agent):
-    config = fast(agent=agent)
+    config = fast(variant=agent)
     env = build_env(config)
     system = SystemView(env)
     cameras = {system.reset(seed=0)[1]["camera"]}
@@ -35,8 +35,8 @@ def test_each_learning_kind_maps_every_camera_its_env_reports_to_one_of_its_mode
         sizes = np.array(system.action_sizes)
         cameras.add(system.step(np.arange(len(sizes)) % sizes).info["camera"])
     env.close()
-    assert cameras <= set(config.kind.network_modes)
-    assert set(config.kind.network_modes.values()) == set(config.modes)
+    assert cameras <= set(config.variant_spec.network_modes)
+    assert set(config.variant_spec.network_modes.values()) == set(config.modes)
 
 
 def test_the_system_view_sends_one_action_per_agent_and_reports_the_joints_view():
@@ -55,7 +55,7 @@ def test_the_system_view_sends_one_action_per_agent_and_reports_the_joints_view(
 
 @pytest.mark.parametrize("agent", ["switching", "random"])
 def test_a_policy_restored_from_its_state_replays_the_same_episode(agent):
-    config = fast(agent=agent)
+    config = fast(variant=agent)
     system = SystemView(build_env(config))
     policy = build_policy(config, system, np.random.default_rng(5))
     assert isinstance(policy, LearnedPolicy if agent == "switching" else RandomPolicy)

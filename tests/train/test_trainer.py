@@ -46,10 +46,10 @@ def test_same_seed_and_config_give_the_same_metrics_file(tmp_path):
 
 @pytest.mark.parametrize("agent", ["switching", "head", "both", "blind", "random"])
 def test_resume_continues_exactly_where_it_stopped(tmp_path, agent):
-    config = fast(agent=agent, episodes=6, checkpoint_every=2)
+    config = fast(variant=agent, episodes=6, checkpoint_every=2)
     train(config, tmp_path / "whole", progress=False)
     train(
-        fast(agent=agent, episodes=3, checkpoint_every=2), tmp_path / "split", progress=False
+        fast(variant=agent, episodes=3, checkpoint_every=2), tmp_path / "split", progress=False
     )  # checkpoint at 2 and 3
     train(config, tmp_path / "split", resume=True, progress=False)
     assert (tmp_path / "whole" / "metrics.csv").read_bytes() == (tmp_path / "split" / "metrics.csv").read_bytes()
@@ -177,7 +177,7 @@ def test_cli_errors_are_clear(tmp_path, capsys):
 
 
 def test_the_blind_agent_trains_and_evaluates_on_joint_angles_only(tmp_path, capsys):
-    assert cli.main(["train", "--agent", "blind", "--run-dir", str(tmp_path), "--no-progress",
+    assert cli.main(["train", "--variant", "blind", "--run-dir", str(tmp_path), "--no-progress",
                      "--config", str(_fast_config_file(tmp_path))]) == 0  # fmt: skip
     saved = load_checkpoint(tmp_path / CHECKPOINT)["policy"]
     assert list(saved["online"]) == ["blind"]

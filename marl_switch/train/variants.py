@@ -1,6 +1,6 @@
-"""The agent kinds, one record each: what the env shows them, which networks act, how they are drawn.
+"""The variants, one record each: what the env shows them, which networks act, how they are drawn.
 
-``marl-switch train --agent KIND`` picks one; the comparison runs them in this table's
+``marl-switch train --variant NAME`` picks one; the comparison runs them in this table's
 order, which is also the order of every figure's legend and table.
 """
 
@@ -9,18 +9,18 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
-from marl_switch.envs.config import SensorMode
+from marl_switch.envs.config import CameraSetup
 
-AgentKind = Literal["switching", "head", "hand", "both", "blind", "random"]
+Variant = Literal["switching", "head", "hand", "both", "blind", "random"]
 
 
 @dataclass(frozen=True, kw_only=True)
-class AgentKindSpec:
-    """One agent kind."""
+class VariantSpec:
+    """One variant."""
 
-    name: AgentKind
-    sensor_mode: SensorMode
-    """The env's sensor mode for this kind."""
+    name: Variant
+    cameras: CameraSetup
+    """The env's camera setup for this kind."""
     network_modes: dict[str, str]
     """Learner mode (one Q-network, target and replay buffer) of each camera the env reports
     (``info["camera"]``: ``head``, ``hand`` or ``both``), in the learner's mode order; empty for
@@ -42,52 +42,52 @@ class AgentKindSpec:
         return bool(self.network_modes)
 
 
-AGENT_KIND_SPECS: dict[AgentKind, AgentKindSpec] = {
+VARIANT_SPECS: dict[Variant, VariantSpec] = {
     spec.name: spec
     for spec in (
-        AgentKindSpec(
+        VariantSpec(
             name="switching",
-            sensor_mode="switch",
+            cameras="switch",
             network_modes={"head": "head", "hand": "hand"},
             image_input=True,
             label="state switching",
             color="C1",
         ),
-        AgentKindSpec(
+        VariantSpec(
             name="head",
-            sensor_mode="head",
+            cameras="head",
             network_modes={"head": "head"},
             image_input=True,
             label="head camera only",
             color="C0",
         ),
-        AgentKindSpec(
+        VariantSpec(
             name="hand",
-            sensor_mode="hand",
+            cameras="hand",
             network_modes={"hand": "hand"},
             image_input=True,
             label="hand camera only",
             color="C2",
         ),
-        AgentKindSpec(
+        VariantSpec(
             name="both",
-            sensor_mode="both",
+            cameras="both",
             network_modes={"both": "both"},
             image_input=True,
             label="both cameras",
             color="C4",
         ),
-        AgentKindSpec(
+        VariantSpec(
             name="blind",
-            sensor_mode="head",  # the env still renders the head camera; the network does not read it
+            cameras="head",  # the env still renders the head camera; the network does not read it
             network_modes={"head": "blind"},
             image_input=False,
             label="blind (joint angles only)",
             color="C5",
         ),
-        AgentKindSpec(
+        VariantSpec(
             name="random",
-            sensor_mode="switch",  # the random policy switches at random
+            cameras="switch",  # the random policy switches at random
             network_modes={},
             image_input=False,
             label="random policy",
@@ -95,7 +95,7 @@ AGENT_KIND_SPECS: dict[AgentKind, AgentKindSpec] = {
         ),
     )
 }
-"""Every agent kind, in display order."""
+"""Every variant, in display order."""
 
-AGENT_KINDS: tuple[AgentKind, ...] = tuple(AGENT_KIND_SPECS)
-"""The kinds in display order (a test checks it is ``AgentKind``'s)."""
+VARIANTS: tuple[Variant, ...] = tuple(VARIANT_SPECS)
+"""The kinds in display order (a test checks it is ``Variant``'s)."""
