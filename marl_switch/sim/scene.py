@@ -133,12 +133,20 @@ class Scene:
         self._sim = sim
         self.fixtures = LAYOUT_FIXTURES[layout]
         half_table = TABLE_SIZE / 2
+        # Created nearest-first, as the cameras see them (cube and furniture on the table, the
+        # table, then the floor below it): TinyRenderer draws bodies in creation order and
+        # depth-tests before shading, so the floor's pixels hidden by the table are rejected
+        # instead of shaded and then overdrawn. The images are the same; the renders cheaper.
         sim.create_box(
-            self.FLOOR,
-            half_extents=(3.0, 3.0, 0.01),
-            position=(0.0, 0.0, FLOOR_Z - 0.01),
-            rgba=colors.floor,
+            self.CUBE,
+            half_extents=(CUBE_SIZE / 2,) * 3,
+            position=(*TABLE_CENTER_XY, CUBE_CENTER_Z),
+            rgba=colors.cube,
         )
+        for fixture in self.fixtures:
+            sim.create_box(
+                fixture.name, half_extents=fixture.half_extents, position=fixture.position, rgba=colors.fixtures
+            )
         sim.create_box(
             self.TABLE,
             half_extents=(half_table, half_table, TABLE_THICKNESS / 2),
@@ -153,15 +161,11 @@ class Scene:
             rgba=colors.table,
         )
         sim.create_box(
-            self.CUBE,
-            half_extents=(CUBE_SIZE / 2,) * 3,
-            position=(*TABLE_CENTER_XY, CUBE_CENTER_Z),
-            rgba=colors.cube,
+            self.FLOOR,
+            half_extents=(3.0, 3.0, 0.01),
+            position=(0.0, 0.0, FLOOR_Z - 0.01),
+            rgba=colors.floor,
         )
-        for fixture in self.fixtures:
-            sim.create_box(
-                fixture.name, half_extents=fixture.half_extents, position=fixture.position, rgba=colors.fixtures
-            )
 
     def place_cube(self, xy: FloatArray) -> None:
         self._sim.set_base_position(self.CUBE, np.array([xy[0], xy[1], CUBE_CENTER_Z]))

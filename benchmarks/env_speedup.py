@@ -1,0 +1,217 @@
+"""Env steps per second against an earlier commit, and cube visibility against its renders.
+
+Both trees are measured in one run on the same machine: the base commit is checked out
+into a temporary git worktree, and every measurement runs in a fresh subprocess that
+imports ``marl_switch`` from one tree (checked), so neither tree's import state or
+caches leak into the other's. Repetitions alternate between the trees (and which goes
+first), so machine noise hits both alike; the speed-up is the ratio of the medians.
+
+Each measurement steps the default env (``SawyerSwitchConfig()``) with the same seeded
+random actions and reports wall-clock steps/s and where the time went: the TinyRenderer
+images (``BulletSim.render``), the physics substeps (``BulletSim.step``) and the rest
+(the env's Python: actions, cube motion, rewards, observations, infos, ray tests).
+
+Visibility: the base tree renders both cameras every step (``render_all_cameras=True``,
+its full-detail segmentation masks); this tree runs the same episodes with its default
+config and reports ``infos["cube_visible"]`` (the rendered camera from its mask, the other
+from the ray test). The trajectories must match (checked), and the share of (state,
+camera) pairs on which the two agree is printed.
+
+    python benchmarks/env_speedup.py --base c73c28b [--steps 1500] [--repeats 5] [--episodes 8]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+from typing import Any
+
+REPOSITORY = Path(__file__).resolve().parents[1]
+
+SPEED_WORKER = r"""
+import json, sys, time
+import numpy as np
+import marl_switch
+from pathlib import Path
+tree, steps, seed = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
+assert Path(marl_switch.__file__).resolve().is_relative_to(Path(tree).resolve()), marl_switch.__file__
+from marl_switch.envs import sawyer_switch_v0
+from marl_switch.sim.bullet import BulletSim
+spent = {"render": 0.0, "physics": 0.0}
+def timed(method, part):
+    def wrapper(*args, **kwargs):
+        start = time.perf_counter()
+        try:
+            return method(*args, **kwargs)
+        finally:
+            spent[part] += time.perf_counter() - start
+    return wrapper
+BulletSim.render = timed(BulletSim.render, "render")
+BulletSim.step = timed(BulletSim.step, "physics")
+env = sawyer_switch_v0.parallel_env()
+env.reset(seed=seed)
+agents = list(env.possible_agents)
+plan = np.random.default_rng(seed).integers(0, 3, size=(steps, len(agents))).tolist()
+spent.update(render=0.0, physics=0.0)
+start = time.perf_counter()
+for row in plan:
+    if not env.agents:
+        env.reset()
+    env.step(dict(zip(agents, row)))
+elapsed = time.perf_counter() - start
+env.close()
+print(json.dumps({"steps_per_s": steps / elapsed, "elapsed": elapsed, **spent}))
+"""
+
+VISIBILITY_WORKER = r"""
+import json, sys
+import numpy as np
+import marl_switch
+from pathlib import Path
+tree, episodes, render_all = sys.argv[1], int(sys.argv[2]), sys.argv[3] == "1"
+assert Path(marl_switch.__file__).resolve().is_relative_to(Path(tree).resolve()), marl_switch.__file__
+from marl_switch.envs import sawyer_switch_v0
+env = sawyer_switch_v0.parallel_env(render_all_cameras=render_all)
+agents = list(env.possible_agents)
+rows = []
+for episode in range(episodes):
+    rng = np.random.default_rng(1000 + episode)
+    _, infos = env.reset(seed=episode)
+    while True:
+        info = infos[agents[0]]
+        rows.append({
+            "head": bool(info["cube_visible"]["head"]),
+            "hand": bool(info["cube_visible"]["hand"]),
+            "camera": info["camera"],
+            "end_effector": [float(v) for v in info["end_effector"]],
+            "cube": [float(v) for v in info["cube"]],
+        })
+        if not env.agents:
+            break
+        _, _, _, _, infos = env.step({agent: int(rng.integers(0, 3)) for agent in agents})
+env.close()
+print(json.dumps(rows))
+"""
+
+
+def run_worker(tree: Path, code: str, *args: object) -> Any:
+    """Run ``code`` in a fresh interpreter that imports marl_switch from ``tree``; parse its JSON."""
+    environment = {**os.environ, "PYTHONPATH": str(tree)}
+    result = subprocess.run(
+        [sys.executable, "-c", code, str(tree), *map(str, args)],
+        cwd=tree,
+        env=environment,
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    if result.returncode != 0:
+        raise RuntimeError(f"worker in {tree} failed:\n{result.stderr}")
+    return json.loads(result.stdout.strip().splitlines()[-1])
+
+
+def describe(label: str, runs: list[dict[str, float]]) -> float:
+    rates = [run["steps_per_s"] for run in runs]
+    median = statistics.median(rates)
+    shares = {part: statistics.median(run[part] / run["elapsed"] for run in runs) for part in ("render", "physics")}
+    per_step_ms = 1000.0 / median
+    print(
+        f"{label:5s} median {median:7.1f} steps/s ({per_step_ms:.2f} ms/step: "
+        f"render {shares['render']:.0%}, physics {shares['physics']:.0%}, "
+        f"other {1 - shares['render'] - shares['physics']:.0%})   runs: {', '.join(f'{r:.0f}' for r in rates)}"
+    )
+    return median
+
+
+def speed(trees: dict[str, Path], steps: int, repeats: int) -> None:
+    runs: dict[str, list[dict[str, float]]] = {label: [] for label in trees}
+    for repeat in range(repeats):
+        order = list(trees) if repeat % 2 == 0 else list(reversed(trees))
+        for label in order:
+            runs[label].append(run_worker(trees[label], SPEED_WORKER, steps, repeat))
+        base_rate, this_rate = runs["base"][-1]["steps_per_s"], runs["this"][-1]["steps_per_s"]
+        print(f"  rep {repeat}: base {base_rate:6.1f}  this {this_rate:6.1f}  ratio {this_rate / base_rate:.3f}")
+    base, this = describe("base", runs["base"]), describe("this", runs["this"])
+    paired = sorted(t["steps_per_s"] / b["steps_per_s"] for b, t in zip(runs["base"], runs["this"], strict=True))
+    print(f"speed-up (median over median): {this / base:.3f}   paired ratios: {', '.join(f'{r:.3f}' for r in paired)}")
+
+
+def visibility(trees: dict[str, Path], episodes: int) -> None:
+    reference = run_worker(trees["base"], VISIBILITY_WORKER, episodes, 1)
+    ours = run_worker(trees["this"], VISIBILITY_WORKER, episodes, 0)
+    if len(reference) != len(ours):
+        raise RuntimeError(f"the trees ran different episodes: {len(reference)} vs {len(ours)} states")
+    drift = max(
+        abs(a - b)
+        for ref, row in zip(reference, ours, strict=True)
+        for key in ("end_effector", "cube")
+        for a, b in zip(ref[key], row[key], strict=True)
+    )
+    print(f"visibility: {len(ours)} states over {episodes} seeded episodes; largest position difference {drift:.2e} m")
+    for camera in ("head", "hand"):
+        agree = sum(ref[camera] == row[camera] for ref, row in zip(reference, ours, strict=True))
+        rendered = [(ref, row) for ref, row in zip(reference, ours, strict=True) if row["camera"] == camera]
+        agree_rendered = sum(ref[camera] == row[camera] for ref, row in rendered)
+        unrendered = [(ref, row) for ref, row in zip(reference, ours, strict=True) if row["camera"] != camera]
+        agree_unrendered = sum(ref[camera] == row[camera] for ref, row in unrendered)
+        seen = sum(ref[camera] for ref in reference)
+        print(
+            f"  {camera}: agreement {agree / len(ours):.3f} (cube visible in {seen} reference states); "
+            f"observed camera (mask) {agree_rendered}/{len(rendered)}, "
+            f"other camera (ray test) {agree_unrendered}/{len(unrendered)}"
+        )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--base", default="main", help="git revision to compare with (e.g. the commit before a change)")
+    parser.add_argument("--steps", type=int, default=1500, help="env steps per measurement")
+    parser.add_argument("--repeats", type=int, default=5, help="measurements per tree, interleaved")
+    parser.add_argument("--episodes", type=int, default=8, help="seeded episodes of the visibility check (0: skip)")
+    args = parser.parse_args()
+    base_sha = subprocess.run(
+        ["git", "-C", str(REPOSITORY), "rev-parse", args.base], capture_output=True, text=True, check=True
+    ).stdout.strip()
+    head = subprocess.run(
+        ["git", "-C", str(REPOSITORY), "rev-parse", "HEAD"], capture_output=True, text=True, check=True
+    ).stdout.strip()
+    dirty = subprocess.run(
+        ["git", "-C", str(REPOSITORY), "status", "--porcelain", "--untracked-files=no"],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.strip()
+    print(f"base: {args.base} = {base_sha[:12]}; this: {head[:12]}{' + uncommitted changes' if dirty else ''}")
+    print(
+        f"settings: default env config, random actions, {args.steps} steps per measurement, "
+        f"{args.repeats} interleaved measurements per tree, each in a fresh process; python {sys.version.split()[0]}; "
+        f"{os.cpu_count()} CPUs, load average {', '.join(f'{x:.1f}' for x in os.getloadavg())}"
+    )
+    with tempfile.TemporaryDirectory(prefix="marl-switch-base-") as folder:
+        base_tree = Path(folder) / "tree"
+        subprocess.run(
+            ["git", "-C", str(REPOSITORY), "worktree", "add", "--detach", str(base_tree), base_sha],
+            capture_output=True,
+            check=True,
+        )
+        try:
+            trees = {"base": base_tree, "this": REPOSITORY}
+            speed(trees, args.steps, args.repeats)
+            if args.episodes > 0:
+                visibility(trees, args.episodes)
+        finally:
+            subprocess.run(
+                ["git", "-C", str(REPOSITORY), "worktree", "remove", "--force", str(base_tree)],
+                capture_output=True,
+                check=False,
+            )
+
+
+if __name__ == "__main__":
+    main()
