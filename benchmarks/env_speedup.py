@@ -14,8 +14,8 @@ images (``BulletSim.render``), the physics substeps (``BulletSim.step``) and the
 Visibility: the base tree renders both cameras every step (``render_all_cameras=True``,
 its full-detail segmentation masks); this tree runs the same episodes with its default
 config and reports ``infos["cube_visible"]`` (the rendered camera from its mask, the other
-from the ray test). The trajectories must match (checked), and the share of (state,
-camera) pairs on which the two agree is printed.
+from the ray test). The trajectories must match (checked); the share of (state, camera)
+pairs on which the two agree is printed, and how many observed images are bit-identical.
 
     python benchmarks/env_speedup.py --base c73c28b [--steps 1500] [--repeats 5] [--episodes 8]
 """
@@ -70,7 +70,7 @@ print(json.dumps({"steps_per_s": steps / elapsed, "elapsed": elapsed, **spent}))
 """
 
 VISIBILITY_WORKER = r"""
-import json, sys
+import hashlib, json, sys
 import numpy as np
 import marl_switch
 from pathlib import Path
@@ -82,10 +82,12 @@ agents = list(env.possible_agents)
 rows = []
 for episode in range(episodes):
     rng = np.random.default_rng(1000 + episode)
-    _, infos = env.reset(seed=episode)
+    observations, infos = env.reset(seed=episode)
     while True:
         info = infos[agents[0]]
+        image = observations[agents[0]]["image"]
         rows.append({
+            "image": hashlib.sha256(image.tobytes()).hexdigest(),
             "head": bool(info["cube_visible"]["head"]),
             "hand": bool(info["cube_visible"]["hand"]),
             "camera": info["camera"],
@@ -94,7 +96,7 @@ for episode in range(episodes):
         })
         if not env.agents:
             break
-        _, _, _, _, infos = env.step({agent: int(rng.integers(0, 3)) for agent in agents})
+        observations, _, _, _, infos = env.step({agent: int(rng.integers(0, 3)) for agent in agents})
 env.close()
 print(json.dumps(rows))
 """
@@ -154,6 +156,8 @@ def visibility(trees: dict[str, Path], episodes: int) -> None:
         for a, b in zip(ref[key], row[key], strict=True)
     )
     print(f"visibility: {len(ours)} states over {episodes} seeded episodes; largest position difference {drift:.2e} m")
+    same = sum(ref["image"] == row["image"] for ref, row in zip(reference, ours, strict=True))
+    print(f"  observed images bit-identical to the base tree's: {same}/{len(ours)}")
     for camera in ("head", "hand"):
         agree = sum(ref[camera] == row[camera] for ref, row in zip(reference, ours, strict=True))
         rendered = [(ref, row) for ref, row in zip(reference, ours, strict=True) if row["camera"] == camera]
