@@ -7,7 +7,8 @@ caches leak into the other's. Repetitions alternate between the trees (and which
 first), so machine noise hits both alike; the speed-up is the ratio of the medians.
 
 Each measurement steps the default env (``SawyerSwitchConfig()``) with the same seeded
-random actions and reports wall-clock steps/s and where the time went: the TinyRenderer
+random actions and reports wall-clock steps/s, steps per CPU second of its process
+(less sensitive to other people's load on a shared machine), and where the time went: the TinyRenderer
 images (``BulletSim.render``), the physics substeps (``BulletSim.step``) and the rest
 (the env's Python: actions, cube motion, rewards, observations, infos, ray tests).
 
@@ -59,14 +60,14 @@ env.reset(seed=seed)
 agents = list(env.possible_agents)
 plan = np.random.default_rng(seed).integers(0, 3, size=(steps, len(agents))).tolist()
 spent.update(render=0.0, physics=0.0)
-start = time.perf_counter()
+start, cpu_start = time.perf_counter(), time.process_time()
 for row in plan:
     if not env.agents:
         env.reset()
     env.step(dict(zip(agents, row)))
-elapsed = time.perf_counter() - start
+elapsed, cpu = time.perf_counter() - start, time.process_time() - cpu_start
 env.close()
-print(json.dumps({"steps_per_s": steps / elapsed, "elapsed": elapsed, **spent}))
+print(json.dumps({"steps_per_s": steps / elapsed, "steps_per_cpu_s": steps / cpu, "elapsed": elapsed, **spent}))
 """
 
 VISIBILITY_WORKER = r"""
@@ -118,9 +119,10 @@ def run_worker(tree: Path, code: str, *args: object) -> Any:
     return json.loads(result.stdout.strip().splitlines()[-1])
 
 
-def describe(label: str, runs: list[dict[str, float]]) -> float:
+def describe(label: str, runs: list[dict[str, float]]) -> tuple[float, float]:
     rates = [run["steps_per_s"] for run in runs]
-    median = statistics.median(rates)
+    cpu_rates = [run["steps_per_cpu_s"] for run in runs]
+    median, cpu_median = statistics.median(rates), statistics.median(cpu_rates)
     shares = {part: statistics.median(run[part] / run["elapsed"] for run in runs) for part in ("render", "physics")}
     per_step_ms = 1000.0 / median
     print(
@@ -128,7 +130,8 @@ def describe(label: str, runs: list[dict[str, float]]) -> float:
         f"render {shares['render']:.0%}, physics {shares['physics']:.0%}, "
         f"other {1 - shares['render'] - shares['physics']:.0%})   runs: {', '.join(f'{r:.0f}' for r in rates)}"
     )
-    return median
+    print(f"      median {cpu_median:7.1f} steps per CPU second   runs: {', '.join(f'{r:.0f}' for r in cpu_rates)}")
+    return median, cpu_median
 
 
 def speed(trees: dict[str, Path], steps: int, repeats: int) -> None:
@@ -137,11 +140,18 @@ def speed(trees: dict[str, Path], steps: int, repeats: int) -> None:
         order = list(trees) if repeat % 2 == 0 else list(reversed(trees))
         for label in order:
             runs[label].append(run_worker(trees[label], SPEED_WORKER, steps, repeat))
-        base_rate, this_rate = runs["base"][-1]["steps_per_s"], runs["this"][-1]["steps_per_s"]
-        print(f"  rep {repeat}: base {base_rate:6.1f}  this {this_rate:6.1f}  ratio {this_rate / base_rate:.3f}")
-    base, this = describe("base", runs["base"]), describe("this", runs["this"])
-    paired = sorted(t["steps_per_s"] / b["steps_per_s"] for b, t in zip(runs["base"], runs["this"], strict=True))
-    print(f"speed-up (median over median): {this / base:.3f}   paired ratios: {', '.join(f'{r:.3f}' for r in paired)}")
+        base_run, this_run = runs["base"][-1], runs["this"][-1]
+        print(
+            f"  rep {repeat}: steps/s base {base_run['steps_per_s']:6.1f} this {this_run['steps_per_s']:6.1f} "
+            f"ratio {this_run['steps_per_s'] / base_run['steps_per_s']:.3f};  per CPU second base "
+            f"{base_run['steps_per_cpu_s']:6.1f} this {this_run['steps_per_cpu_s']:6.1f} "
+            f"ratio {this_run['steps_per_cpu_s'] / base_run['steps_per_cpu_s']:.3f}"
+        )
+    (base, base_cpu), (this, this_cpu) = describe("base", runs["base"]), describe("this", runs["this"])
+    for key, ratio in (("steps_per_s", this / base), ("steps_per_cpu_s", this_cpu / base_cpu)):
+        paired = sorted(t[key] / b[key] for b, t in zip(runs["base"], runs["this"], strict=True))
+        unit = "wall clock" if key == "steps_per_s" else "CPU time"
+        print(f"speed-up, {unit} (median over median): {ratio:.3f}   paired: {', '.join(f'{r:.3f}' for r in paired)}")
 
 
 def visibility(trees: dict[str, Path], episodes: int) -> None:
