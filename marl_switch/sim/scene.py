@@ -31,6 +31,9 @@ TABLE_CENTER_XY = (0.75, 0.0)
 TABLE_SIZE = 0.913
 TABLE_THICKNESS = 0.04
 FLOOR_Z = -0.93
+FLOOR_HALF_EXTENTS = (3.0, 3.0, 0.01)
+"""The floor: a 6 m square slab whose top is at ``FLOOR_Z``."""
+FLOOR_POSITION = (0.0, 0.0, FLOOR_Z - FLOOR_HALF_EXTENTS[2])
 CUBE_SIZE = 0.045
 CUBE_CENTER_Z = TABLE_TOP_Z + CUBE_SIZE / 2
 
@@ -162,8 +165,8 @@ class Scene:
         )
         sim.create_box(
             self.FLOOR,
-            half_extents=(3.0, 3.0, 0.01),
-            position=(0.0, 0.0, FLOOR_Z - 0.01),
+            half_extents=FLOOR_HALF_EXTENTS,
+            position=FLOOR_POSITION,
             rgba=colors.floor,
         )
 

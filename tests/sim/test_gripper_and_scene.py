@@ -6,8 +6,11 @@ import numpy as np
 import pytest
 
 from marl_switch.sim.bullet import BulletSim
+from marl_switch.sim.cameras import CAMERA_NAMES, CAMERAS, CameraPose, capture
 from marl_switch.sim.sawyer import ARM_JOINT_LIMITS, GRIPPER_TIP_OFFSET, NAMED_POSES, SawyerArm
 from marl_switch.sim.scene import (
+    FLOOR_HALF_EXTENTS,
+    FLOOR_POSITION,
     LAYOUT_FIXTURES,
     SCENE_LAYOUTS,
     SHELF_HEIGHT,
@@ -17,6 +20,7 @@ from marl_switch.sim.scene import (
     Scene,
     SceneColors,
 )
+from marl_switch.sim.types import Light
 from marl_switch.sim.world import SawyerWorld, SimConfig
 
 PP_START = np.array([-0.041663, -1.025829, 0.029368, 2.175182, -0.067030, 0.396837, 1.765965])
@@ -110,3 +114,50 @@ def test_shelf_hides_a_cube_under_it_from_the_head_camera_only_by_its_board():
         world.close()
     assert seen["open_table"] > 0 and seen["shelf"] == 0
     assert board.position[2] - board.half_extents[2] == pytest.approx(TABLE_TOP_Z + SHELF_HEIGHT)
+
+
+def _shots(sim: BulletSim, arm: SawyerArm, cube: int) -> list[tuple[np.ndarray, int]]:
+    shots = []
+    for name in CAMERA_NAMES:
+        spec = CAMERAS[name]
+        eye, rotation = arm.link_frame(spec.link)
+        shot = capture(
+            sim,
+            spec,
+            CameraPose(eye=eye, rotation=rotation),
+            height=80,
+            width=80,
+            light=Light(),
+            aspect=spec.projection_aspect("full", height=80, width=80),
+            target_body=cube,
+        )
+        shots.append((shot.gray, shot.target_pixels))
+    return shots
+
+
+def test_creating_the_scene_nearest_first_changes_no_pixel():
+    """The scene is built cube, table, floor so that TinyRenderer depth-rejects the hidden floor
+    instead of shading it; a world whose floor is drawn first, as it was, renders the same."""
+    worlds = []
+    for floor_first in (False, True):
+        sim = BulletSim(timestep=1 / 240)
+        arm = SawyerArm(sim, position_gain=0.3, head_pan=0.0, gripper=True, end_effector="gripper_tip")
+        if floor_first:  # drawn before everything; the scene's own floor then coincides with it
+            sim.create_box(
+                "first_floor", half_extents=FLOOR_HALF_EXTENTS, position=FLOOR_POSITION, rgba=SceneColors().floor
+            )
+        worlds.append((sim, arm, Scene(sim, SceneColors())))
+    rng = np.random.default_rng(3)
+    for _ in range(4):
+        joints = np.array(NAMED_POSES["camera_down"]) + rng.uniform(-0.3, 0.3, size=7)
+        cube_xy = np.array(TABLE_CENTER_XY) + rng.uniform(-0.3, 0.3, size=2)
+        shots = []
+        for sim, arm, scene in worlds:
+            arm.teleport(joints)
+            scene.place_cube(cube_xy)
+            shots.append(_shots(sim, arm, scene.cube_body_id()))
+        for (gray, pixels), (old_gray, old_pixels) in zip(*shots, strict=True):
+            np.testing.assert_array_equal(gray, old_gray)
+            assert pixels == old_pixels
+    for sim, _, _ in worlds:
+        sim.close()
