@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import os
 import statistics
 import sys
 from collections.abc import Sequence
@@ -29,12 +30,9 @@ from typing import Any
 try:
     from marl_switch.envs.config import SawyerSwitchConfig
     from marl_switch.envs.presets import TASK_PRESETS, task_preset
-    from marl_switch.experiments.compare import run_comparison
     from marl_switch.experiments.controllers import CONTROLLERS
     from marl_switch.experiments.diagnose import DEFAULT_EPISODES, DiagnoseTask, run_diagnosis, write_report
-    from marl_switch.experiments.figures import plot_all
     from marl_switch.experiments.profiles import AGENTS, PROFILES
-    from marl_switch.experiments.transfer import run_transfer
     from marl_switch.results import ResultsDir, RunDir, atomic_write_text, records_csv, run_name
     from marl_switch.train import config_io
     from marl_switch.train.checkpoint import CheckpointError
@@ -48,6 +46,10 @@ except ModuleNotFoundError as missing:  # the env alone was installed, without t
 INPUT_ERRORS = (ConfigError, CheckpointError, FileNotFoundError)
 """Errors that describe bad input (a flag, a config file, a run folder or checkpoint): printed
 as one line with exit status 2. Anything else is a bug and keeps its traceback."""
+
+ENV_WORKER_MIN_CORES = 2
+"""``train`` steps the env in a worker process (one core) beside the learner (one torch thread,
+``LearnerConfig.threads``) when the machine has this many cores: processes x threads <= cores."""
 
 CONFIG_FLAGS_TITLE = "run config (every TrainConfig field; nested ones dotted, e.g. --env.cube.model)"
 
@@ -105,6 +107,7 @@ def _train(args: argparse.Namespace) -> int:
         resume=args.resume,
         init_from=Path(args.init_from) if args.init_from else None,
         progress=not args.no_progress,
+        env_worker=not args.inline_env and (os.cpu_count() or 1) >= ENV_WORKER_MIN_CORES,
     )
     print(summary_table(result.rows))
     print(f"metrics: {RunDir(run_dir).metrics}")
@@ -157,6 +160,8 @@ def _submitter(args: argparse.Namespace) -> Any:
 
 
 def _compare(args: argparse.Namespace) -> int:
+    from marl_switch.experiments.compare import run_comparison  # figures and statistics: matplotlib, scipy
+
     profile = PROFILES[args.profile]
     seeds = list(range(args.seeds)) if args.seeds else None
     agents = args.agents.split(",") if args.agents else list(AGENTS)
@@ -176,6 +181,8 @@ def _compare(args: argparse.Namespace) -> int:
 
 
 def _transfer(args: argparse.Namespace) -> int:
+    from marl_switch.experiments.transfer import run_transfer
+
     profile = PROFILES[args.profile]
     seeds = list(range(args.seeds)) if args.seeds else None
     report = run_transfer(
@@ -193,6 +200,8 @@ def _transfer(args: argparse.Namespace) -> int:
 
 
 def _plot(args: argparse.Namespace) -> int:
+    from marl_switch.experiments.figures import plot_all
+
     results = Path(args.results)
     if not results.is_dir():
         raise FileNotFoundError(f"no results folder {results}")
@@ -248,6 +257,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     add_dashed_flag(train_parser, "--init-from", metavar="CHECKPOINT", help="start from these network weights")
     add_dashed_flag(train_parser, "--no-progress", action="store_true", help="no progress bar")
+    add_dashed_flag(
+        train_parser,
+        "--inline-env",
+        action="store_true",
+        help=f"step the env in this process (default with {ENV_WORKER_MIN_CORES}+ cores: in a worker process, "
+        "stepping while the learner updates; the results are the same bit for bit)",
+    )
     _add_config_args(train_parser, "start from this config.json (config flags then change single fields)")
     train_parser.set_defaults(handler=_train)
     eval_parser = commands.add_parser("evaluate", help="run a checkpoint greedily on held-out episodes")

@@ -110,8 +110,13 @@ class LearnerConfig:
     """Whose Q-values reward the switch at step k: ``next``, the network of the mode switched
     to, on the new observation x_(k+1) (the switch is rewarded for leading to a confident
     view); ``current``, the acting network on x_k."""
-    threads: int = 0
-    """Torch CPU threads; 0 leaves PyTorch's default."""
+    threads: int = 1
+    """Torch CPU threads of the learner; 0 leaves PyTorch's default (one per core). The result
+    depends on it in the last bits (reductions split differently), so it is fixed rather than
+    read off the machine. One thread is what a small batch of 32 can use: with the env in a
+    worker process (``marl-switch train``) or one run per core (``compare``), processes x
+    threads stay within 2 cores, and two threads per process there oversubscribe the cores
+    (OpenMP spin-waits made acting 7x slower on the loaded 2-core reference machine)."""
     device: str = "cpu"
     """Torch device for the networks (``cpu``, ``cuda``, ...)."""
 

@@ -52,6 +52,22 @@ def soft_update(target: nn.Module, online: nn.Module, weight: float) -> None:
         target_param.lerp_(online_param, weight)
 
 
+def resolve_device(name: str) -> torch.device:
+    """The torch device ``name``, or a ValueError saying why it cannot be used here."""
+    try:
+        device = torch.device(name)
+    except RuntimeError as error:
+        raise ValueError(f"LearnerConfig.device={name!r} is not a torch device ({error})") from error
+    if device.type == "cuda" and not torch.cuda.is_available():
+        raise ValueError(
+            f"LearnerConfig.device={name!r}, but this torch finds no CUDA GPU (torch.cuda.is_available() is False; "
+            f"torch {torch.__version__}, CUDA build {torch.version.cuda}); use --learner.device cpu"
+        )
+    if device.type == "cuda" and device.index is not None and device.index >= torch.cuda.device_count():
+        raise ValueError(f"LearnerConfig.device={name!r}, but only {torch.cuda.device_count()} CUDA devices exist")
+    return device
+
+
 class SwitchingDQN:
     """Per-mode networks, targets, optimisers and buffers, with Algorithm 1's update rule.
 
@@ -61,6 +77,7 @@ class SwitchingDQN:
         switcher_head: index of the switcher's head (learns from r_int), or None.
         network, learner: configs.
         seed: seeds network initialisation, exploration and buffer sampling.
+        device: where the networks live (default: ``learner.device``, checked by ``resolve_device``).
     """
 
     def __init__(
@@ -72,11 +89,12 @@ class SwitchingDQN:
         network: NetworkConfig,
         learner: LearnerConfig,
         seed: int,
+        device: torch.device | None = None,
     ) -> None:
         self.layout = layout
         self.modes = tuple(modes)
         self.config = learner
-        self.device = torch.device(learner.device)
+        self.device = device or resolve_device(learner.device)
         if learner.threads:
             torch.set_num_threads(learner.threads)
         with torch.random.fork_rng(devices=[]):  # seeded init without touching the caller's torch RNG
@@ -114,6 +132,8 @@ class SwitchingDQN:
         self._valid = layout.valid_actions
         self.updates = 0
         self._pending = dict.fromkeys(self.modes, 0)
+        self._due: str | None = None
+        """The mode whose update a deferred ``store`` made due (None when none is)."""
 
     # -- acting ------------------------------------------------------------------------------
     @torch.inference_mode()
@@ -140,16 +160,28 @@ class SwitchingDQN:
         return intrinsic_reward(q_values[self._joint_heads], self.config.intrinsic_temperature, self._joint_actions)
 
     # -- learning ----------------------------------------------------------------------------
-    def store(self, mode: str, transition: Transition) -> float | None:
+    def store(self, mode: str, transition: Transition, *, defer: bool = False) -> float | None:
         """Keep the transition in ``mode``'s buffer; update that mode after every D new ones.
 
-        Returns the update's loss, or None when no update ran.
+        Returns the update's loss, or None when no update ran. ``defer`` only marks the update
+        due, for ``learn_due`` to run later: the trainer sends the next action to the env first,
+        so that the update runs while the env steps. The result is the same bit for bit, as the
+        next action is chosen from Q-values computed before this update either way.
         """
+        assert self._due is None, "the previous store's update is still due: call learn_due() first"
         self.buffers[mode].add(transition)
         self._pending[mode] += 1
         if self._pending[mode] < self.config.batch_size:
             return None
         self._pending[mode] -= self.config.batch_size
+        self._due = mode
+        return None if defer else self.learn_due()
+
+    def learn_due(self) -> float | None:
+        """Run the update a deferred ``store`` made due (its loss), or None when none is due."""
+        mode, self._due = self._due, None
+        if mode is None:
+            return None
         return self.update(mode, self.buffers[mode].sample(self.config.batch_size))
 
     def update(self, mode: str, batch: Batch) -> float:
@@ -196,6 +228,7 @@ class SwitchingDQN:
 
     # -- checkpointing ------------------------------------------------------------------------
     def state_dict(self) -> dict[str, Any]:
+        assert self._due is None, "a checkpoint is taken between steps, with no update due"
         return {
             "modes": list(self.modes),
             "online": {mode: net.state_dict() for mode, net in self.online.items()},
@@ -213,6 +246,7 @@ class SwitchingDQN:
             self.optimizers[mode].load_state_dict(state["optimizers"][mode])
             self.buffers[mode].load_state_dict(state["buffers"][mode])
         self.rng.bit_generator.state = state["rng"]
+        self._due = None
         self.updates = int(state["updates"])
         self._pending = {mode: int(state["pending"][mode]) for mode in self.modes}
 

@@ -23,7 +23,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from matplotlib.figure import Figure
 from tqdm import tqdm
 
 from marl_switch.envs.config import SawyerSwitchConfig
@@ -267,6 +266,8 @@ def plot(rows: Sequence[dict[str, Any]], path: Path) -> Path:
     """One panel per metric: each controller's mean with its 95 % interval."""
     table = intervals(rows)
     names = list(table)
+    from matplotlib.figure import Figure  # on first use: building the CLI parser needs no matplotlib
+
     figure = Figure(figsize=(3.2 * len(METRICS), 3.4))  # no pyplot: no backend is chosen
     axes = figure.subplots(1, len(METRICS))
     colors = {"oracle": "0.35", "blind": "0.7", "head": "C0", "hand": "C2", "switching": "C1"}

@@ -11,7 +11,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import stats
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -30,6 +29,8 @@ def mean_ci(values: Sequence[float], confidence: float = 0.95) -> Interval:
     mean = float(data.mean())
     if data.size == 1:
         return Interval(mean=mean, low=mean, high=mean, n=1)
+    from scipy import stats  # on first use: the train command never needs scipy
+
     half = float(stats.t.ppf(0.5 + confidence / 2, data.size - 1) * data.std(ddof=1) / math.sqrt(data.size))
     return Interval(mean=mean, low=mean - half, high=mean + half, n=int(data.size))
 
@@ -70,6 +71,8 @@ def welch(a: Sequence[float], b: Sequence[float], confidence: float = 0.95) -> C
         )
     dof = (var_x + var_y) ** 2 / (var_x**2 / (x.size - 1) + var_y**2 / (y.size - 1))
     t = difference / standard_error
+    from scipy import stats
+
     p = float(2 * stats.t.sf(abs(t), dof))
     half = float(stats.t.ppf(0.5 + confidence / 2, dof) * standard_error)
     return Comparison(

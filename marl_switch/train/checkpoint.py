@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import io
 import pickle
+import threading
 import zipfile
 from pathlib import Path
 from typing import Any
@@ -43,6 +44,41 @@ def save_checkpoint(path: Path, payload: dict[str, Any]) -> None:
     buffer = io.BytesIO()
     torch.save({"format": FORMAT, "version": VERSION, **_to_storable(payload)}, buffer)
     atomic_write_bytes(path, buffer.getvalue())
+
+
+class CheckpointWriter:
+    """Writes checkpoints in a background thread, one at a time, so the loop does not wait for the disk.
+
+    The loop hands over a snapshot (copied: ``Policy.state_dict`` copies, the rows list is a new
+    list) and goes on; serialising, writing, fsync and the atomic rename happen in the thread.
+    The next ``submit`` and ``wait`` first wait for the previous write and re-raise its error, so
+    checkpoints land in order and a failed write is never silent. The file is still replaced
+    atomically: a reader sees the previous checkpoint or the new one, never a partial file.
+    """
+
+    def __init__(self) -> None:
+        self._thread: threading.Thread | None = None
+        self._error: BaseException | None = None
+
+    def submit(self, path: Path, payload: dict[str, Any]) -> None:
+        self.wait()
+        self._thread = threading.Thread(target=self._write, args=(path, payload), name="checkpoint", daemon=True)
+        self._thread.start()
+
+    def _write(self, path: Path, payload: dict[str, Any]) -> None:
+        try:
+            save_checkpoint(path, payload)
+        except BaseException as error:  # handed to the loop's thread by wait()
+            self._error = error
+
+    def wait(self, *, raise_error: bool = True) -> None:
+        """Block until the write in progress is on disk; raise its error (unless told not to)."""
+        if self._thread is not None:
+            self._thread.join()
+            self._thread = None
+        error, self._error = self._error, None
+        if error is not None and raise_error:
+            raise CheckpointError(f"writing a checkpoint failed ({error})") from error
 
 
 def load_checkpoint(path: Path) -> dict[str, Any]:

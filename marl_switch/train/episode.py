@@ -16,6 +16,7 @@ from marl_switch.envs.actions import JOINT_AGENTS
 from marl_switch.envs.system import SystemView
 from marl_switch.train.closed_loop import EpisodeTrace
 from marl_switch.train.config import EVALUATION_SEED
+from marl_switch.train.env_worker import EnvWorker, step_while
 from marl_switch.train.metrics import EpisodeMetrics
 from marl_switch.train.policy import Policy
 from marl_switch.train.timing import LoopTimer
@@ -29,7 +30,7 @@ def episode_seed(run_seed: int, episode: int) -> int:
 
 
 def run_episode(
-    system: SystemView,
+    system: SystemView | EnvWorker,
     policy: Policy,
     *,
     episode: int,
@@ -79,23 +80,30 @@ def run_episode(
         actions = policy.act(observation, info, epsilon)
         timer.lap("act")
 
-        step = system.step(actions)
+        # The update the previous step made due runs while the env takes this step (in a worker
+        # process, at the same time): it reads the replay buffers only, and this step's action
+        # was chosen before it, so the order changes no result.
+        step, loss = step_while(system, actions, policy.update)  # a learning policy laps its update time
         timer.lap("env")
+        if loss is not None:
+            losses.append(loss)
         switches += step.info["camera"] != info["camera"]
         if trace is not None:
             trace.record(actions[joint_rows].tolist(), info, step.info)
-        feedback = policy.observe(step, learn=learn)  # a learning policy laps its own act / update time
+        feedback = policy.observe(step, learn=learn)  # a learning policy laps its own act / store time
         if feedback.intrinsic is not None:
             return_int += feedback.intrinsic
             intrinsic_steps += 1
-        if feedback.loss is not None:
-            losses.append(feedback.loss)
 
         return_ext += step.reward
         steps += 1
         distances.append(step.info["distance"])
         observation, info = step.observation, step.info
         timer.lap("other")
+    last = policy.update()  # the last step's update, before the episode's row and the next reset
+    if last is not None:
+        losses.append(last)
+    timer.lap("other")
 
     return EpisodeMetrics(
         episode=episode,

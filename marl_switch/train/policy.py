@@ -33,8 +33,6 @@ class Feedback:
 
     intrinsic: float | None = None
     """The intrinsic (switching) reward it computed, None for a policy without one."""
-    loss: float | None = None
-    """The loss of an update this step ran, None when none ran."""
 
 
 class Policy(Protocol):
@@ -45,7 +43,15 @@ class Policy(Protocol):
         ...
 
     def observe(self, step: SystemStep, *, learn: bool) -> Feedback:
-        """What the last action led to; a learning policy stores it and, when ``learn``, updates."""
+        """What the last action led to; a learning policy stores it when ``learn`` (an update it
+        makes due runs in ``update``)."""
+        ...
+
+    def update(self) -> float | None:
+        """Run the update the last ``observe`` made due and return its loss (None when none is due).
+
+        The loop calls it while the env takes the next step: the next action was chosen before,
+        from Q-values computed before this update, exactly as if it had run inside ``observe``."""
         ...
 
     def state_dict(self) -> dict[str, Any]:
@@ -71,6 +77,9 @@ class Controller(ABC):
     def observe(self, step: SystemStep, *, learn: bool) -> Feedback:
         return Feedback()
 
+    def update(self) -> float | None:
+        return None
+
     def state_dict(self) -> dict[str, Any]:
         return {}
 
@@ -95,6 +104,9 @@ class RandomPolicy:
 
     def observe(self, step: SystemStep, *, learn: bool) -> Feedback:
         return Feedback()
+
+    def update(self) -> float | None:
+        return None
 
     def state_dict(self) -> dict[str, Any]:
         return {"rng": self.rng.bit_generator.state}
@@ -143,9 +155,8 @@ class LearnedPolicy:
         next_q = self._q_values(next_mode, step.observation)
         intrinsic = learner.intrinsic(next_q if learner.config.intrinsic_state == "next" else q)
         self.timer.lap("act")
-        loss = None
         if learn:
-            loss = learner.store(
+            learner.store(
                 self._mode,
                 Transition(
                     image=self._observation["image"],
@@ -158,12 +169,18 @@ class LearnedPolicy:
                     terminated=step.terminated,
                     next_mode=learner.modes.index(next_mode),
                 ),
+                defer=True,
             )
-            if loss is not None:
-                self.timer.lap("update")
+            self.timer.lap("store")
         ended = step.terminated or step.truncated
         self._mode, self._q = next_mode, None if ended else next_q
-        return Feedback(intrinsic=intrinsic, loss=loss)
+        return Feedback(intrinsic=intrinsic)
+
+    def update(self) -> float | None:
+        loss = self.learner.learn_due()
+        if loss is not None:
+            self.timer.lap("update")
+        return loss
 
     def state_dict(self) -> dict[str, Any]:
         """A snapshot (copied: later learning does not change it)."""

@@ -21,22 +21,22 @@ from tqdm import tqdm
 import marl_switch
 from marl_switch.agents.exploration import epsilon_schedule
 from marl_switch.agents.networks import HeadLayout
-from marl_switch.agents.switching_dqn import SwitchingDQN
+from marl_switch.agents.switching_dqn import SwitchingDQN, resolve_device
 from marl_switch.envs import sawyer_switch_v0
 from marl_switch.envs.actions import SWITCHER
 from marl_switch.envs.sawyer_switch import SawyerSwitchEnv
 from marl_switch.envs.system import SystemView
 from marl_switch.results import CHECKPOINT, RunDir, atomic_write_text
 from marl_switch.train import config_io
-from marl_switch.train.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from marl_switch.train.checkpoint import CheckpointError, CheckpointWriter, load_checkpoint
 from marl_switch.train.closed_loop import ClosedLoopFigures, EpisodeTrace, pair_figures, summarize, twin_options
 from marl_switch.train.config import TWIN_SEED, TrainConfig
 from marl_switch.train.config_io import ConfigError
+from marl_switch.train.env_worker import EnvWorker, RemoteEnv
 from marl_switch.train.episode import EVALUATION_SEED, episode_seed, run_episode
 
 __all__ = ["CHECKPOINT", "RunResult", "build_env", "build_learner", "build_policy", "evaluate", "run_episode", "train"]
 from marl_switch.train.metrics import MetricsLog
-from marl_switch.train.plots import plot_training
 from marl_switch.train.policy import LearnedPolicy, Policy, RandomPolicy
 from marl_switch.train.timing import LoopTimer
 
@@ -52,7 +52,7 @@ def build_env(config: TrainConfig) -> SawyerSwitchEnv:
     return sawyer_switch_v0.parallel_env(config.env)
 
 
-def build_learner(config: TrainConfig, env: SawyerSwitchEnv) -> SwitchingDQN:
+def build_learner(config: TrainConfig, env: SawyerSwitchEnv | RemoteEnv) -> SwitchingDQN:
     """The learner for ``config.agent`` (a learning kind) with heads and shapes read off the env's spaces."""
     if not config.kind.learns:
         raise ConfigError(f"agent kind {config.agent!r} does not learn: it has no networks")
@@ -73,6 +73,10 @@ def build_learner(config: TrainConfig, env: SawyerSwitchEnv) -> SwitchingDQN:
         sigmoid_scale=1.0 / (1.0 - config.learner.switcher_gamma),
         image_input=config.image_input,
     )
+    try:
+        device = resolve_device(config.learner.device)
+    except ValueError as error:
+        raise ConfigError(str(error)) from error
     return SwitchingDQN(
         layout,
         config.modes,
@@ -80,11 +84,12 @@ def build_learner(config: TrainConfig, env: SawyerSwitchEnv) -> SwitchingDQN:
         network=config.network,
         learner=config.learner,
         seed=config.seed,
+        device=device,
     )
 
 
 def build_policy(
-    config: TrainConfig, system: SystemView, rng: np.random.Generator, timer: LoopTimer | None = None
+    config: TrainConfig, system: SystemView | EnvWorker, rng: np.random.Generator, timer: LoopTimer | None = None
 ) -> Policy:
     """The policy of ``config.agent``: its learner behind the policy interface, or the random policy.
 
@@ -104,17 +109,35 @@ def train(
     progress: bool = True,
     timer: LoopTimer | None = None,
     on_checkpoint: Callable[[Path], None] | None = None,
+    env_worker: bool = False,
 ) -> RunResult:
     """Train (or continue training) ``config`` in ``run_dir``; returns the metric rows.
 
     ``on_checkpoint(run_dir)`` runs after every checkpoint is written: the Ray backend
-    copies the run folder off a node that may be lost there.
+    copies the run folder off a node that may be lost there. ``env_worker`` steps the env in
+    a child process while the learner updates (``env_worker.EnvWorker``): the same results
+    bit for bit, in less wall time when a second core is free.
     """
     run_dir.mkdir(parents=True, exist_ok=True)
+    system: SystemView | EnvWorker = EnvWorker(config.env) if env_worker else SystemView(build_env(config))
+    try:
+        return _train(config, run_dir, system, resume, init_from, progress, timer or LoopTimer(), on_checkpoint)
+    finally:
+        system.env.close()
+
+
+def _train(
+    config: TrainConfig,
+    run_dir: Path,
+    system: SystemView | EnvWorker,
+    resume: bool,
+    init_from: Path | None,
+    progress: bool,
+    timer: LoopTimer,
+    on_checkpoint: Callable[[Path], None] | None,
+) -> RunResult:
     files = RunDir(run_dir)
     checkpoint_path = files.checkpoint
-    system = SystemView(build_env(config))
-    timer = timer or LoopTimer()
     policy = build_policy(config, system, np.random.default_rng(config.seed), timer)
     start, total_steps, rows = 0, 0, []
 
@@ -134,6 +157,7 @@ def train(
     atomic_write_text(files.config, config_io.save_json(config))
 
     log = MetricsLog(files.metrics, rows, files.tensorboard if config.tensorboard else None)
+    writer = CheckpointWriter()
     bar = tqdm(
         range(start, config.episodes),
         initial=start,
@@ -162,23 +186,27 @@ def train(
                 success=f"{statistics.fmean(r['success'] for r in recent):.2f}",
             )
             if (episode + 1) % config.checkpoint_every == 0 or episode + 1 == config.episodes:
-                save_checkpoint(
-                    checkpoint_path,
-                    {
-                        "config": config_io.to_dict(config),
-                        "package_version": marl_switch.__version__,
-                        "episode": episode + 1,
-                        "total_steps": total_steps,
-                        "rows": log.rows,
-                        "policy": policy.state_dict(),
-                    },
-                )
+                snapshot = {  # a copy: the loop goes on while the writer thread saves it
+                    "config": config_io.to_dict(config),
+                    "package_version": marl_switch.__version__,
+                    "episode": episode + 1,
+                    "total_steps": total_steps,
+                    "rows": list(log.rows),
+                    "policy": policy.state_dict(),
+                }
+                writer.submit(checkpoint_path, snapshot)
                 if on_checkpoint is not None:
+                    writer.wait()  # the callback copies the written folder
                     on_checkpoint(run_dir)
+    except BaseException:
+        writer.wait(raise_error=False)  # the last checkpoint is on disk; the first error is the one raised
+        raise
     finally:
         bar.close()
         log.close()
-        system.env.close()
+    writer.wait()  # the last checkpoint is on disk (or its error raised) before train returns
+    from marl_switch.train.plots import plot_training  # matplotlib, only once a run has rows to plot
+
     plot = plot_training(log.rows, files.plot, title=f"{config.agent} (seed {config.seed})")
     return RunResult(run_dir=run_dir, rows=log.rows, plot=plot)
 

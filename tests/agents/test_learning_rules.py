@@ -279,7 +279,7 @@ def recorded_episode(config, monkeypatch, *, env_seed: int = 11):
     stored: list[tuple[str, Transition]] = []
 
     # no learning, so the networks stay fixed; copies, as env observations may share memory
-    def store(mode: str, t: Transition) -> None:
+    def store(mode: str, t: Transition, **_: object) -> None:
         stored.append(
             (
                 mode,

@@ -1,0 +1,222 @@
+"""The env in a child process, so that it steps while the learner updates (issue 11).
+
+``EnvWorker`` is a ``SystemView`` (``envs.system``) whose env lives in a child process: the
+same calls, plus ``start_step`` / ``finish_step``, between which the parent works (an update
+of the learner) while the child renders and simulates. The child runs the same env code on
+the same config, so every trajectory is the same bit for bit as in-process (tested); only
+the time changes. ``step_while`` runs a piece of work during a step, with a worker or with
+an in-process ``SystemView`` (then one after the other).
+
+The child imports the env alone (no torch), and is started with ``spawn`` (no fork of a
+process that holds torch's thread pools). Errors in the child come back as a
+``EnvWorkerError`` with the child's traceback; a dead child is reported, not waited for.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import time
+import traceback
+from collections.abc import Callable
+from multiprocessing.connection import Connection
+from typing import Any, TypeVar
+
+import numpy as np
+from gymnasium import spaces
+from numpy.typing import NDArray
+
+from marl_switch.envs.config import SawyerSwitchConfig
+from marl_switch.envs.observations import Observation
+from marl_switch.envs.system import SystemStep, SystemView
+
+__all__ = ["EnvWorker", "EnvWorkerError", "step_while"]
+
+T = TypeVar("T")
+
+START_TIMEOUT_S = 120.0
+"""How long the parent waits for the child to build its env (imports and URDF loading take
+a few seconds on a loaded 2-core machine)."""
+
+
+class EnvWorkerError(RuntimeError):
+    """The env's child process failed (its traceback is in the message) or died."""
+
+
+def _serve(connection: Connection, config: SawyerSwitchConfig) -> None:
+    """The child: build the env, then answer (command, argument) requests until ``close``."""
+    from marl_switch.envs import sawyer_switch_v0
+
+    try:
+        env = sawyer_switch_v0.parallel_env(config)
+        system = SystemView(env)
+        agents = tuple(env.possible_agents)
+        connection.send(
+            (
+                "ok",
+                (
+                    agents,
+                    {agent: env.observation_space(agent) for agent in agents},
+                    {agent: env.action_space(agent) for agent in agents},
+                ),
+            )
+        )
+    except BaseException:
+        connection.send(("error", traceback.format_exc()))
+        return
+    while True:
+        command, argument = connection.recv()
+        try:
+            if command == "step":
+                result: Any = system.step(argument)
+            elif command == "reset":
+                result = system.reset(**argument)
+            elif command == "state":
+                result = env.state()
+            elif command == "cpu":
+                result = time.process_time()
+            elif command == "close":
+                env.close()
+                connection.send(("ok", None))
+                return
+            else:
+                raise ValueError(f"unknown env worker command {command!r}")
+        except Exception:
+            connection.send(("error", traceback.format_exc()))
+            continue
+        connection.send(("ok", result))
+
+
+class RemoteEnv:
+    """What the trainer reads of the env itself: its config, spaces and ``state()``, answered by the child."""
+
+    def __init__(self, worker: EnvWorker, config: SawyerSwitchConfig, description: tuple[Any, ...]) -> None:
+        self._worker = worker
+        self.config = config
+        agents, observation_spaces, action_spaces = description
+        self.possible_agents: list[str] = list(agents)
+        self._observation_spaces: dict[str, spaces.Space[Any]] = observation_spaces
+        self._action_spaces: dict[str, spaces.Discrete] = action_spaces
+
+    @property
+    def agents(self) -> list[str]:
+        return self.possible_agents if self._worker.running else []
+
+    def observation_space(self, agent: str) -> spaces.Space[Any]:
+        return self._observation_spaces[agent]
+
+    def action_space(self, agent: str) -> spaces.Discrete:
+        return self._action_spaces[agent]
+
+    def state(self) -> NDArray[np.float64]:
+        state: NDArray[np.float64] = self._worker.call("state")
+        return state
+
+    def close(self) -> None:
+        self._worker.close()
+
+
+class EnvWorker:
+    """A ``SystemView`` of an env that runs in a child process (see the module docstring)."""
+
+    def __init__(self, config: SawyerSwitchConfig) -> None:
+        context = multiprocessing.get_context("spawn")
+        self._connection, child = context.Pipe()
+        self._process = context.Process(target=_serve, args=(child, config), name="marl-switch-env", daemon=True)
+        self._process.start()
+        child.close()
+        self._stepping = False
+        self._running = False
+        self._closed = False
+        self.env = RemoteEnv(self, config, self._receive(timeout=START_TIMEOUT_S))
+        self.agents: tuple[str, ...] = tuple(self.env.possible_agents)
+        self.action_sizes: tuple[int, ...] = tuple(int(self.env.action_space(agent).n) for agent in self.agents)
+
+    # -- the SystemView interface ------------------------------------------------------------
+    @property
+    def running(self) -> bool:
+        return self._running
+
+    def reset(
+        self, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[Observation, dict[str, Any]]:
+        observation, info = self.call("reset", {"seed": seed, "options": options})
+        self._running = True
+        return observation, info
+
+    def step(self, actions: NDArray[np.int64]) -> SystemStep:
+        self.start_step(actions)
+        return self.finish_step()
+
+    # -- overlapping ---------------------------------------------------------------------------
+    def start_step(self, actions: NDArray[np.int64]) -> None:
+        """Send the system action; the child steps while the caller works."""
+        assert not self._stepping, "finish_step() the step in progress first"
+        self._connection.send(("step", actions))
+        self._stepping = True
+
+    def finish_step(self) -> SystemStep:
+        """Wait for the step ``start_step`` began, and return what it led to."""
+        assert self._stepping, "start_step() first"
+        self._stepping = False
+        step: SystemStep = self._receive()
+        self._running = not (step.terminated or step.truncated)
+        return step
+
+    # -- plumbing ------------------------------------------------------------------------------
+    def call(self, command: str, argument: Any = None) -> Any:
+        assert not self._stepping, "finish_step() the step in progress first"
+        self._connection.send((command, argument))
+        return self._receive()
+
+    def cpu_seconds(self) -> float:
+        """CPU time the child has used so far (benchmarks add it to the parent's)."""
+        seconds: float = self.call("cpu")
+        return seconds
+
+    def _receive(self, timeout: float | None = None) -> Any:
+        while not self._connection.poll(1.0 if timeout is None else min(timeout, 1.0)):
+            if not self._process.is_alive():
+                raise EnvWorkerError(f"the env worker process died (exit code {self._process.exitcode})")
+            if timeout is not None:
+                timeout -= 1.0
+                if timeout <= 0:
+                    raise EnvWorkerError("the env worker process did not answer in time")
+        status, value = self._connection.recv()
+        if status == "error":
+            raise EnvWorkerError(f"the env worker process failed:\n{value}")
+        return value
+
+    def close(self) -> None:
+        if self._closed:
+            return
+        self._closed = True
+        try:
+            if self._process.is_alive():
+                if self._stepping:
+                    self._stepping = False
+                    self._receive()
+                self.call("close")
+        except (EnvWorkerError, OSError, EOFError):
+            pass
+        finally:
+            self._process.join(timeout=10)
+            if self._process.is_alive():
+                self._process.terminate()
+                self._process.join()
+            self._connection.close()
+
+
+def step_while(
+    system: SystemView | EnvWorker, actions: NDArray[np.int64], work: Callable[[], T]
+) -> tuple[SystemStep, T]:
+    """Step ``system`` with ``actions`` and run ``work()`` meanwhile (in turn in-process).
+
+    ``work`` must not depend on the step: the two are independent, so the order does not
+    change any result.
+    """
+    if isinstance(system, EnvWorker):
+        system.start_step(actions)
+        done = work()
+        return system.finish_step(), done
+    done = work()
+    return system.step(actions), done
