@@ -14,7 +14,7 @@ from typing import Any
 import marl_switch
 from marl_switch.experiments.figures import Report, plot_all
 from marl_switch.experiments.profiles import AGENTS, PROFILES, Profile
-from marl_switch.experiments.runs import RunSpec, default_workers, run_all
+from marl_switch.experiments.runs import RunSpec, default_workers, env_worker_per_run, run_all
 from marl_switch.results import ResultsDir, atomic_write_text, run_name
 from marl_switch.train import config_io
 from marl_switch.train.config import AGENT_KINDS, TrainConfig
@@ -50,7 +50,7 @@ def write_manifest(results: Path, kind: str, profile: Profile, **fields: Any) ->
 
 
 def comparison_specs(
-    results: Path, profile: Profile, agents: Sequence[str], seeds: Sequence[int], base: TrainConfig, threads: int
+    results: Path, profile: Profile, agents: Sequence[str], seeds: Sequence[int], base: TrainConfig, env_worker: bool
 ) -> list[RunSpec]:
     unknown = sorted(set(agents) - set(AGENT_KINDS))
     if unknown:
@@ -70,7 +70,7 @@ def comparison_specs(
                     config=config_io.to_dict(config),
                     run_dir=str(ResultsDir(results).run(agent, seed).path),
                     evaluation_episodes=profile.evaluation_episodes,
-                    threads=threads,
+                    env_worker=env_worker,
                 )
             )
     # learning runs take longest: start them first so the pool stays busy to the end
@@ -93,8 +93,8 @@ def run_comparison(
     table, and the measured timing (``timing.md``). Returns what was written and the summaries."""
     workers = workers or default_workers()
     seeds = list(seeds) if seeds is not None else list(range(profile.seeds))
-    threads = max(1, default_workers() // workers)
-    specs = comparison_specs(results, profile, agents, seeds, base or TrainConfig(), threads)
+    env_worker = env_worker_per_run(workers)
+    specs = comparison_specs(results, profile, agents, seeds, base or TrainConfig(), env_worker)
     results.mkdir(parents=True, exist_ok=True)
     write_manifest(results, "compare", profile, agents=list(agents), seeds=seeds, workers=workers)
     run_all(specs, workers=workers, progress=progress, submit=submit)

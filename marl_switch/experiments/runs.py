@@ -41,6 +41,9 @@ class RunSpec:
     evaluation_episodes: int
     init_from: str | None = None
     threads: int = 1
+    """Torch's thread count in the worker process before the learner sets its own (``LearnerConfig.threads``)."""
+    env_worker: bool = False
+    """Step the env in a child process of the run (see ``env_worker_per_run``); results are the same either way."""
 
     @property
     def train_config(self) -> TrainConfig:
@@ -74,6 +77,7 @@ def execute_run(spec: RunSpec, on_checkpoint: Callable[[Path], None] | None = No
             init_from=Path(spec.init_from) if spec.init_from and done == 0 else None,
             progress=False,
             on_checkpoint=on_checkpoint,
+            env_worker=spec.env_worker,
         )
         seconds = time.perf_counter() - started
         atomic_write_text(
@@ -128,3 +132,15 @@ def run_all(
 
 def default_workers() -> int:
     return max(1, os.cpu_count() or 1)
+
+
+def env_worker_per_run(runs: int, cores: int | None = None) -> bool:
+    """Whether each of ``runs`` parallel runs steps its env in a worker process of its own.
+
+    The rule (runs x processes x threads <= cores): every learner has one torch thread
+    (``LearnerConfig.threads``), and a run gets a second process for its env only when there
+    is a core for it, ``cores >= 2 x runs``. With the default of one run per core, each core
+    trains one run in one process, which keeps both cores of a 2-core machine busy with two
+    runs; ``--workers 1`` there gives the one run the env worker instead.
+    """
+    return (cores or default_workers()) >= 2 * runs

@@ -18,14 +18,14 @@ from marl_switch.envs.config import shifted_domain
 from marl_switch.experiments.compare import source_checkpoint, write_manifest
 from marl_switch.experiments.figures import Report, plot_transfer
 from marl_switch.experiments.profiles import Profile
-from marl_switch.experiments.runs import RunSpec, default_workers, run_all
+from marl_switch.experiments.runs import RunSpec, default_workers, env_worker_per_run, run_all
 from marl_switch.results import ResultsDir, TransferDir, run_name
 from marl_switch.train import config_io
 from marl_switch.train.config import TrainConfig
 
 
 def transfer_specs(
-    folder: TransferDir, profile: Profile, seeds: list[int], base: TrainConfig, sources: ResultsDir, threads: int
+    folder: TransferDir, profile: Profile, seeds: list[int], base: TrainConfig, sources: ResultsDir, env_worker: bool
 ) -> tuple[list[RunSpec], list[RunSpec]]:
     """(source runs still to train here, fine-tune and scratch runs)."""
     shifted = base.for_agent(
@@ -45,7 +45,7 @@ def transfer_specs(
                     config=config_io.to_dict(dataclasses.replace(source_config, seed=seed)),
                     run_dir=str(sources.run("switching", seed).path),
                     evaluation_episodes=profile.evaluation_episodes,
-                    threads=threads,
+                    env_worker=env_worker,
                 )
             )
         for kind in TransferDir.GROUPS:
@@ -56,7 +56,7 @@ def transfer_specs(
                     run_dir=str(folder.group(kind).run("switching", seed).path),
                     evaluation_episodes=profile.evaluation_episodes,
                     init_from=str(checkpoint) if kind == "finetune" else None,
-                    threads=threads,
+                    env_worker=env_worker,
                 )
             )
     return source_specs, target_specs
@@ -83,8 +83,8 @@ def run_transfer(
     folder.path.mkdir(parents=True, exist_ok=True)
     have_comparison = all(source_checkpoint(results, seed).is_file() for seed in seeds)
     sources = ResultsDir(results) if have_comparison else folder.source
-    threads = max(1, default_workers() // workers)
-    source_specs, target_specs = transfer_specs(folder, profile, seeds, base, sources, threads)
+    env_worker = env_worker_per_run(workers)
+    source_specs, target_specs = transfer_specs(folder, profile, seeds, base, sources, env_worker)
     write_manifest(folder.path, "transfer", profile, seeds=seeds, sources=str(sources.path), workers=workers)
     if source_specs:
         run_all(source_specs, workers=workers, progress=progress, submit=submit)

@@ -11,6 +11,7 @@ from __future__ import annotations
 import io
 import pickle
 import threading
+import time
 import zipfile
 from pathlib import Path
 from typing import Any
@@ -59,6 +60,8 @@ class CheckpointWriter:
     def __init__(self) -> None:
         self._thread: threading.Thread | None = None
         self._error: BaseException | None = None
+        self.seconds = 0.0
+        """Wall time spent writing so far (in the thread)."""
 
     def submit(self, path: Path, payload: dict[str, Any]) -> None:
         self.wait()
@@ -66,10 +69,12 @@ class CheckpointWriter:
         self._thread.start()
 
     def _write(self, path: Path, payload: dict[str, Any]) -> None:
+        started = time.perf_counter()
         try:
             save_checkpoint(path, payload)
         except BaseException as error:  # handed to the loop's thread by wait()
             self._error = error
+        self.seconds += time.perf_counter() - started
 
     def wait(self, *, raise_error: bool = True) -> None:
         """Block until the write in progress is on disk; raise its error (unless told not to)."""

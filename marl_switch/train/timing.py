@@ -12,6 +12,14 @@ class LoopTimer:
     def __init__(self) -> None:
         self.totals: defaultdict[str, float] = defaultdict(float)
         self._last = perf_counter()
+        self.loop_wall_s = 0.0
+        """Wall time of the trainer's episode loop (set by ``train``)."""
+        self.loop_cpu_s = 0.0
+        """CPU time of this process (all its threads) over the episode loop (set by ``train``)."""
+        self.worker_cpu_s = 0.0
+        """CPU time of the env worker process over the episode loop, 0 without one (set by ``train``)."""
+        self.checkpoint_write_s = 0.0
+        """Wall time of the checkpoint writer thread (serialise, write, fsync), off the loop's path."""
 
     def restart(self) -> None:
         self._last = perf_counter()

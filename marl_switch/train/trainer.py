@@ -8,6 +8,7 @@ exactly, and the training curves.
 from __future__ import annotations
 
 import statistics
+import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from functools import partial
@@ -166,6 +167,8 @@ def _train(
         unit="ep",
         disable=not progress,
     )
+    worker_cpu = system.cpu_seconds() if isinstance(system, EnvWorker) else 0.0
+    started_wall, started_cpu = time.perf_counter(), time.process_time()
     try:
         for episode in bar:
             metrics = run_episode(
@@ -185,6 +188,7 @@ def _train(
                 reward=f"{statistics.fmean(r['return_ext'] for r in recent):+.3f}",
                 success=f"{statistics.fmean(r['success'] for r in recent):.2f}",
             )
+            timer.lap("log")
             if (episode + 1) % config.checkpoint_every == 0 or episode + 1 == config.episodes:
                 snapshot = {  # a copy: the loop goes on while the writer thread saves it
                     "config": config_io.to_dict(config),
@@ -198,6 +202,7 @@ def _train(
                 if on_checkpoint is not None:
                     writer.wait()  # the callback copies the written folder
                     on_checkpoint(run_dir)
+                timer.lap("checkpoint")
     except BaseException:
         writer.wait(raise_error=False)  # the last checkpoint is on disk; the first error is the one raised
         raise
@@ -205,6 +210,10 @@ def _train(
         bar.close()
         log.close()
     writer.wait()  # the last checkpoint is on disk (or its error raised) before train returns
+    timer.lap("checkpoint")
+    timer.loop_wall_s, timer.loop_cpu_s = time.perf_counter() - started_wall, time.process_time() - started_cpu
+    timer.worker_cpu_s = system.cpu_seconds() - worker_cpu if isinstance(system, EnvWorker) else 0.0
+    timer.checkpoint_write_s = writer.seconds
     from marl_switch.train.plots import plot_training  # matplotlib, only once a run has rows to plot
 
     plot = plot_training(log.rows, files.plot, title=f"{config.agent} (seed {config.seed})")

@@ -124,3 +124,16 @@ def test_plot_reproduces_the_committed_quick_tables_exactly(tmp_path):
     plot_all(copy)
     for name in tables:
         assert (copy / name).read_bytes() == (committed / name).read_bytes(), name
+
+
+def test_parallel_runs_never_oversubscribe_the_cores():
+    """runs x processes x threads <= cores: an env worker per run only where a core is free for it."""
+    from marl_switch.agents.config import LearnerConfig
+    from marl_switch.experiments.runs import env_worker_per_run
+
+    assert LearnerConfig().threads == 1
+    for cores in (1, 2, 3, 4, 8):
+        for runs in range(1, cores + 1):
+            processes = 2 if env_worker_per_run(runs, cores) else 1
+            assert runs * processes * LearnerConfig().threads <= cores
+    assert env_worker_per_run(1, 2) and not env_worker_per_run(2, 2) and env_worker_per_run(2, 4)

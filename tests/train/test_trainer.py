@@ -13,7 +13,7 @@ from marl_switch import cli
 from marl_switch.results import read_numeric_rows as read_csv
 from marl_switch.train import config_io, evaluate, train
 from marl_switch.train import trainer as trainer_module
-from marl_switch.train.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from marl_switch.train.checkpoint import CheckpointError, CheckpointWriter, load_checkpoint, save_checkpoint
 from marl_switch.train.closed_loop import VERDICTS
 from marl_switch.train.metrics import COLUMNS
 from marl_switch.train.trainer import CHECKPOINT
@@ -191,3 +191,47 @@ def _fast_config_file(folder: Path) -> Path:
     path = folder.parent / f"{folder.name}-config.json"
     path.write_text(config_io.save_json(FAST))
     return path
+
+
+def test_the_env_worker_gives_the_same_run_bit_for_bit_and_resumes_exactly(tmp_path):
+    """The env in a child process, stepping while the learner updates, changes no byte of the
+    run; a resumed worker run continues exactly as an uninterrupted in-process one."""
+    config = fast(episodes=5, checkpoint_every=2)
+    train(config, tmp_path / "inline", progress=False)
+    train(config, tmp_path / "worker", progress=False, env_worker=True)
+    expected = (tmp_path / "inline" / "metrics.csv").read_bytes()
+    assert (tmp_path / "worker" / "metrics.csv").read_bytes() == expected
+    inline_state = load_checkpoint(tmp_path / "inline" / CHECKPOINT)["policy"]
+    worker_state = load_checkpoint(tmp_path / "worker" / CHECKPOINT)["policy"]
+    for mode in ("head", "hand"):
+        assert all(torch.equal(inline_state["online"][mode][k], v) for k, v in worker_state["online"][mode].items())
+    train(fast(episodes=3, checkpoint_every=2), tmp_path / "split", progress=False, env_worker=True)
+    train(config, tmp_path / "split", resume=True, progress=False, env_worker=True)
+    assert (tmp_path / "split" / "metrics.csv").read_bytes() == expected
+
+
+def test_a_failing_checkpoint_write_is_reported_not_lost(tmp_path):
+    writer = CheckpointWriter()
+    blocked = tmp_path / "blocked"
+    blocked.write_text("a file where the checkpoint folder should be")
+    writer.submit(blocked / "last.pt", {"episode": 1})
+    with pytest.raises(CheckpointError, match="writing a checkpoint failed"):
+        writer.wait()
+    writer.submit(tmp_path / "ok.pt", {"episode": 2})
+    writer.wait()
+    assert load_checkpoint(tmp_path / "ok.pt")["episode"] == 2
+
+
+@pytest.mark.skipif(torch.cuda.is_available(), reason="checks the error where no GPU exists")
+def test_asking_for_cuda_without_a_gpu_is_a_clear_config_error(tmp_path, capsys):
+    config = fast(learner=FAST.learner.__class__(batch_size=8, buffer_capacity=64, device="cuda"))
+    with pytest.raises(config_io.ConfigError, match=r"device='cuda', but this torch finds no CUDA GPU"):
+        trainer_module.build_learner(config, trainer_module.build_env(config))
+    argv = ["train", "--run-dir", str(tmp_path / "run"), "--learner.device", "cuda", "--episodes", "1", "--no-progress"]
+    assert cli.main([*argv, "--inline-env"]) == 2
+    assert "no CUDA GPU" in capsys.readouterr().err
+    with pytest.raises(config_io.ConfigError, match="is not a torch device"):
+        trainer_module.build_learner(
+            fast(learner=FAST.learner.__class__(batch_size=8, buffer_capacity=64, device="tpu9")),
+            trainer_module.build_env(config),
+        )

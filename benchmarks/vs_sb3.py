@@ -1,0 +1,130 @@
+"""Whole-process wall time: ``marl-switch train`` against Stable-Baselines3 DQN on the same env.
+
+Each pair runs, one after the other (the order alternating between pairs, so machine noise
+hits both alike), two fresh processes:
+
+* ``marl-switch train --episodes N`` with the default config (the state switching agent;
+  the env in a worker process on 2+ cores, one learner thread, its checkpoints, metrics,
+  TensorBoard scalars and end-of-run plot);
+* SB3 ``DQN("MultiInputPolicy")`` on the same default env through SuperSuit
+  (``pettingzoo_env_to_vec_env_v1``: 1 env = one vector slot per agent, 8 slots, as
+  ``marl_switch.integrations.sb3``), for the same number of env steps, at the same update
+  ratio: one gradient step on a minibatch of 32 every 32 env steps (``train_freq`` 32
+  vector steps), a 2000-transition buffer per stream (SB3's ``buffer_size`` counts all 8
+  slots together, so 8 x 2000), ``learning_starts`` 0, one torch thread unless told.
+
+Both times include the interpreter start and imports. Prints every pair, the medians, the
+ratio SB3 / marl-switch per env step (issue 11's goal: >= 1.5) and the settings. Needs the
+``sb3`` extra.
+
+    python benchmarks/vs_sb3.py [--episodes 40] [--pairs 3] [--sb3-threads 1]
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+BATCH = 32
+"""marl-switch's D (``LearnerConfig.batch_size``): the minibatch, and env steps per update."""
+BUFFER = 2000
+"""marl-switch's replay buffer per camera mode (``LearnerConfig.buffer_capacity``)."""
+MAX_CYCLES = 50
+"""Steps per episode of the default env."""
+
+
+def sb3_child(env_steps: int, threads: int) -> None:
+    """The SB3 process: DQN on the SuperSuit vector env for ``env_steps`` env steps."""
+    import torch
+
+    torch.set_num_threads(threads)
+    import supersuit as ss
+    from stable_baselines3 import DQN
+    from stable_baselines3.common.utils import set_random_seed
+
+    from marl_switch.envs import sawyer_switch_v0
+
+    env = sawyer_switch_v0.parallel_env(max_cycles=MAX_CYCLES)
+    slots = len(env.possible_agents)
+    vector = ss.concat_vec_envs_v1(ss.pettingzoo_env_to_vec_env_v1(env), 1, num_cpus=1, base_class="stable_baselines3")
+    set_random_seed(0)
+    model = DQN(
+        "MultiInputPolicy",
+        vector,
+        buffer_size=BUFFER * slots,
+        batch_size=BATCH,
+        train_freq=(BATCH, "step"),
+        gradient_steps=1,
+        learning_starts=0,
+        verbose=0,
+    )
+    model.learn(total_timesteps=env_steps * slots)
+    vector.close()
+
+
+def timed(command: list[str]) -> float:
+    started = time.perf_counter()
+    subprocess.run(command, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    return time.perf_counter() - started
+
+
+def marl_switch_steps(run_dir: Path) -> int:
+    with (run_dir / "metrics.csv").open() as file:
+        return sum(int(row["steps"]) for row in csv.DictReader(file))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--episodes", type=int, default=40, help="marl-switch training episodes per run")
+    parser.add_argument("--pairs", type=int, default=3, help="paired, interleaved runs")
+    parser.add_argument("--sb3-threads", type=int, default=1, help="torch threads of the SB3 process")
+    parser.add_argument("--sb3-child", type=int, help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.sb3_child is not None:
+        sb3_child(args.sb3_child, args.sb3_threads)
+        return
+    env_steps = args.episodes * MAX_CYCLES
+    marl_switch = str(Path(sys.executable).with_name("marl-switch"))
+    sb3 = [sys.executable, __file__, "--sb3-child", str(env_steps), "--sb3-threads", str(args.sb3_threads)]
+    print(
+        f"settings: marl-switch train --episodes {args.episodes} (default config, switching agent, batch {BATCH}, "
+        f"buffer {BUFFER} per mode, one update per {BATCH} env steps per mode) vs SB3 DQN MultiInputPolicy, "
+        f"SuperSuit 1 env x 8 slots, {env_steps} env steps, train_freq {BATCH}, batch {BATCH}, buffer "
+        f"{BUFFER} x 8, {args.sb3_threads} torch thread(s); {args.pairs} pairs, order alternating"
+    )
+    ours, theirs, ours_rate, theirs_rate = [], [], [], []
+    for pair in range(args.pairs):
+        with tempfile.TemporaryDirectory() as folder:
+            run_dir = Path(folder) / "run"
+            command = [marl_switch, "train", "--episodes", str(args.episodes), "--run-dir", str(run_dir)]
+            command.append("--no-progress")
+            if pair % 2 == 0:
+                a, b = timed(command), timed(sb3)
+            else:
+                b, a = timed(sb3), timed(command)
+            steps = marl_switch_steps(run_dir)
+        ours.append(a)
+        theirs.append(b)
+        ours_rate.append(steps / a)
+        theirs_rate.append(env_steps / b)
+        print(
+            f"pair {pair}: marl-switch {a:6.1f} s for {steps} env steps ({steps / a:5.1f} steps/s) | "
+            f"SB3 {b:6.1f} s for {env_steps} env steps ({env_steps / b:5.1f} steps/s) | "
+            f"speed ratio {ours_rate[-1] / theirs_rate[-1]:.2f}"
+        )
+    ratio = statistics.median(o / t for o, t in zip(ours_rate, theirs_rate, strict=True))
+    print(
+        f"medians: marl-switch {statistics.median(ours):.1f} s ({statistics.median(ours_rate):.1f} env steps/s), "
+        f"SB3 {statistics.median(theirs):.1f} s ({statistics.median(theirs_rate):.1f} env steps/s); "
+        f"marl-switch is {ratio:.2f}x as fast per env step (median of the pairs' ratios; goal >= 1.5)"
+    )
+
+
+if __name__ == "__main__":
+    main()
