@@ -1,0 +1,57 @@
+"""Is a speed change bit-exact? The same training run with another commit's code and with this one.
+
+Extracts ``--commit`` (``git archive``) into a temporary folder, runs ``marl-switch train``
+with that code (``PYTHONPATH``) and then with this checkout's, same flags, each in a fresh
+process, and compares the two ``metrics.csv`` files byte for byte (and prints their
+SHA-256). Issue 11's loop changes (the env worker, the update deferred into the env step,
+checkpoints off the hot path) were checked this way against the commit before them, with
+``--learner.threads 1`` on both sides (the old default, PyTorch's thread count, makes the
+last bits depend on the machine's cores).
+
+    python benchmarks/exact_vs_commit.py --commit c73c28b -- --agent switching --episodes 8 --checkpoint-every 3
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import io
+import os
+import subprocess
+import sys
+import tarfile
+import tempfile
+from pathlib import Path
+
+REPOSITORY = Path(__file__).resolve().parent.parent
+
+
+def run(code: Path | None, run_dir: Path, flags: list[str]) -> bytes:
+    environment = dict(os.environ)
+    if code is not None:
+        environment["PYTHONPATH"] = str(code)
+    command = [sys.executable, "-m", "marl_switch.cli", "train", "--run-dir", str(run_dir), "--no-progress", *flags]
+    subprocess.run(command, check=True, env=environment, stdout=subprocess.DEVNULL, cwd=run_dir.parent)
+    return (run_dir / "metrics.csv").read_bytes()
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--commit", required=True, help="the commit to compare with (e.g. the one before a change)")
+    parser.add_argument("flags", nargs="*", help="marl-switch train flags for both runs (after --)")
+    args = parser.parse_args()
+    with tempfile.TemporaryDirectory() as folder:
+        old_code = Path(folder) / "code"
+        archive = subprocess.run(["git", "archive", args.commit], cwd=REPOSITORY, check=True, capture_output=True)
+        with tarfile.open(fileobj=io.BytesIO(archive.stdout)) as tar:
+            tar.extractall(old_code, filter="data")
+        before = run(old_code, Path(folder) / "before", ["--learner.threads", "1", *args.flags])
+        after = run(None, Path(folder) / "after", ["--learner.threads", "1", *args.flags])
+    print(f"flags: {' '.join(args.flags)} --learner.threads 1")
+    print(f"{args.commit}: metrics.csv {len(before)} bytes, sha256 {hashlib.sha256(before).hexdigest()}")
+    print(f"this checkout: metrics.csv {len(after)} bytes, sha256 {hashlib.sha256(after).hexdigest()}")
+    print("bit-exact: the files are equal" if before == after else "NOT bit-exact: the files differ")
+
+
+if __name__ == "__main__":
+    main()
