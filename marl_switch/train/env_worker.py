@@ -15,6 +15,7 @@ process that holds torch's thread pools). Errors in the child come back as a
 from __future__ import annotations
 
 import multiprocessing
+import signal
 import time
 import traceback
 from collections.abc import Callable
@@ -44,6 +45,7 @@ class EnvWorkerError(RuntimeError):
 
 def _serve(connection: Connection, config: SawyerSwitchConfig) -> None:
     """The child: build the env, then answer (command, argument) requests until ``close``."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle: it closes the child
     from marl_switch.envs import sawyer_switch_v0
 
     try:
