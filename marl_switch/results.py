@@ -105,7 +105,7 @@ def count_rows(path: Path) -> int:
 
 # -- run naming ---------------------------------------------------------------------------------
 
-RUN_NAME = re.compile(r"^(?P<agent>[a-z]+)-seed(?P<seed>\d+)$")
+RUN_NAME = re.compile(r"^(?P<agent>[a-z]+(?:-[a-z]+)*)-seed(?P<seed>\d+)$")
 """A run folder's name: its agent kind and seed, ``AGENT-seedS``."""
 
 

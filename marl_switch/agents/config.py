@@ -19,6 +19,11 @@ SwitcherOutput = Literal["sigmoid", "linear"]
 Exploration = Literal["joint", "per_agent"]
 IntrinsicState = Literal["next", "current"]
 EpsilonSchedule = Literal["episode", "budget"]
+SwitcherReward = Literal["intrinsic", "extrinsic"]
+
+EXTRINSIC_REWARD_BOUND = 1.0
+"""|r_ext| per step never exceeds 1 m (the paper's bound, which the env enforces on its configs):
+the range a switcher head on r_ext must be able to output, scaled by 1 / (1 - switcher_gamma)."""
 
 
 def _positive_ints(name: str, values: tuple[int, ...], length: int | None = None) -> None:
@@ -81,6 +86,11 @@ class LearnerConfig:
     switcher_gamma: float = 0.9
     """Discount of the switcher head's intrinsic returns. The paper gives one gamma; 0 makes the
     switcher myopic (its Q-value is the expected r_int of the next view, in [0, 1])."""
+    switcher_reward: SwitcherReward = "intrinsic"
+    """What the switcher head learns from: ``intrinsic``, r_int (Algorithm 1); ``extrinsic``, the
+    joints' r_ext, the control that asks whether r_int is what helps. A sigmoid switcher head
+    then spans [-B, B] / (1 - switcher_gamma) with B = EXTRINSIC_REWARD_BOUND (r_ext can be
+    negative) instead of [0, 1] / (1 - switcher_gamma)."""
     switcher_loss_weight: float = 1.0
     """Weight of the switcher head's loss against each joint head's (the paper sums them)."""
     huber_delta: float = 1.0
@@ -145,5 +155,6 @@ class LearnerConfig:
         check_choice("LearnerConfig.exploration", self.exploration, Exploration)
         check_choice("LearnerConfig.epsilon_schedule", self.epsilon_schedule, EpsilonSchedule)
         check_choice("LearnerConfig.intrinsic_state", self.intrinsic_state, IntrinsicState)
+        check_choice("LearnerConfig.switcher_reward", self.switcher_reward, SwitcherReward)
         if not (isinstance(self.threads, int) and self.threads >= 0):
             raise ValueError(f"LearnerConfig.threads must be an integer >= 0, got {self.threads!r}")

@@ -38,6 +38,8 @@ class HeadLayout:
     sigmoid_heads: tuple[bool, ...]
     """Which heads squash their outputs with a (scaled) sigmoid."""
     sigmoid_scale: float = 1.0
+    sigmoid_offset: float = 0.0
+    """A sigmoid head outputs ``sigmoid_offset + sigmoid_scale * sigmoid(z)``."""
     image_input: bool = True
     """False: the network reads the joint angles only (no CNN trunk): the blind baseline."""
 
@@ -105,6 +107,7 @@ class QNetwork(nn.Module):
         self.register_buffer("valid_actions", torch.from_numpy(layout.valid_actions))
         self.register_buffer("sigmoid_rows", torch.tensor(layout.sigmoid_heads).view(-1, 1))
         self.sigmoid_scale = layout.sigmoid_scale
+        self.sigmoid_offset = layout.sigmoid_offset
         self.any_sigmoid = any(layout.sigmoid_heads)
 
     @staticmethod
@@ -136,6 +139,6 @@ class QNetwork(nn.Module):
             x = torch.relu(layer(x))
         q = self.output(x).transpose(0, 1)  # (B, n_heads, max_actions)
         if self.any_sigmoid:
-            q = torch.where(self.sigmoid_rows, self.sigmoid_scale * torch.sigmoid(q), q)
+            q = torch.where(self.sigmoid_rows, self.sigmoid_offset + self.sigmoid_scale * torch.sigmoid(q), q)
         masked: Tensor = q.masked_fill(~self.valid_actions, float("-inf"))
         return masked

@@ -171,11 +171,13 @@ class SwitchingDQN:
 
     @torch.no_grad()
     def targets(self, batch: Batch) -> Tensor:
-        """y per sample and head: joint heads from r_ext, the switcher head from r_int."""
+        """y per sample and head: joint heads from r_ext, the switcher head from r_int (or from
+        r_ext too, ``LearnerConfig.switcher_reward="extrinsic"``)."""
         device = self.device
         extrinsic = torch.from_numpy(batch.reward).to(device, torch.float32).unsqueeze(1)
         intrinsic = torch.from_numpy(batch.intrinsic).to(device, torch.float32).unsqueeze(1)
-        rewards = torch.where(self._intrinsic_heads, intrinsic, extrinsic)
+        switcher_rewards = extrinsic if self.config.switcher_reward == "extrinsic" else intrinsic
+        rewards = torch.where(self._intrinsic_heads, switcher_rewards, extrinsic)
         terminated = torch.from_numpy(batch.terminated).to(device)
         return td_target(rewards, self.bootstrap_values(batch), terminated, self._gammas)
 

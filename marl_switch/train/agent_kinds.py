@@ -9,9 +9,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
+from marl_switch.agents.config import SwitcherReward
 from marl_switch.envs.config import SensorMode
 
-AgentKind = Literal["switching", "head", "hand", "both", "blind", "random"]
+AgentKind = Literal["switching", "random-switch", "extrinsic-switch", "head", "hand", "both", "blind", "random"]
+CameraChoice = Literal["learned", "random"]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -27,6 +29,14 @@ class AgentKindSpec:
     a kind that does not learn."""
     image_input: bool
     """Whether its networks read the image (all learning kinds but ``blind``)."""
+    camera_choice: CameraChoice = "learned"
+    """Who picks the camera of a switching kind: ``learned``, the switcher head's (epsilon-)greedy
+    choice; ``random``, uniform at random every step from the policy's own seeded generator (the
+    switcher head is still trained, on the random switches, so that the shared trunk gets the
+    same gradients as in ``switching``, but its choice is never used)."""
+    switcher_reward: SwitcherReward = "intrinsic"
+    """What the switcher head learns from (``LearnerConfig.switcher_reward``, which a run of this
+    kind holds)."""
     label: str
     """Name in figures and tables."""
     color: str
@@ -52,6 +62,24 @@ AGENT_KIND_SPECS: dict[AgentKind, AgentKindSpec] = {
             image_input=True,
             label="state switching",
             color="C1",
+        ),
+        AgentKindSpec(
+            name="random-switch",
+            sensor_mode="switch",
+            network_modes={"head": "head", "hand": "hand"},
+            image_input=True,
+            camera_choice="random",
+            label="random switching",
+            color="C6",
+        ),
+        AgentKindSpec(
+            name="extrinsic-switch",
+            sensor_mode="switch",
+            network_modes={"head": "head", "hand": "hand"},
+            image_input=True,
+            switcher_reward="extrinsic",
+            label="switching on r_ext",
+            color="C8",
         ),
         AgentKindSpec(
             name="head",

@@ -42,7 +42,9 @@ class TrainConfig:
     """A training run. Saved as ``config.json`` beside its results."""
 
     agent: AgentKind = "switching"
-    """``switching``: Algorithm 1 with head and hand networks and a switcher; ``head`` / ``hand``:
+    """``switching``: Algorithm 1 with head and hand networks and a switcher; ``random-switch``: the
+    same learner with the camera chosen uniformly at random every step; ``extrinsic-switch``: the
+    same with the switcher trained on r_ext (its ``learner.switcher_reward`` follows); ``head`` / ``hand``:
     one network on that camera only (the paper's baselines); ``both``: one network seeing both
     images; ``blind``: the same learner and network without the image input (joint angles only),
     the baseline a camera-using agent must beat for its cameras to count; ``random``: uniform
@@ -89,12 +91,23 @@ class TrainConfig:
                 )
         if env.sensor_mode != sensor_mode:  # record the env that runs, not the default asked for
             object.__setattr__(self, "env", dataclasses.replace(env, sensor_mode=sensor_mode))
+        switcher_reward = self.kind.switcher_reward
+        if self.learner.switcher_reward not in ("intrinsic", switcher_reward):
+            raise ValueError(
+                f"TrainConfig.learner.switcher_reward={self.learner.switcher_reward!r} conflicts with "
+                f"agent={self.agent!r}; choose the agent kind instead (extrinsic-switch trains the switcher on r_ext)"
+            )
+        if self.learner.switcher_reward != switcher_reward:  # the learner that runs, as for the sensor mode
+            object.__setattr__(self, "learner", dataclasses.replace(self.learner, switcher_reward=switcher_reward))
 
     def for_agent(self, agent: AgentKind, **changes: object) -> TrainConfig:
         """This run for another agent kind (its env's sensor mode follows), other fields changed too."""
         env = changes.pop("env", self.env)
         assert isinstance(env, SawyerSwitchConfig)
         changes["env"] = dataclasses.replace(env, sensor_mode="switch")
+        learner = changes.pop("learner", self.learner)
+        assert isinstance(learner, LearnerConfig)
+        changes["learner"] = dataclasses.replace(learner, switcher_reward="intrinsic")
         return dataclasses.replace(self, agent=agent, **changes)  # type: ignore[arg-type]
 
     @property

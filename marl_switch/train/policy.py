@@ -114,9 +114,17 @@ class LearnedPolicy:
     """
 
     def __init__(
-        self, learner: SwitchingDQN, network_modes: Mapping[str, str], *, timer: LoopTimer | None = None
+        self,
+        learner: SwitchingDQN,
+        network_modes: Mapping[str, str],
+        *,
+        timer: LoopTimer | None = None,
+        camera_rng: np.random.Generator | None = None,
     ) -> None:
         self.learner = learner
+        self.camera_rng = camera_rng
+        """With a generator, the switcher's action (the camera of the next observation) is drawn
+        uniformly from it every step instead of the learner's choice (the random-switch control)."""
         self.network_modes = dict(network_modes)
         self.timer = timer or LoopTimer()
         self._mode = ""
@@ -133,8 +141,12 @@ class LearnedPolicy:
             self._mode = self.network_modes[info["camera"]]
             self._q = self._q_values(self._mode, observation)
         self._observation = observation
-        self._actions = self.learner.act(self._q, epsilon)
-        return self._actions
+        actions = self.learner.act(self._q, epsilon)
+        switcher = self.learner.switcher_head
+        if self.camera_rng is not None and switcher is not None:  # stored as executed: the buffer sees this camera
+            actions[switcher] = self.camera_rng.integers(self.learner.layout.head_actions[switcher])
+        self._actions = actions
+        return actions
 
     def observe(self, step: SystemStep, *, learn: bool) -> Feedback:
         learner, q = self.learner, self._q
@@ -167,10 +179,15 @@ class LearnedPolicy:
 
     def state_dict(self) -> dict[str, Any]:
         """A snapshot (copied: later learning does not change it)."""
-        return copy.deepcopy(self.learner.state_dict())
+        state = copy.deepcopy(self.learner.state_dict())
+        if self.camera_rng is not None:
+            state["camera_rng"] = copy.deepcopy(self.camera_rng.bit_generator.state)
+        return state
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         self.learner.load_state_dict(state)
+        if self.camera_rng is not None:
+            self.camera_rng.bit_generator.state = state["camera_rng"]
 
     def load_weights(self, state: dict[str, Any]) -> None:
         self.learner.load_weights(state)

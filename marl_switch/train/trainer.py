@@ -19,6 +19,7 @@ from gymnasium import spaces
 from tqdm import tqdm
 
 import marl_switch
+from marl_switch.agents.config import EXTRINSIC_REWARD_BOUND, LearnerConfig
 from marl_switch.agents.exploration import epsilon_schedule
 from marl_switch.agents.networks import HeadLayout
 from marl_switch.agents.switching_dqn import SwitchingDQN
@@ -52,6 +53,18 @@ def build_env(config: TrainConfig) -> SawyerSwitchEnv:
     return sawyer_switch_v0.parallel_env(config.env)
 
 
+def switcher_range(learner: LearnerConfig) -> dict[str, float]:
+    """Scale and offset of a sigmoid switcher head: the range of its discounted returns,
+    [0, 1] / (1 - gamma) for r_int in [0, 1], [-B, B] / (1 - gamma) for r_ext in [-B, B]."""
+    horizon = 1.0 / (1.0 - learner.switcher_gamma)
+    if learner.switcher_reward == "extrinsic":
+        return {
+            "sigmoid_scale": 2 * EXTRINSIC_REWARD_BOUND * horizon,
+            "sigmoid_offset": -EXTRINSIC_REWARD_BOUND * horizon,
+        }
+    return {"sigmoid_scale": horizon, "sigmoid_offset": 0.0}
+
+
 def build_learner(config: TrainConfig, env: SawyerSwitchEnv) -> SwitchingDQN:
     """The learner for ``config.agent`` (a learning kind) with heads and shapes read off the env's spaces."""
     if not config.kind.learns:
@@ -70,7 +83,7 @@ def build_learner(config: TrainConfig, env: SawyerSwitchEnv) -> SwitchingDQN:
         joint_high=tuple(float(v) for v in joints.high),
         head_actions=tuple(int(env.action_space(agent).n) for agent in agents),
         sigmoid_heads=tuple(agent == SWITCHER and config.network.switcher_output == "sigmoid" for agent in agents),
-        sigmoid_scale=1.0 / (1.0 - config.learner.switcher_gamma),
+        **switcher_range(config.learner),
         image_input=config.image_input,
     )
     return SwitchingDQN(
@@ -88,11 +101,16 @@ def build_policy(
 ) -> Policy:
     """The policy of ``config.agent``: its learner behind the policy interface, or the random policy.
 
-    ``rng`` draws the random policy's actions (a learner has its own, seeded by the config).
+    ``rng`` draws the random policy's actions, or the random-switch kind's cameras (a learner has
+    its own generator, seeded by the config, for exploration and replay).
     """
     if not config.kind.learns:
         return RandomPolicy(system.action_sizes, rng)
-    return LearnedPolicy(build_learner(config, system.env), config.kind.network_modes, timer=timer)
+    # a stream of its own: the learner's generator is seeded with the same run seed
+    camera_rng = rng.spawn(1)[0] if config.kind.camera_choice == "random" else None
+    return LearnedPolicy(
+        build_learner(config, system.env), config.kind.network_modes, timer=timer, camera_rng=camera_rng
+    )
 
 
 def train(

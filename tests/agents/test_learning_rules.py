@@ -447,3 +447,24 @@ def test_acting_is_the_argmax_of_each_head_over_its_valid_actions():
 def test_bad_learner_config_is_refused(fields, message):
     with pytest.raises(ValueError, match=message):
         LearnerConfig(**fields)
+
+
+def test_an_extrinsic_switcher_bootstraps_r_ext_with_its_own_gamma():
+    """``switcher_reward="extrinsic"`` (the extrinsic-switch control): the switcher head's target is
+    r_ext + switcher_gamma * max Q_target, the joints' unchanged. Rejects the switcher still on
+    r_int (the batch's r_int and r_ext differ in every row) and the joints' gamma for it."""
+    dqn = with_analytic_targets(learner(gamma=0.5, switcher_gamma=0.2, switcher_reward="extrinsic"))
+    batch = mixed_batch(np.random.default_rng(1))
+    on_ext = dataclasses.replace(batch, intrinsic=batch.reward.copy())  # the expectation with r_int := r_ext
+    expected = expected_targets(on_ext, dqn.layout.head_actions, 0.5, 0.2, 7)
+    y = dqn.targets(batch)
+    assert torch.allclose(y, expected, atol=1e-5)
+    assert not torch.allclose(y, expected_targets(batch, dqn.layout.head_actions, 0.5, 0.2, 7), atol=1e-3)
+    # hand-worked, sample 0 of the batch: r_ext 0.1, switched to mode 0 (scale 1), not terminal
+    q = analytic_q(MODE_SCALE["head"], batch.next_image[:1], batch.next_joints[:1].astype(np.float64), (3,) * 7 + (2,))
+    assert float(y[0, 7]) == pytest.approx(0.1 + 0.2 * q[0, 7].max(), abs=1e-5)
+
+
+def test_switcher_reward_is_validated():
+    with pytest.raises(ValueError, match=r"switcher_reward.*'novelty'"):
+        LearnerConfig(switcher_reward="novelty")  # type: ignore[arg-type]

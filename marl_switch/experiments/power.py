@@ -1,0 +1,180 @@
+"""How many seeds a comparison needs: a power analysis for Welch's two-sample t-test.
+
+A learned agent's score is one number per seed (its mean greedy reward over the held-out
+evaluation episodes), so two agents are compared by Welch's t-test over seeds
+(``stats.welch``). Given the seed-level standard deviations of the two agents and the
+difference worth detecting, ``seeds_needed`` is the smallest number of seeds per agent at
+which a two-sided test at level ``alpha`` rejects with probability ``power``. The
+probability is computed exactly for the t statistic under the alternative: with n seeds
+each, T is noncentral t with noncentrality delta / sqrt((s_a^2 + s_b^2) / n) and the
+Welch-Satterthwaite degrees of freedom (treating the standard deviations as known, the
+usual planning approximation), and both tails count.
+
+The difference to detect (issue 12) is max(0.05 m, half the switching headroom), the
+headroom being the reward the reference controllers of ``marl-switch diagnose`` leave
+between the best single camera and the oracle (``switching_headroom``).
+"""
+
+from __future__ import annotations
+
+import math
+import statistics
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+from scipy import stats as scipy_stats
+
+MIN_DIFFERENCE = 0.05
+"""Smallest reward difference (m) worth detecting, whatever the headroom (issue 12)."""
+ALPHA = 0.05
+POWER = 0.8
+MAX_SEEDS = 10_000
+"""Search limit of ``seeds_needed`` (a larger answer means: not feasible by seeds)."""
+
+
+def welch_df(sd_a: float, sd_b: float, n: int) -> float:
+    """Welch-Satterthwaite degrees of freedom of two samples of n with these standard deviations."""
+    va, vb = sd_a**2 / n, sd_b**2 / n
+    if va + vb == 0:
+        return 2.0 * (n - 1)
+    return (va + vb) ** 2 / (va**2 / (n - 1) + vb**2 / (n - 1))
+
+
+def welch_power(difference: float, sd_a: float, sd_b: float, n: int, alpha: float = ALPHA) -> float:
+    """Probability that a two-sided Welch test at ``alpha`` with n seeds per agent rejects when the
+    true difference of means is ``difference``."""
+    if n < 2:
+        raise ValueError(f"n must be >= 2 seeds per agent, got {n}")
+    scale = math.sqrt((sd_a**2 + sd_b**2) / n)
+    if scale == 0:
+        return 1.0 if difference != 0 else alpha
+    df = welch_df(sd_a, sd_b, n)
+    critical = float(scipy_stats.t.ppf(1 - alpha / 2, df))
+    shift = abs(difference) / scale
+    upper = float(scipy_stats.nct.sf(critical, df, shift))
+    lower = float(scipy_stats.nct.cdf(-critical, df, shift))
+    return upper + lower
+
+
+def seeds_needed(difference: float, sd_a: float, sd_b: float, *, alpha: float = ALPHA, power: float = POWER) -> int:
+    """Smallest n (seeds per agent, >= 2) with ``welch_power`` >= ``power``; MAX_SEEDS + 1 if none."""
+    if difference <= 0:
+        raise ValueError(f"difference must be > 0, got {difference!r}")
+    if sd_a < 0 or sd_b < 0:
+        raise ValueError(f"standard deviations must be >= 0, got {sd_a!r}, {sd_b!r}")
+    if not (0 < alpha < 1 and 0 < power < 1):
+        raise ValueError(f"alpha and power must be in (0, 1), got {alpha!r}, {power!r}")
+    low, high = 2, 2
+    while welch_power(difference, sd_a, sd_b, high, alpha) < power:  # power grows with n: bracket, then bisect
+        if high > MAX_SEEDS:
+            return MAX_SEEDS + 1
+        low, high = high, high * 2
+    while low < high:
+        middle = (low + high) // 2
+        if welch_power(difference, sd_a, sd_b, middle, alpha) >= power:
+            high = middle
+        else:
+            low = middle + 1
+    return high
+
+
+def normal_approximation(
+    difference: float, sd_a: float, sd_b: float, *, alpha: float = ALPHA, power: float = POWER
+) -> float:
+    """The textbook n = (z_(1-alpha/2) + z_power)^2 (s_a^2 + s_b^2) / delta^2 (a cross-check: the
+    t-based answer is this plus one or two seeds for small n)."""
+    z = float(scipy_stats.norm.ppf(1 - alpha / 2) + scipy_stats.norm.ppf(power))
+    return z**2 * (sd_a**2 + sd_b**2) / difference**2
+
+
+def switching_headroom(reference_rewards: Mapping[str, float]) -> float:
+    """Reward (m) between the best single-camera reference controller and the oracle: what a
+    switch between the cameras could at most add to the better camera. Keys are the reference
+    controllers' names (``oracle``, ``head``, ``hand``)."""
+    return reference_rewards["oracle"] - max(reference_rewards["head"], reference_rewards["hand"])
+
+
+def difference_to_detect(headroom: float | None) -> float:
+    """max(MIN_DIFFERENCE, headroom / 2); MIN_DIFFERENCE when no headroom is known."""
+    return MIN_DIFFERENCE if headroom is None else max(MIN_DIFFERENCE, headroom / 2)
+
+
+@dataclass(frozen=True, kw_only=True)
+class PowerPlan:
+    """The calculation, with its inputs, as the results page prints it."""
+
+    seed_scores: dict[str, list[float]]
+    """Per agent, one score per seed (mean greedy reward over its evaluation episodes)."""
+    pooled_over: tuple[str, ...]
+    """The agents whose variances are pooled."""
+    pooled_sd: float
+    """sqrt of the mean of those agents' seed-level variances (each with n - 1)."""
+    headroom: float | None
+    difference: float
+    seeds: int
+    """Seeds per agent at ``alpha`` and ``power`` for ``difference`` with ``pooled_sd`` on both sides."""
+    normal_seeds: float
+    alpha: float = ALPHA
+    power: float = POWER
+    source: str = ""
+    """Where the seed scores come from (said on the page)."""
+
+    def markdown(self) -> str:
+        lines = [
+            f"Seed-level spread from {self.source}:",
+            "",
+            "| agent | seeds | reward per seed (m) | standard deviation over seeds (m) "
+            "| seeds needed with this spread on both sides |",
+            "|---|---|---|---|---|",
+        ]
+        for agent, scores in self.seed_scores.items():
+            sd = statistics.stdev(scores)
+            alone = seeds_needed(self.difference, sd, sd, alpha=self.alpha, power=self.power) if sd > 0 else 2
+            values = ", ".join(f"{v:.3f}" for v in scores)
+            lines.append(f"| {agent} | {len(scores)} | {values} | {sd:.4f} | {alone} |")
+        headroom = "not known (no reference rows)" if self.headroom is None else f"{self.headroom:.4f} m"
+        lines += [
+            "",
+            f"- pooled seed-level standard deviation s = sqrt(mean of the variances of {', '.join(self.pooled_over)}) "
+            f"= {self.pooled_sd:.4f} m",
+            f"- switching headroom (oracle minus the best single-camera reference controller) = {headroom}",
+            f"- difference to detect delta = max({MIN_DIFFERENCE} m, headroom / 2) = {self.difference:.4f} m",
+            f"- two-sided Welch t-test at alpha = {self.alpha}, power {self.power:.0%}, s on both sides: "
+            "the smallest n "
+            f"with P(|T| > t_crit) >= {self.power} for T noncentral t (noncentrality delta / sqrt(2 s^2 / n), "
+            "Welch-Satterthwaite degrees of freedom)",
+            f"- **seeds needed per agent: {self.seeds}** (normal approximation "
+            f"(z_0.975 + z_0.8)^2 2 s^2 / delta^2 = {self.normal_seeds:.1f})",
+        ]
+        return "\n".join(lines) + "\n"
+
+
+def plan(
+    seed_scores: Mapping[str, Sequence[float]],
+    headroom: float | None,
+    *,
+    source: str,
+    pooled_over: Sequence[str] | None = None,
+    alpha: float = ALPHA,
+    power: float = POWER,
+) -> PowerPlan:
+    """The power calculation from per-agent seed scores (agents with fewer than 2 seeds are left
+    out); the spread is pooled over ``pooled_over`` (default: every agent given)."""
+    scores = {agent: list(values) for agent, values in seed_scores.items() if len(values) >= 2}
+    pooled_agents = tuple(agent for agent in (pooled_over or scores) if agent in scores)
+    if not pooled_agents:
+        raise ValueError("the power analysis needs at least one pooled agent with 2 or more seeds")
+    pooled = math.sqrt(statistics.fmean(statistics.variance(scores[agent]) for agent in pooled_agents))
+    difference = difference_to_detect(headroom)
+    return PowerPlan(
+        seed_scores=scores,
+        pooled_over=pooled_agents,
+        pooled_sd=pooled,
+        headroom=headroom,
+        difference=difference,
+        seeds=seeds_needed(difference, pooled, pooled, alpha=alpha, power=power),
+        normal_seeds=normal_approximation(difference, pooled, pooled, alpha=alpha, power=power),
+        alpha=alpha,
+        power=power,
+        source=source,
+    )
