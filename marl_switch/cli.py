@@ -34,6 +34,7 @@ try:
     from marl_switch.experiments.diagnose import DEFAULT_EPISODES, DiagnoseTask, run_diagnosis, write_report
     from marl_switch.experiments.figures import plot_all
     from marl_switch.experiments.profiles import AGENTS, PROFILES
+    from marl_switch.experiments.runs import RunError
     from marl_switch.experiments.transfer import run_transfer
     from marl_switch.results import ResultsDir, RunDir, atomic_write_text, records_csv, run_name
     from marl_switch.train import config_io
@@ -45,7 +46,7 @@ try:
 except ModuleNotFoundError as missing:  # the env alone was installed, without the [train] extra
     raise SystemExit(f"marl-switch needs the training extra ({missing}): pip install 'marl-switch[train]'") from missing
 
-INPUT_ERRORS = (ConfigError, CheckpointError, FileNotFoundError)
+INPUT_ERRORS = (ConfigError, CheckpointError, FileNotFoundError, RunError)
 """Errors that describe bad input (a flag, a config file, a run folder or checkpoint): printed
 as one line with exit status 2. Anything else is a bug and keeps its traceback."""
 
@@ -139,10 +140,32 @@ def _evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _seed_list(text: str) -> list[int]:
+    """One seed ('3') or an inclusive range ('0-9')."""
+    first, _, last = text.partition("-")
+    try:
+        low, high = int(first), int(last or first)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"a seed is an integer or a range A-B, got {text!r}") from None
+    if low < 0 or high < low:
+        raise argparse.ArgumentTypeError(f"a seed range A-B needs 0 <= A <= B, got {text!r}")
+    return list(range(low, high + 1))
+
+
+def _seeds(args: argparse.Namespace) -> list[int] | None:
+    return sorted({seed for group in args.seeds for seed in group}) if args.seeds else None
+
+
 def _experiment_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("results", help="results folder (created; rerunning resumes it)")
     parser.add_argument("--profile", choices=sorted(PROFILES), default="quick", help="budget (default: quick)")
-    parser.add_argument("--seeds", type=int, help="number of seeds (default: the profile's)")
+    parser.add_argument(
+        "--seeds",
+        nargs="+",
+        type=_seed_list,
+        help="the seeds to run, e.g. '--seeds 3 4' or '--seeds 0-9' (default: 0 .. the profile's seeds - 1); "
+        "seeds added to an existing results folder join its runs (completed runs are kept and skipped)",
+    )
     parser.add_argument("--workers", type=int, help="parallel runs (default: one per CPU core)")
     add_dashed_flag(parser, "--ray-address", help="run on this Ray cluster (e.g. ray://head:10001 or auto) instead")
     add_dashed_flag(parser, "--no-progress", action="store_true", help="no progress bar")
@@ -158,7 +181,7 @@ def _submitter(args: argparse.Namespace) -> Any:
 
 def _compare(args: argparse.Namespace) -> int:
     profile = PROFILES[args.profile]
-    seeds = list(range(args.seeds)) if args.seeds else None
+    seeds = _seeds(args)
     agents = args.agents.split(",") if args.agents else list(AGENTS)
     report = run_comparison(
         Path(args.results),
@@ -177,7 +200,7 @@ def _compare(args: argparse.Namespace) -> int:
 
 def _transfer(args: argparse.Namespace) -> int:
     profile = PROFILES[args.profile]
-    seeds = list(range(args.seeds)) if args.seeds else None
+    seeds = _seeds(args)
     report = run_transfer(
         Path(args.results),
         profile,
@@ -270,7 +293,7 @@ def build_parser() -> argparse.ArgumentParser:
     compare_parser = commands.add_parser(
         "compare",
         help="switching vs single-sensor agents (the paper's Figs. 5, 7)",
-        usage="%(prog)s RESULTS [--profile NAME] [--agents A,B] [--seeds N] [--workers N] [CONFIG FLAGS ...]",
+        usage="%(prog)s RESULTS [--profile NAME] [--agents A,B] [--seeds S ...] [--workers N] [CONFIG FLAGS ...]",
     )
     _experiment_args(compare_parser)
     compare_parser.add_argument("--agents", help=f"comma-separated subset of {','.join(AGENTS)} (default: all)")
@@ -279,7 +302,7 @@ def build_parser() -> argparse.ArgumentParser:
     transfer_parser = commands.add_parser(
         "transfer",
         help="fine-tune in a shifted domain vs from scratch (Figs. 4, 6)",
-        usage="%(prog)s RESULTS [--profile NAME] [--seeds N] [--workers N] [CONFIG FLAGS ...]",
+        usage="%(prog)s RESULTS [--profile NAME] [--seeds S ...] [--workers N] [CONFIG FLAGS ...]",
     )
     _experiment_args(transfer_parser)
     _add_config_args(transfer_parser, "base config.json (agent, seed, episodes come from the profile)")

@@ -227,6 +227,27 @@ class ResultsDir:
     def transfer(self) -> TransferDir:
         return TransferDir(self.path / "transfer")
 
+    @property
+    def reference(self) -> ReferenceDir:
+        return ReferenceDir(self.path / "reference")
+
+
+@dataclass(frozen=True)
+class ReferenceDir:
+    """The reference controllers of ``marl-switch diagnose`` on the runs' evaluation episodes."""
+
+    path: Path
+
+    @property
+    def episodes(self) -> Path:
+        """One row per controller and episode (``experiments.diagnose.EPISODE_COLUMNS``)."""
+        return self.path / "episodes.csv"
+
+    @property
+    def steps(self) -> Path:
+        """Every step of the switching-perception controller (the evaluation steps' columns)."""
+        return self.path / "steps.csv"
+
 
 @dataclass(frozen=True)
 class TransferDir(ResultsDir):

@@ -14,6 +14,7 @@ from typing import Any
 import marl_switch
 from marl_switch.experiments.figures import Report, plot_all
 from marl_switch.experiments.profiles import AGENTS, PROFILES, Profile
+from marl_switch.experiments.reference import run_reference
 from marl_switch.experiments.runs import RunSpec, default_workers, run_all
 from marl_switch.results import ResultsDir, atomic_write_text, run_name
 from marl_switch.train import config_io
@@ -37,16 +38,46 @@ def git_commit() -> str:
     return result.stdout.strip()
 
 
+ACCUMULATED = ("agents", "seeds")
+"""Manifest lists that grow when a later command adds runs to the same results folder."""
+
+
 def write_manifest(results: Path, kind: str, profile: Profile, **fields: Any) -> None:
+    """``experiment.json``: what made the folder. A later command on the same folder (more seeds)
+    must use the same profile; its agents and seeds join the listed ones and its command is
+    appended to ``commands`` (the first command's commit and version stay, later ones are listed)."""
+    path = ResultsDir(results).manifest
+    command = " ".join(["marl-switch", *sys.argv[1:]]) if sys.argv else ""
     manifest = {
         "kind": kind,
         "profile": dataclasses.asdict(profile),
         "package_version": marl_switch.__version__,
         "git_commit": git_commit(),
-        "command": " ".join(["marl-switch", *sys.argv[1:]]) if sys.argv else "",
+        "command": command,
         **fields,
     }
-    atomic_write_text(ResultsDir(results).manifest, json.dumps(manifest, indent=2) + "\n")
+    if path.is_file():
+        old = json.loads(path.read_text())
+        if old.get("kind") == kind:
+            if old.get("profile") != manifest["profile"]:
+                raise ConfigError(
+                    f"{results} was made with profile {old.get('profile', {}).get('name')!r} "
+                    f"({old.get('profile')}); adding runs needs the same profile, not {profile.name!r}"
+                )
+            for name in ACCUMULATED:
+                if name in fields:
+                    merged = [*old.get(name, []), *(v for v in fields[name] if v not in old.get(name, []))]
+                    manifest[name] = sorted(merged) if name == "seeds" else merged
+            history = old.get("commands") or [
+                {key: old.get(key) for key in ("command", "git_commit", "package_version")}
+            ]
+            manifest["commands"] = [
+                *history,
+                {key: manifest[key] for key in ("command", "git_commit", "package_version")},
+            ]
+            for key in ("command", "git_commit", "package_version"):
+                manifest[key] = old.get(key, manifest[key])
+    atomic_write_text(path, json.dumps(manifest, indent=2) + "\n")
 
 
 def comparison_specs(
@@ -89,8 +120,10 @@ def run_comparison(
     submit: Callable[[RunSpec], Future[dict[str, Any]]] | None = None,
     timing_profiles: Sequence[Profile] = (PROFILES["quick"], PROFILES["paper"]),
 ) -> Report:
-    """Train and evaluate every (agent, seed) run, resuming finished work; then every figure and
-    table, and the measured timing (``timing.md``). Returns what was written and the summaries."""
+    """Train and evaluate every (agent, seed) run, resuming finished work (and skipping committed
+    complete runs, so later calls with other ``seeds`` add runs); then the reference controllers on
+    the same evaluation episodes (``results/reference``, once), every figure and table, and the
+    measured timing (``timing.md``). Returns what was written and the summaries."""
     workers = workers or default_workers()
     seeds = list(seeds) if seeds is not None else list(range(profile.seeds))
     threads = max(1, default_workers() // workers)
@@ -98,6 +131,7 @@ def run_comparison(
     results.mkdir(parents=True, exist_ok=True)
     write_manifest(results, "compare", profile, agents=list(agents), seeds=seeds, workers=workers)
     run_all(specs, workers=workers, progress=progress, submit=submit)
+    run_reference(results, (base or TrainConfig()).env, profile.evaluation_episodes, progress=progress)
     report = plot_all(results)
     timing = timing_report(results, timing_profiles)
     if timing:

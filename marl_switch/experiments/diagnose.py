@@ -70,12 +70,27 @@ class Targets:
     blind_success: float = 0.3
 
 
-def run_episode(system: SystemView, controller: Policy, seed: int) -> dict[str, float]:
-    """One episode of ``controller``; its reward, success, tracking error, final distance."""
+def run_episode(
+    system: SystemView, controller: Policy, seed: int, step_log: list[dict[str, Any]] | None = None
+) -> dict[str, float]:
+    """One episode of ``controller``; its reward, success, tracking error, final distance.
+
+    ``step_log`` gets, for every observation acted on, the camera, distance and visibility (the
+    columns of the learned runs' evaluation steps, without the episode index)."""
     observation, info = system.reset(seed=seed)
     total = 0.0
     seen = hand = steps = 0
     while system.running:
+        if step_log is not None:
+            step_log.append(
+                {
+                    "step": steps,
+                    "camera": info["camera"],
+                    "distance": info["distance"],
+                    "head_visible": int(info["cube_visible"]["head"]),
+                    "hand_visible": int(info["cube_visible"]["hand"]),
+                }
+            )
         step = system.step(controller.act(observation, info, 0.0))
         observation, info = step.observation, step.info
         total += step.reward
@@ -100,8 +115,15 @@ def run_diagnosis(
     seed: int = 0,
     controllers: Sequence[ControllerName] = CONTROLLERS,
     progress: bool = True,
+    seeds: Sequence[int] | None = None,
+    step_logs: dict[str, list[dict[str, Any]]] | None = None,
 ) -> list[dict[str, Any]]:
-    """Every controller over episodes ``seed .. seed + episodes - 1``: one row per episode."""
+    """Every controller over episodes ``seed .. seed + episodes - 1`` (or over the env ``seeds``
+    given, e.g. the learned runs' held-out evaluation episodes): one row per episode.
+    ``step_logs[name]``, for the controllers named there, gets each step (``run_episode``) with
+    its episode index."""
+    seeds = list(seeds) if seeds is not None else [seed + episode for episode in range(episodes)]
+    episodes = len(seeds)
     if episodes < 2:
         raise ValueError(f"diagnose needs at least 2 episodes per controller for intervals, got {episodes}")
     unknown = [name for name in controllers if name not in CONTROLLERS]
@@ -119,9 +141,12 @@ def run_diagnosis(
     try:
         for name, controller in zip(controllers, built, strict=True):
             bar.set_postfix_str(name)
-            for episode in range(episodes):
-                result = run_episode(system, controller, seed + episode)
-                rows.append({"controller": name, "episode": episode, "seed": seed + episode, **result})
+            for episode, env_seed in enumerate(seeds):
+                log: list[dict[str, Any]] | None = [] if step_logs is not None and name in step_logs else None
+                result = run_episode(system, controller, env_seed, log)
+                rows.append({"controller": name, "episode": episode, "seed": env_seed, **result})
+                if step_logs is not None and log is not None:
+                    step_logs[name] += [{"episode": episode, **step} for step in log]
                 bar.update()
     finally:
         bar.close()

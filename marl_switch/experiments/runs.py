@@ -27,6 +27,11 @@ from marl_switch.train.config import TrainConfig
 from marl_switch.train.metrics import EVALUATION_COLUMNS
 from marl_switch.train.trainer import evaluate, train
 
+
+class RunError(RuntimeError):
+    """A run folder that cannot be continued as asked (its message says why)."""
+
+
 STEP_COLUMNS = ("episode", "step", "camera", "distance", "head_visible", "hand_visible")
 
 
@@ -53,6 +58,23 @@ def finished_episodes(run_dir: Path) -> int:
     return int(load_checkpoint(path)["episode"]) if path.is_file() else 0
 
 
+def committed_complete(run_dir: Path, episodes: int, evaluation_episodes: int) -> bool:
+    """Whether a run folder without a checkpoint holds a whole run: its config, one metrics row
+    per training episode and its evaluation. Committed run folders keep only these files (no
+    checkpoints), and such a run counts as done: it is neither retrained nor re-evaluated."""
+    files = RunDir(run_dir)
+    if files.checkpoint.is_file() or not files.evaluation.is_file():
+        return False  # a run in progress (or one that crashed before its first checkpoint)
+    complete = count_rows(files.metrics) >= episodes and count_rows(files.evaluation) == evaluation_episodes
+    if not (complete and files.config.is_file()):
+        raise RunError(
+            f"{run_dir} holds a finished run without a checkpoint ({count_rows(files.metrics)} training and "
+            f"{count_rows(files.evaluation)} evaluation episodes), not the {episodes} and {evaluation_episodes} "
+            "asked for: it cannot be continued; use another results folder or the profile it was made with"
+        )
+    return True
+
+
 def execute_run(spec: RunSpec, on_checkpoint: Callable[[Path], None] | None = None) -> dict[str, Any]:
     """Train (fresh, resumed or skipped when complete), then evaluate; returns timings.
 
@@ -64,6 +86,14 @@ def execute_run(spec: RunSpec, on_checkpoint: Callable[[Path], None] | None = No
     config = spec.train_config
     run_dir = Path(spec.run_dir)
     files = RunDir(run_dir)
+    if committed_complete(run_dir, config.episodes, spec.evaluation_episodes):
+        saved = config_io.load_json(TrainConfig, files.config)
+        if saved != config:
+            differences = config_io.config_differences(
+                config_io.to_dict(saved), config_io.to_dict(config), ("committed", "now")
+            )
+            raise RunError(f"{run_dir} was made with another config: " + "; ".join(differences))
+        return {"name": spec.name, "run_dir": spec.run_dir}
     done = finished_episodes(run_dir)
     started = time.perf_counter()
     if done < config.episodes:
@@ -81,6 +111,11 @@ def execute_run(spec: RunSpec, on_checkpoint: Callable[[Path], None] | None = No
             json.dumps({"episodes": config.episodes - done, "seconds": seconds}, indent=2) + "\n",
         )
     if count_rows(files.evaluation) != spec.evaluation_episodes:
+        if not files.checkpoint.is_file():
+            raise RunError(
+                f"{run_dir}: its evaluation has {count_rows(files.evaluation)} episodes, not "
+                f"{spec.evaluation_episodes}, and it has no checkpoint to evaluate again"
+            )
         steps: list[dict[str, Any]] = []
         result = evaluate(files.checkpoint, episodes=spec.evaluation_episodes, progress=False, step_log=steps)
         atomic_write_text(files.evaluation_steps, records_csv(STEP_COLUMNS, steps))

@@ -3,7 +3,8 @@
 For each seed, a state switching agent trained in the default domain (the source) is
 fine-tuned in the shifted domain (``--init-from``), and another is trained there from
 scratch with the same budget. The sources are the comparison's switching runs when one
-is given, else they are trained here first.
+is given, else they are trained here first. Seeds accumulate as in ``compare``: a seed whose
+fine-tuned run is already complete (a committed folder without checkpoints) needs no source.
 """
 
 from __future__ import annotations
@@ -19,9 +20,18 @@ from marl_switch.experiments.compare import source_checkpoint, write_manifest
 from marl_switch.experiments.figures import Report, plot_transfer
 from marl_switch.experiments.profiles import Profile
 from marl_switch.experiments.runs import RunSpec, default_workers, run_all
-from marl_switch.results import ResultsDir, TransferDir, run_name
+from marl_switch.results import ResultsDir, TransferDir, count_rows, run_name
 from marl_switch.train import config_io
 from marl_switch.train.config import TrainConfig
+
+
+def needs_source(folder: TransferDir, profile: Profile, seed: int) -> bool:
+    """Whether the seed's fine-tuned run is still to train or evaluate (so its source checkpoint is needed)."""
+    run = folder.group("finetune").run("switching", seed)
+    return not (
+        count_rows(run.metrics) >= profile.transfer_episodes
+        and count_rows(run.evaluation) == profile.evaluation_episodes
+    )
 
 
 def transfer_specs(
@@ -38,7 +48,7 @@ def transfer_specs(
     source_specs, target_specs = [], []
     for seed in seeds:
         checkpoint = source_checkpoint(sources.path, seed)
-        if sources == folder.source:
+        if sources == folder.source and needs_source(folder, profile, seed):
             source_specs.append(
                 RunSpec(
                     name=run_name("source", seed),
@@ -81,7 +91,8 @@ def run_transfer(
     base = base or TrainConfig()
     folder = ResultsDir(results).transfer
     folder.path.mkdir(parents=True, exist_ok=True)
-    have_comparison = all(source_checkpoint(results, seed).is_file() for seed in seeds)
+    pending = [seed for seed in seeds if needs_source(folder, profile, seed)]
+    have_comparison = all(source_checkpoint(results, seed).is_file() for seed in pending)
     sources = ResultsDir(results) if have_comparison else folder.source
     threads = max(1, default_workers() // workers)
     source_specs, target_specs = transfer_specs(folder, profile, seeds, base, sources, threads)
