@@ -118,7 +118,7 @@ def run_comparison(
     workers: int | None = None,
     progress: bool = True,
     submit: Callable[[RunSpec], Future[dict[str, Any]]] | None = None,
-    timing_profiles: Sequence[Profile] = (PROFILES["quick"], PROFILES["paper"]),
+    timing_profiles: Sequence[Profile] = (PROFILES["quick"], PROFILES["medium"], PROFILES["paper"]),
 ) -> Report:
     """Train and evaluate every (agent, seed) run, resuming finished work (and skipping committed
     complete runs, so later calls with other ``seeds`` add runs); then the reference controllers on

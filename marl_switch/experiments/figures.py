@@ -17,13 +17,17 @@ import statistics
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
 
+from marl_switch.experiments.diagnose import LABELS as REFERENCE_LABELS
+from marl_switch.experiments.page import results_page
 from marl_switch.experiments.stats import Interval, mean_ci, welch
 from marl_switch.results import (
     ResultsDir,
+    RunDir,
     atomic_write_bytes,
     atomic_write_text,
     csv_text,
@@ -49,14 +53,22 @@ CAMERA_AGENTS = tuple(name for name, spec in AGENT_KIND_SPECS.items() if spec.im
 """Agents whose networks read images: each is tested against the blind baseline."""
 
 
+REFERENCE_STEPS = "reference:switching"
+"""The switching-perception controller's group name in the camera-use figure."""
+
+
 def label_of(name: str) -> str:
-    """Display name of an agent kind or transfer group."""
+    """Display name of an agent kind, transfer group or the switching-perception reference."""
+    if name == REFERENCE_STEPS:
+        return f"{REFERENCE_LABELS['switching']} (reference)"
     if name in AGENT_KIND_SPECS:
         return AGENT_KIND_SPECS[name].label
     return TRANSFER_GROUPS[name][0] if name in TRANSFER_GROUPS else name
 
 
 def color_of(name: str) -> str:
+    if name == REFERENCE_STEPS:
+        return "k"
     if name in AGENT_KIND_SPECS:
         return AGENT_KIND_SPECS[name].color
     return TRANSFER_GROUPS[name][1] if name in TRANSFER_GROUPS else "C9"
@@ -66,6 +78,7 @@ def color_of(name: str) -> str:
 class Run:
     agent: str
     seed: int
+    path: RunDir
     metrics: list[dict[str, float]]
     evaluation: list[dict[str, float]]
     steps: list[dict[str, str]]
@@ -79,6 +92,7 @@ def load_runs(folder: ResultsDir) -> dict[str, list[Run]]:
             Run(
                 agent=agent,
                 seed=seed,
+                path=run,
                 metrics=read_numeric_rows(run.metrics),
                 evaluation=read_numeric_rows(run.evaluation) if run.evaluation.is_file() else [],
                 steps=read_text_rows(run.evaluation_steps) if run.evaluation_steps.is_file() else [],
@@ -87,6 +101,24 @@ def load_runs(folder: ResultsDir) -> dict[str, list[Run]]:
     for group in runs.values():
         group.sort(key=lambda run: run.seed)
     return runs
+
+
+def load_reference(folder: ResultsDir) -> dict[str, list[dict[str, float]]]:
+    """The reference controllers' evaluation episodes, by controller (empty when there are none)."""
+    path = folder.reference.episodes
+    if not path.is_file():
+        return {}
+    by_controller: dict[str, list[dict[str, float]]] = {}
+    for row in read_text_rows(path):
+        by_controller.setdefault(row["controller"], []).append(
+            {key: float(value) for key, value in row.items() if key != "controller"}
+        )
+    return by_controller
+
+
+def reference_means(reference: dict[str, list[dict[str, float]]], column: str) -> dict[str, float]:
+    """Each controller's mean of one column over the evaluation episodes."""
+    return {name: statistics.fmean(row[column] for row in rows) for name, rows in reference.items()}
 
 
 def _ordered(groups: dict[str, list[Run]]) -> list[str]:
@@ -108,10 +140,22 @@ def curve_bands(runs: Sequence[Run], column: str, window: int) -> tuple[np.ndarr
     return episodes, [mean_ci([curve[i] for curve in smoothed]) for i in range(length)]
 
 
+REFERENCE_STYLES: dict[str, Any] = {"oracle": "-", "blind": ":", "head": "--", "hand": "-.", "switching": (0, (1, 3))}
+"""Line style of each reference controller's horizontal line (black, so they read as bounds)."""
+
+
 def plot_curves(
-    groups: dict[str, list[Run]], column: str, ylabel: str, title: str, path: Path, *, reference: float | None = None
+    groups: dict[str, list[Run]],
+    column: str,
+    ylabel: str,
+    title: str,
+    path: Path,
+    *,
+    reference: float | None = None,
+    controllers: dict[str, float] | None = None,
 ) -> Path:
-    """One line per group with its 95 % band over seeds (the paper's Figs. 4-7 style)."""
+    """One line per group with its 95 % band over seeds (the paper's Figs. 4-7 style); ``controllers``:
+    each reference controller's mean on the evaluation episodes, a horizontal line."""
     length = min(len(run.metrics) for runs in groups.values() for run in runs)
     window = max(1, length // 20)
     figure = Figure(figsize=(7.5, 4.5))
@@ -138,6 +182,10 @@ def plot_curves(
         rows += [(int(e), name, b.mean, b.low, b.high, b.n) for e, b in zip(episodes, bands, strict=True)]
     if reference is not None:
         axis.axhline(reference, color="k", linestyle="--", linewidth=1, label="before transfer (default domain)")
+    for name, value in (controllers or {}).items():
+        axis.axhline(value, color="k", linestyle=REFERENCE_STYLES.get(name, "--"), linewidth=1,
+                     label=f"{REFERENCE_LABELS[name]} (reference, greedy)")  # fmt: skip
+        rows.append((-1, f"reference:{name}", value, value, value, 0))
     axis.set_xlabel("episode")
     axis.set_ylabel(f"{ylabel} (mean of {window} episodes)")
     axis.set_title(title)
@@ -149,46 +197,104 @@ def plot_curves(
     return path
 
 
-def plot_camera_usage(runs: Sequence[Run], path: Path) -> Path | None:
-    """How often the switching agent looks through the hand camera, by distance and visibility."""
-    steps = [step for run in runs for step in run.steps]
-    if not steps:
+CAMERA_USERS: tuple[str, ...] = tuple(
+    name for name, spec in AGENT_KIND_SPECS.items() if spec.sensor_mode == "switch" and spec.learns
+)
+"""Agents that choose a camera: the camera-use figure shows each (random-switch as the chance level)."""
+VISIBILITY = (("neither", 0, 0), ("head only", 1, 0), ("hand only", 0, 1), ("both", 1, 1))
+"""Which cameras see the cube at a step: label, head visible, hand visible."""
+
+
+def plot_camera_usage(step_groups: dict[str, list[dict[str, str]]], path: Path) -> Path | None:
+    """How often each camera-choosing agent (and the switching-perception controller) looks through
+    the hand camera, against the tip-to-cube distance (sextiles of all their steps) and against
+    which cameras see the cube."""
+    step_groups = {name: steps for name, steps in step_groups.items() if steps}
+    if not step_groups:
         return None
-    distances = np.array([float(step["distance"]) for step in steps])
-    hand = np.array([step["camera"] == "hand" for step in steps])
-    edges = np.quantile(distances, np.linspace(0, 1, 7))
-    bins = np.clip(np.searchsorted(edges, distances, side="right") - 1, 0, len(edges) - 2)
-    categories = [("neither", 0, 0), ("head only", 1, 0), ("hand only", 0, 1), ("both", 1, 1)]
-    figure = Figure(figsize=(10, 4))
+    everything = np.array([float(step["distance"]) for steps in step_groups.values() for step in steps])
+    edges = np.quantile(everything, np.linspace(0, 1, 7))
+    figure = Figure(figsize=(11, 4.2))
     left, right = figure.subplots(1, 2)
+    width = 0.8 / len(step_groups)
     rows = []
-    centers, shares = [], []
-    for index in range(len(edges) - 1):
-        chosen = bins == index
-        centers.append(f"{edges[index]:.2f}-{edges[index + 1]:.2f}")
-        shares.append(float(hand[chosen].mean()) if chosen.any() else math.nan)
-        rows.append(("distance", centers[-1], shares[-1], int(chosen.sum())))
-    left.bar(range(len(centers)), shares, color=color_of("switching"))
-    left.set_xticks(range(len(centers)), centers, rotation=30, fontsize=8)
-    left.set_xlabel("flange-to-cube distance (m)")
+    for offset, (name, steps) in enumerate(step_groups.items()):
+        distances = np.array([float(step["distance"]) for step in steps])
+        hand = np.array([step["camera"] == "hand" for step in steps])
+        bins = np.clip(np.searchsorted(edges, distances, side="right") - 1, 0, len(edges) - 2)
+        shares, names = [], []
+        for index in range(len(edges) - 1):
+            chosen = bins == index
+            names.append(f"{edges[index]:.2f}-{edges[index + 1]:.2f}")
+            shares.append(float(hand[chosen].mean()) if chosen.any() else math.nan)
+            rows.append((name, "distance", names[-1], shares[-1], int(chosen.sum())))
+        positions = np.arange(len(names)) + (offset - (len(step_groups) - 1) / 2) * width
+        label = f"{label_of(name)} ({len(steps)} steps)"
+        left.bar(positions, shares, width=width, color=color_of(name), label=label)
+        left.set_xticks(range(len(names)), names, rotation=30, fontsize=8)
+        values = []
+        for category, head_visible, hand_visible in VISIBILITY:
+            chosen = np.array(
+                [int(s["head_visible"]) == head_visible and int(s["hand_visible"]) == hand_visible for s in steps]
+            )
+            values.append(float(hand[chosen].mean()) if chosen.any() else math.nan)
+            rows.append((name, "visible to", category, values[-1], int(chosen.sum())))
+        positions = np.arange(len(VISIBILITY)) + (offset - (len(step_groups) - 1) / 2) * width
+        right.bar(positions, values, width=width, color=color_of(name), label=label)
+    right.set_xticks(range(len(VISIBILITY)), [category for category, _, _ in VISIBILITY], fontsize=8)
+    left.set_xlabel("tip-to-cube distance (m)")
     left.set_ylabel("share of steps on the hand camera")
-    left.set_ylim(0, 1)
-    names, values = [], []
-    for label, head_visible, hand_visible in categories:
-        chosen = np.array(
-            [int(s["head_visible"]) == head_visible and int(s["hand_visible"]) == hand_visible for s in steps]
-        )
-        names.append(f"{label}\n(n={int(chosen.sum())})")
-        values.append(float(hand[chosen].mean()) if chosen.any() else math.nan)
-        rows.append(("visible to", label, values[-1], int(chosen.sum())))
-    right.bar(range(len(names)), values, color=color_of("switching"))
-    right.set_xticks(range(len(names)), names, fontsize=8)
-    right.set_xlabel("cameras that can see the cube")
-    right.set_ylim(0, 1)
-    figure.suptitle(f"Camera use of the state switching agent (greedy, {len(runs)} seeds, {len(steps)} steps)")
+    right.set_xlabel("cameras that see the cube")
+    for axis in (left, right):
+        axis.set_ylim(0, 1)
+        axis.grid(alpha=0.3, axis="y")
+    right.legend(fontsize=7)
+    figure.suptitle("Camera chosen (greedy evaluation episodes)")
     figure.tight_layout()
     _save(figure, path)
-    atomic_write_text(path.with_suffix(".csv"), csv_text(("by", "group", "hand_share", "steps"), rows))
+    atomic_write_text(path.with_suffix(".csv"), csv_text(("agent", "by", "group", "hand_share", "steps"), rows))
+    return path
+
+
+CLOSED_LOOP_PANELS = (
+    ("action_divergence", "joint actions differ between twins"),
+    ("follow_gain", "follow gain (1: tip follows the cube)"),
+    ("camera_on_cube", "camera that sees the cube chosen"),
+)
+
+
+def plot_closed_loop(groups: dict[str, list[Run]], path: Path) -> Path | None:
+    """The closed-loop check per agent: one dot per seed, a bar at the mean (``marl-switch evaluate``)."""
+    checked = {
+        name: [
+            summarize(run.evaluation)
+            for run in groups[name]
+            if run.evaluation and "twin_action_divergence" in run.evaluation[0]
+        ]
+        for name in _ordered(groups)
+    }
+    checked = {name: figures for name, figures in checked.items() if figures}
+    if not checked:
+        return None
+    figure = Figure(figsize=(12, 4))
+    axes = figure.subplots(1, len(CLOSED_LOOP_PANELS))
+    rows = []
+    names = list(checked)
+    for axis, (field_name, title) in zip(axes, CLOSED_LOOP_PANELS, strict=True):
+        for index, name in enumerate(names):
+            values = [float(getattr(figures, field_name)) for figures in checked[name]]
+            finite = [v for v in values if not math.isnan(v)]
+            if finite:
+                axis.bar(index, statistics.fmean(finite), color=color_of(name), alpha=0.6)
+                axis.plot([index] * len(finite), finite, "k.", markersize=4)
+            rows += [(name, field_name, seed, value) for seed, value in enumerate(values)]
+        axis.set_xticks(range(len(names)), [label_of(name) for name in names], rotation=60, ha="right", fontsize=7)
+        axis.set_title(title, fontsize=9)
+        axis.grid(alpha=0.3, axis="y")
+    figure.suptitle("Closed-loop check per agent: each evaluation episode beside a twin with another cube")
+    figure.tight_layout()
+    _save(figure, path)
+    atomic_write_text(path.with_suffix(".csv"), csv_text(("agent", "figure", "seed_index", "value"), rows))
     return path
 
 
@@ -200,10 +306,29 @@ def _fmt(interval: Interval, digits: int) -> str:
     return f"{interval.mean:.{digits}f} [{interval.low:.{digits}f}, {interval.high:.{digits}f}]"
 
 
-def summary(groups: dict[str, list[Run]]) -> tuple[str, str]:
-    """The summary table as Markdown and CSV: greedy held-out scores, 95 % CIs over seeds,
-    and Welch tests of switching against each single-sensor agent and of every camera-using
-    agent against the blind baseline."""
+SWITCH_CONTROLS = tuple(name for name in CAMERA_USERS if name != "switching")
+"""The switching controls (random camera, switcher on r_ext) the learned switch is tested against."""
+REFERENCE_COLUMNS = {"return_ext": "reward", "tracking_error": "tracking_error", "success": "success"}
+"""Evaluation column of the learned runs -> the reference controllers' column of the same number."""
+
+
+def comparison_pairs() -> list[tuple[str, str]]:
+    """Every Welch test of the summary: switching against each single camera and each switching
+    control, every camera-using agent against the blind baseline."""
+    return (
+        [("switching", other) for other in SINGLE_SENSOR]
+        + [("switching", other) for other in SWITCH_CONTROLS]
+        + [(agent, "blind") for agent in CAMERA_AGENTS]
+    )
+
+
+def summary(
+    groups: dict[str, list[Run]], reference: dict[str, list[dict[str, float]]] | None = None
+) -> tuple[str, str]:
+    """The summary table as Markdown and CSV: greedy held-out scores, 95 % CIs over seeds, the
+    reference controllers on the same episodes (intervals over episodes), and Welch tests of
+    switching against each single-sensor agent and each switching control, and of every
+    camera-using agent against the blind baseline."""
     metrics = (("return_ext", "reward (m)", 3), ("tracking_error", "tracking error", 4), ("success", "success rate", 2))
     lines = [
         "| agent | seeds | episodes | " + " | ".join(label for _, label, _ in metrics) + " |",
@@ -221,9 +346,20 @@ def summary(groups: dict[str, list[Run]]) -> tuple[str, str]:
             rows.append((name, column, interval.mean, interval.low, interval.high, interval.n))
         episodes = sum(len(run.evaluation) for run in runs)
         lines.append(f"| {label_of(name)} | {len(runs)} | {episodes} | " + " | ".join(cells) + " |")
+    for name, episode_rows in (reference or {}).items():
+        cells = []
+        for column, _, digits in metrics:
+            interval = mean_ci([row[REFERENCE_COLUMNS[column]] for row in episode_rows])
+            cells.append(_fmt(interval, digits))
+            rows.append((f"reference:{name}", column, interval.mean, interval.low, interval.high, interval.n))
+        lines.append(f"| reference: {REFERENCE_LABELS[name]} | - | {len(episode_rows)} | " + " | ".join(cells) + " |")
+    if reference:
+        lines.append(
+            "\nReference rows: the controllers of `marl-switch diagnose` on the same evaluation episodes "
+            "(intervals over episodes, not seeds: a controller has no seeds)."
+        )
     tests = []
-    pairs = [("switching", other) for other in SINGLE_SENSOR] + [(agent, "blind") for agent in CAMERA_AGENTS]
-    for first, other in pairs:
+    for first, other in comparison_pairs():
         if first not in groups or other not in groups:
             continue
         for column, label, digits in metrics:
@@ -296,6 +432,7 @@ def plot_all(results: Path) -> Report:
     folder = ResultsDir(results)
     written: list[Path] = []
     groups = load_runs(folder)
+    reference = load_reference(folder)
     markdown = None
     if groups:
         written.append(
@@ -305,6 +442,7 @@ def plot_all(results: Path) -> Report:
                 "cumulative extrinsic reward (m)",
                 "Averaged cumulative reward (cf. the paper's Fig. 5)",
                 folder.figure("reward"),
+                controllers=reference_means(reference, "reward"),
             )
         )
         written.append(
@@ -314,12 +452,20 @@ def plot_all(results: Path) -> Report:
                 "tracking error (eq. 15)",
                 "Averaged tracking error (cf. Fig. 7)",
                 folder.figure("tracking_error"),
+                controllers=reference_means(reference, "tracking_error"),
             )
         )
-        usage = plot_camera_usage(groups.get("switching", []), folder.figure("camera_usage"))
-        if usage is not None:
-            written.append(usage)
-        markdown, table = summary(groups)
+        step_groups = {name: [step for run in groups.get(name, []) for step in run.steps] for name in CAMERA_USERS}
+        if folder.reference.steps.is_file():
+            step_groups[REFERENCE_STEPS] = read_text_rows(folder.reference.steps)
+        for path in (
+            plot_camera_usage(step_groups, folder.figure("camera_usage")),
+            plot_closed_loop(groups, folder.figure("closed_loop")),
+        ):
+            if path is not None:
+                written.append(path)
+        markdown, table = summary(groups, reference)
+        markdown += "\n" + results_page(folder, groups, reference, load_runs)
         atomic_write_text(folder.summary, markdown)
         atomic_write_text(folder.summary_table, table)
         written += [folder.summary, folder.summary_table]

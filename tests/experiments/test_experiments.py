@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import re
 import shutil
@@ -12,7 +13,11 @@ import pytest
 
 from marl_switch import cli
 from marl_switch.experiments import PROFILES, plot_all, run_comparison, run_transfer
+from marl_switch.experiments.compare import comparison_specs
+from marl_switch.experiments.controllers import CONTROLLERS
 from marl_switch.experiments.profiles import AGENTS
+from marl_switch.experiments.runs import RunError, execute_run
+from marl_switch.train.config_io import ConfigError
 from tests.train.helpers import FAST
 
 TINY = PROFILES["tiny"]
@@ -41,11 +46,30 @@ def test_comparison_trains_and_evaluates_every_agent_and_seed(results):
     assert manifest["kind"] == "compare" and manifest["package_version"] and manifest["git_commit"]
 
 
-def test_figures_have_one_line_per_agent(results):
+def test_figures_have_one_line_per_agent_and_one_per_reference_controller(results):
+    references = {f"reference:{name}" for name in CONTROLLERS}
     for name in ("reward", "tracking_error"):
         assert (results / "figures" / f"{name}.png").stat().st_size > 5_000
-        assert plotted_series(results / "figures" / f"{name}.csv") == set(AGENTS)
-    assert (results / "figures" / "camera_usage.png").is_file()
+        assert plotted_series(results / "figures" / f"{name}.csv") == set(AGENTS) | references
+    for name in ("camera_usage", "closed_loop"):
+        assert (results / "figures" / f"{name}.png").is_file()
+    with open(results / "figures" / "camera_usage.csv", newline="") as file:
+        shown = {row["agent"] for row in csv.DictReader(file)}
+    assert shown == {"switching", "random-switch", "extrinsic-switch", "reference:switching"}
+
+
+def test_reference_controllers_play_the_runs_evaluation_episodes(results):
+    with open(results / "reference" / "episodes.csv", newline="") as file:
+        rows = list(csv.DictReader(file))
+    assert {row["controller"] for row in rows} == set(CONTROLLERS)
+    with open(results / "runs" / "head-seed1" / "evaluation.csv", newline="") as file:
+        evaluated = [int(float(row["env_seed"])) for row in csv.DictReader(file)]
+    for name in CONTROLLERS:
+        assert [int(row["seed"]) for row in rows if row["controller"] == name] == evaluated
+    summary = (results / "summary.md").read_text()
+    assert "| reference: oracle (true cube position) | - | 2 |" in summary
+    steps = (results / "reference" / "steps.csv").read_text().splitlines()
+    assert steps[0] == "episode,step,camera,distance,head_visible,hand_visible" and len(steps) > 2
 
 
 def test_summary_has_every_agent_and_the_significance_tests(results):
@@ -56,18 +80,34 @@ def test_summary_has_every_agent_and_the_significance_tests(results):
     assert "| switching - head | reward (m) |" in summary and "| switching - hand | tracking error |" in summary
     for camera_agent in ("switching", "head", "hand", "both"):  # every camera must beat the blind baseline
         assert f"| {camera_agent} - blind | reward (m) |" in summary
+    for control in ("random-switch", "extrinsic-switch"):
+        assert f"| switching - {control} | reward (m) |" in summary
+    for section in ("## Budget and task", "## Power analysis", "## Verdict", "Not today's default task"):
+        assert section in summary
+    assert re.search(
+        r"2\. \*\*Does learned switching beat head-only and hand-only\?\*\* \*\*(yes|no|not decided)\*\*", summary
+    )
     assert "| agent | seeds | joint actions differ | follow gain | verdict per seed |" in summary
     assert re.search(r"\| random policy \| 2 \| 0\.0% \| [-0-9.]+ \| open-loop, open-loop \|", summary)
 
 
-def test_plot_regenerates_the_table_exactly_from_the_csvs(results):
-    before = {name: (results / name).read_bytes() for name in ("summary.md", "summary.csv")}
-    figure_data = (results / "figures" / "reward.csv").read_bytes()
-    for name in before:
-        (results / name).unlink()
-    assert cli.main(["plot", str(results)]) == 0
-    assert {name: (results / name).read_bytes() for name in before} == before
-    assert (results / "figures" / "reward.csv").read_bytes() == figure_data
+def test_plot_regenerates_every_table_and_figure_byte_for_byte_from_the_csvs(results, tmp_path):
+    """A copy holding only CSVs and configs (no checkpoints, figures or tables) gives the same bytes."""
+    outputs = sorted(
+        path.relative_to(results)
+        for path in results.rglob("*")
+        if path.is_file()
+        and (path.parent.name == "figures" or path.name in ("summary.md", "summary.csv"))
+        and "transfer" not in path.parts
+    )
+    assert any(path.suffix == ".png" for path in outputs) and Path("summary.md") in outputs
+    copy = tmp_path / "copy"
+    shutil.copytree(
+        results, copy, ignore=shutil.ignore_patterns("checkpoints", "tensorboard", "*.png", "figures", "summary.*")
+    )
+    assert cli.main(["plot", str(copy)]) == 0
+    for path in outputs:
+        assert (copy / path).read_bytes() == (results / path).read_bytes(), path
 
 
 def test_rerunning_the_comparison_resumes_instead_of_retraining(results):
@@ -124,3 +164,28 @@ def test_plot_reproduces_the_committed_quick_tables_exactly(tmp_path):
     plot_all(copy)
     for name in tables:
         assert (copy / name).read_bytes() == (committed / name).read_bytes(), name
+
+
+def test_seeds_accumulate_in_one_folder_and_committed_runs_are_kept(tmp_path):
+    """A second call with other seeds adds runs; a run folder reduced to what is committed (CSVs and
+    config, no checkpoint) counts as complete: neither retrained nor broken."""
+    folder = tmp_path / "grow"
+    run_comparison(folder, TINY, agents=["head"], seeds=[0], base=FAST, workers=1, progress=False)
+    run = folder / "runs" / "head-seed0"
+    shutil.rmtree(run / "checkpoints")
+    kept = {path.name: path.read_bytes() for path in run.iterdir() if path.is_file()}
+    run_comparison(folder, TINY, agents=["head"], seeds=[1, 2], base=FAST, workers=1, progress=False)
+    assert {path.name: path.read_bytes() for path in run.iterdir() if path.is_file()} == kept
+    assert not (run / "checkpoints").exists()
+    manifest = json.loads((folder / "experiment.json").read_text())
+    assert manifest["seeds"] == [0, 1, 2] and len(manifest["commands"]) == 2
+    assert "| head camera only | 3 | 6 |" in (folder / "summary.md").read_text()
+    with pytest.raises(ConfigError, match="profile"):  # seeds of one folder share one profile
+        run_comparison(folder, PROFILES["quick"], agents=["head"], seeds=[3], base=FAST, workers=1, progress=False)
+    other = dataclasses.replace(FAST, learner=dataclasses.replace(FAST.learner, gamma=0.5))
+    with pytest.raises(RunError, match="another config"):  # and one config
+        execute_run(comparison_specs(folder, TINY, ["head"], [0], other, 1)[0])
+    (run / "evaluation.csv").write_text((run / "evaluation.csv").read_text().splitlines()[0] + "\n")
+    with pytest.raises(RunError, match="without a checkpoint"):  # an incomplete committed run is not retrained
+        execute_run(comparison_specs(folder, TINY, ["head"], [0], FAST, 1)[0])
+    assert (run / "metrics.csv").read_bytes() == kept["metrics.csv"]

@@ -1,0 +1,160 @@
+"""The results page's sections beyond the tables: budget and wall time, the power calculation,
+and the verdict on issue 12's four questions, each computed from the CSVs (``verdicts.py``)."""
+
+from __future__ import annotations
+
+import json
+import statistics
+from collections.abc import Sequence
+from typing import Any
+
+from marl_switch.experiments import power, verdicts
+from marl_switch.experiments.stats import Comparison, welch
+from marl_switch.results import ResultsDir, TransferDir
+from marl_switch.train import config_io
+from marl_switch.train.config import TrainConfig, learner_env
+
+PAPER_EPISODES = 18000
+"""The paper's training episodes per run in simulation (section 4), of K = 50 steps."""
+PAPER_STEPS = PAPER_EPISODES * 50
+POWER_AGENTS = ("switching", "head", "hand")
+"""Whose seed-level spread sizes the experiment: the agents of the paper's comparison."""
+METRIC = "return_ext"
+"""Every verdict is on the greedy evaluation reward (m), one score per seed."""
+
+
+def seed_scores(groups: dict[str, Any], name: str) -> list[float]:
+    """One score per seed of an agent or group: its mean greedy evaluation reward."""
+    return [statistics.fmean(row[METRIC] for row in run.evaluation) for run in groups.get(name, []) if run.evaluation]
+
+
+def _test(a: Sequence[float], b: Sequence[float]) -> Comparison | None:
+    return welch(a, b) if len(a) >= 2 and len(b) >= 2 else None
+
+
+def _evidence(comparison: Comparison | None, first: str, second: str) -> str:
+    if comparison is None:
+        return f"{first} - {second}: fewer than 2 seeds on a side, no test"
+    return (
+        f"{first} - {second}: {comparison.difference:+.3f} m [{comparison.low:+.3f}, {comparison.high:+.3f}], "
+        f"p = {comparison.p_value:.3g}"
+    )
+
+
+def task_section(folder: ResultsDir, groups: dict[str, Any]) -> str:
+    """Budget against the paper's, seeds, the measured wall time per run, and whether the runs
+    were made in today's default task (else: earlier runs)."""
+    lines = ["## Budget and task", ""]
+    lines.append("| agent | seeds | episodes per run | env steps per run (at most) | paper: steps per run | "
+                 "measured wall time per run (one worker) |")  # fmt: skip
+    lines.append("|---|---|---|---|---|---|")
+    earlier = False
+    for name, runs in groups.items():
+        config = config_io.load_json(TrainConfig, runs[0].path.config) if runs[0].path.config.is_file() else None
+        if config is None:
+            continue
+        earlier = earlier or config.env.replace(sensor_mode="switch") != learner_env()
+        seconds = [json.loads(run.path.timing.read_text())["seconds"] for run in runs if run.path.timing.is_file()]
+        wall = f"{statistics.fmean(seconds) / 60:.1f} min ({len(seconds)} runs)" if seconds else "not measured"
+        steps = config.episodes * config.env.max_cycles
+        lines.append(f"| {name} | {len(runs)} | {config.episodes} | {steps} | {PAPER_STEPS} | {wall} |")
+    lines += [
+        "",
+        f"The paper trained {PAPER_EPISODES} episodes of 50 steps per run and reports no number of seeds.",
+        "",
+        "**Not today's default task**: these runs' config.json files hold another env (earlier runs, "
+        "or a task chosen on purpose); read them as such."
+        if earlier
+        else "All runs use today's default task.",
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def headroom_of(reference: dict[str, list[dict[str, float]]]) -> float | None:
+    """The switching headroom the reference rows show (None without them)."""
+    if not all(name in reference for name in ("oracle", "head", "hand")):
+        return None
+    means = {name: statistics.fmean(row["reward"] for row in reference[name]) for name in ("oracle", "head", "hand")}
+    return power.switching_headroom(means)
+
+
+def power_section(groups: dict[str, Any], reference: dict[str, list[dict[str, float]]], target: int | None) -> str:
+    headroom = headroom_of(reference)
+    scores = {name: seed_scores(groups, name) for name in POWER_AGENTS}
+    lines = ["## Power analysis", ""]
+    if target is not None:
+        lines += [
+            f"The profile's target: {target} seeds per agent (planned from the committed quick runs).",
+            "",
+            "The same calculation with this folder's own spread (it tells whether the target still holds):",
+        ]
+    try:
+        plan = power.plan(scores, headroom, source="these runs (greedy evaluation reward per seed)")
+    except ValueError:
+        return "\n".join([*lines, "Too few seeds here (2 per agent needed) to measure the spread.", ""])
+    return "\n".join(lines) + "\n" + plan.markdown()
+
+
+def verdict_section(groups: dict[str, Any], transfer: dict[str, Any], sources: Sequence[float], margin: float) -> str:
+    """Issue 12's four questions, each answered by ``verdicts`` from the Welch tests."""
+
+    def test(first: str, second: str) -> Comparison | None:
+        return _test(seed_scores(groups, first), seed_scores(groups, second))
+
+    lines = [
+        "## Verdict",
+        "",
+        f"Rule: {verdicts.RULE}; delta = {margin:.3f} m. All on the greedy evaluation reward.",
+        "",
+    ]
+    camera_agents = [name for name in ("switching", "head", "hand", "both") if name in groups]
+    parts = [(name, test(name, "blind")) for name in camera_agents]
+    q1 = verdicts.answer(dict(parts).get("switching"), margin)
+    lines.append(f"1. **Do learned agents use their images (beat blind)?** State switching: **{q1}**.")
+    lines += [f"   - {verdicts.answer(c, margin)}: {_evidence(c, name, 'blind')}" for name, c in parts]
+    singles = [(name, test("switching", name)) for name in ("head", "hand")]
+    q2 = verdicts.all_of([verdicts.answer(c, margin) for _, c in singles])
+    lines.append(f"2. **Does learned switching beat head-only and hand-only?** **{q2}**")
+    lines += [f"   - {verdicts.answer(c, margin)}: {_evidence(c, 'switching', name)}" for name, c in singles]
+    controls = [(name, test("switching", name)) for name in ("random-switch", "extrinsic-switch")]
+    q3 = verdicts.all_of([verdicts.answer(c, margin) for _, c in controls])
+    lines.append(f"3. **Does it beat random switching and extrinsic switching (is r_int what helps)?** **{q3}**")
+    lines += [f"   - {verdicts.answer(c, margin)}: {_evidence(c, 'switching', name)}" for name, c in controls]
+    finetune, scratch = seed_scores(transfer, "finetune"), seed_scores(transfer, "scratch")
+    helps = _test(finetune, scratch)
+    recovers = _test(finetune, list(sources))
+    lines.append(
+        f"4. **Does transfer help?** **{verdicts.answer(helps, margin)}**; "
+        f"**does it recover** (fine-tuned in the shifted domain back to the source's default-domain level)? "
+        f"**{verdicts.reaches(recovers, margin)}**"
+    )
+    lines.append(f"   - {_evidence(helps, 'fine-tuned', 'from scratch')} (shifted domain)")
+    lines.append(f"   - {_evidence(recovers, 'fine-tuned (shifted)', 'source (default domain)')}")
+    return "\n".join(lines) + "\n"
+
+
+def transfer_groups(folder: TransferDir, load: Any) -> dict[str, Any]:
+    """The transfer experiment's runs by group (``finetune``, ``scratch``), empty without one."""
+    if not folder.path.is_dir():
+        return {}
+    return {name: load(folder.group(name)).get("switching", []) for name in folder.GROUPS}
+
+
+def results_page(
+    folder: ResultsDir, groups: dict[str, Any], reference: dict[str, list[dict[str, float]]], load: Any
+) -> str:
+    """Budget, power and verdict sections of ``summary.md``; ``load`` reads a folder's runs by agent."""
+    target = None
+    if folder.manifest.is_file():
+        target = json.loads(folder.manifest.read_text()).get("profile", {}).get("target_seeds")
+    transfer = transfer_groups(folder.transfer, load)
+    source_runs = load(folder.transfer.source).get("switching", []) if folder.transfer.path.is_dir() else []
+    sources = seed_scores({"switching": source_runs or groups.get("switching", [])}, "switching")
+    margin = power.difference_to_detect(headroom_of(reference))
+    return "\n".join(
+        [
+            task_section(folder, groups),
+            power_section(groups, reference, target),
+            verdict_section(groups, transfer, sources, margin),
+        ]
+    )
