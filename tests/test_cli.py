@@ -78,3 +78,15 @@ def test_only_bad_input_becomes_a_one_line_error(tmp_path, monkeypatch):
     monkeypatch.setattr(cli, "train", broken)
     with pytest.raises(TypeError, match="a bug"):
         cli.main(["train", "--run-dir", str(tmp_path), *TINY])
+
+
+def test_seeds_are_listed_or_ranged_and_bad_ones_refused(capsys):
+    from marl_switch.cli import _seeds, build_parser
+
+    args = build_parser().parse_args(["compare", "R", "--profile", "medium", "--seeds", "3", "4", "0-1"])
+    assert _seeds(args) == [0, 1, 3, 4]
+    assert _seeds(build_parser().parse_args(["transfer", "R"])) is None  # the profile's seeds
+    for bad in ("x", "4-2", "-1"):
+        with pytest.raises(SystemExit):
+            build_parser().parse_args(["compare", "R", "--seeds", bad])
+    assert "a seed" in capsys.readouterr().err

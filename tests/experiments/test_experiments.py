@@ -118,7 +118,7 @@ def test_rerunning_the_comparison_resumes_instead_of_retraining(results):
     assert (results / "runs" / "head-seed0" / "checkpoints" / "last.pt").stat().st_mtime_ns == checkpoint_time
 
 
-def test_transfer_fine_tunes_the_comparison_sources_and_trains_from_scratch(results):
+def test_transfer_fine_tunes_the_comparison_sources_and_trains_from_scratch(results, tmp_path):
     run_transfer(results, TINY, base=FAST, workers=2, progress=False)
     transfer = results / "transfer"
     for kind in ("finetune", "scratch"):
@@ -132,6 +132,15 @@ def test_transfer_fine_tunes_the_comparison_sources_and_trains_from_scratch(resu
         assert plotted_series(transfer / "figures" / f"{name}.csv") == {"finetune", "scratch"}
     summary = (transfer / "transfer_summary.md").read_text()
     assert "| source, default domain | 2 |" in summary and "| fine-tuned from the default domain | 2 |" in summary
+
+    # committed (no checkpoints anywhere): rerunning the same seeds needs no source and retrains nothing
+    copy = tmp_path / "committed"
+    shutil.copytree(results, copy, ignore=shutil.ignore_patterns("checkpoints", "tensorboard"))
+    metrics = (copy / "transfer" / "finetune" / "switching-seed1" / "metrics.csv").read_bytes()
+    run_transfer(copy, TINY, seeds=[0, 1], base=FAST, workers=1, progress=False)
+    assert not (copy / "transfer" / "source").exists()
+    assert (copy / "transfer" / "finetune" / "switching-seed1" / "metrics.csv").read_bytes() == metrics
+    assert json.loads((copy / "transfer" / "experiment.json").read_text())["seeds"] == [0, 1]
 
 
 def test_plot_refuses_a_folder_without_runs(tmp_path, capsys):

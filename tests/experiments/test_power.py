@@ -1,0 +1,77 @@
+"""The power analysis and the verdict rule, against textbook values and hand-built tests."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import pytest
+
+from marl_switch.experiments import power, verdicts
+from marl_switch.experiments.figures import load_runs
+from marl_switch.experiments.page import POWER_AGENTS, seed_scores
+from marl_switch.experiments.profiles import PROFILES
+from marl_switch.experiments.stats import Comparison
+from marl_switch.results import ResultsDir
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_seeds_needed_matches_the_textbook_two_sample_t_test():
+    """Cohen's tables: effect size 0.5 needs 64 per group, 0.8 needs 26, 1.0 needs 17 (two-sided,
+    alpha 0.05, power 0.8); with equal spreads and n Welch's degrees of freedom are Student's."""
+    assert power.seeds_needed(0.5, 1.0, 1.0) == 64
+    assert power.seeds_needed(0.8, 1.0, 1.0) == 26
+    assert power.seeds_needed(1.0, 1.0, 1.0) == 17
+    assert power.seeds_needed(0.05, 0.1, 0.1) == 64  # only the ratio matters
+
+
+def test_the_answer_is_the_smallest_n_with_enough_power_and_beats_the_normal_approximation():
+    n = power.seeds_needed(0.05, 0.04, 0.06)
+    assert power.welch_power(0.05, 0.04, 0.06, n) >= 0.8 > power.welch_power(0.05, 0.04, 0.06, n - 1)
+    assert n >= power.normal_approximation(0.05, 0.04, 0.06) > n - 3
+    assert power.welch_power(0.0, 1.0, 1.0, 10) == pytest.approx(0.05, abs=1e-9)  # no difference: alpha
+    with pytest.raises(ValueError, match="difference"):
+        power.seeds_needed(0.0, 1.0, 1.0)
+
+
+def test_difference_to_detect_and_headroom():
+    assert power.switching_headroom({"oracle": 0.5, "head": 0.3, "hand": 0.4}) == pytest.approx(0.1)
+    assert power.difference_to_detect(0.011) == power.MIN_DIFFERENCE
+    assert power.difference_to_detect(0.3) == pytest.approx(0.15)
+    assert power.difference_to_detect(None) == power.MIN_DIFFERENCE
+
+
+def test_the_medium_target_is_the_power_analysis_of_the_committed_quick_runs():
+    quick = ROOT / "results" / "quick"
+    table = ROOT / "docs" / "sensor-value" / "sensor_value.csv"
+    if not quick.is_dir() or not table.is_file():
+        pytest.skip("no committed quick results or sensor-value table in this checkout")
+    groups = load_runs(ResultsDir(quick))
+    with open(table, newline="") as file:
+        rewards = {row["controller"]: float(row["reward_mean"]) for row in csv.DictReader(file)}
+    plan = power.plan(
+        {name: seed_scores(groups, name) for name in POWER_AGENTS},
+        power.switching_headroom(rewards),
+        source="results/quick",
+    )
+    assert plan.seeds == PROFILES["medium"].target_seeds
+    assert "seeds needed per agent: " in plan.markdown()
+
+
+def comparison(difference: float, low: float, high: float, p: float) -> Comparison:
+    return Comparison(difference=difference, t=0.0, dof=4.0, p_value=p, low=low, high=high)
+
+
+def test_the_verdict_rule():
+    margin = 0.05
+    assert verdicts.answer(comparison(0.1, 0.02, 0.18, 0.01), margin) == "yes"
+    assert verdicts.answer(comparison(-0.1, -0.18, -0.02, 0.01), margin) == "no"  # significant the other way
+    assert verdicts.answer(comparison(0.01, -0.02, 0.04, 0.4), margin) == "no"  # equivalent within delta
+    assert verdicts.answer(comparison(0.03, -0.04, 0.10, 0.3), margin) == "not decided"
+    assert verdicts.answer(None, margin) == "not decided"
+    assert verdicts.reaches(comparison(0.01, -0.02, 0.04, 0.4), margin) == "yes"  # back at the level
+    assert verdicts.reaches(comparison(-0.1, -0.18, -0.02, 0.01), margin) == "no"
+    assert verdicts.all_of(["yes", "yes"]) == "yes"
+    assert verdicts.all_of(["yes", "not decided"]) == "not decided"
+    assert verdicts.all_of(["yes", "no"]) == "no"
