@@ -17,7 +17,7 @@ from typing import Any
 
 from marl_switch.envs.config import shifted_domain
 from marl_switch.experiments.compare import source_checkpoint, write_manifest
-from marl_switch.experiments.figures import Report, plot_transfer
+from marl_switch.experiments.figures import Report, plot_all
 from marl_switch.experiments.profiles import Profile
 from marl_switch.experiments.runs import RunSpec, default_workers, run_all
 from marl_switch.results import ResultsDir, TransferDir, count_rows, run_name
@@ -100,4 +100,4 @@ def run_transfer(
     if source_specs:
         run_all(source_specs, workers=workers, progress=progress, submit=submit)
     run_all(target_specs, workers=workers, progress=progress, submit=submit)
-    return plot_transfer(results)
+    return plot_all(results)  # the transfer's figures, and the results page's verdict on transfer
