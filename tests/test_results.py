@@ -19,8 +19,12 @@ def test_run_names_round_trip_and_other_names_are_not_runs():
     assert results.parse_run_name("switching-seed3") == ("switching", 3)
     for other in ("figures", "switching-seed", "Switching-seed1", "head-seed1.bak"):
         assert results.parse_run_name(other) is None
-    with pytest.raises(ValueError, match="do not make a run name"):
-        results.run_name("two-words", 1)
+    # variant names may hold hyphens (random-switch); the seed is still read off the end
+    assert results.parse_run_name(results.run_name("random-switch", 12)) == ("random-switch", 12)
+    assert results.parse_run_name("random-switch-seed-1") is None
+    for bad in ("two_words", "-lead", "trail-", "a--b"):
+        with pytest.raises(ValueError, match="do not make a run name"):
+            results.run_name(bad, 1)
 
 
 def test_the_csv_codec_reads_back_exactly(tmp_path):
