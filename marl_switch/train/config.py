@@ -46,7 +46,9 @@ class TrainConfig:
     """Fields renamed since 0.1 (old name -> new), so older ``config.json`` files and checkpoints load."""
 
     variant: Variant = "switching"
-    """``switching``: Algorithm 1 with head and hand networks and a switcher; ``head`` / ``hand``:
+    """``switching``: Algorithm 1 with head and hand networks and a switcher; ``random-switch``: the
+    same learner with the camera chosen uniformly at random every step; ``extrinsic-switch``: the
+    same with the switcher trained on r_ext (its ``learner.switcher_reward`` follows); ``head`` / ``hand``:
     one network on that camera only (the paper's baselines); ``both``: one network seeing both
     images; ``blind``: the same learner and network without the image input (joint angles only),
     the baseline a camera-using variant must beat for its cameras to count; ``random``: uniform
@@ -93,12 +95,23 @@ class TrainConfig:
                 )
         if env.cameras != cameras:  # record the env that runs, not the default asked for
             object.__setattr__(self, "env", dataclasses.replace(env, cameras=cameras))
+        switcher_reward = self.variant_spec.switcher_reward
+        if self.learner.switcher_reward not in ("intrinsic", switcher_reward):
+            raise ValueError(
+                f"TrainConfig.learner.switcher_reward={self.learner.switcher_reward!r} conflicts with "
+                f"variant={self.variant!r}; choose the variant instead (extrinsic-switch trains the switcher on r_ext)"
+            )
+        if self.learner.switcher_reward != switcher_reward:  # the learner that runs, as for the sensor mode
+            object.__setattr__(self, "learner", dataclasses.replace(self.learner, switcher_reward=switcher_reward))
 
     def for_variant(self, variant: Variant, **changes: object) -> TrainConfig:
         """This run for another variant (its env's camera setup follows), other fields changed too."""
         env = changes.pop("env", self.env)
         assert isinstance(env, SawyerSwitchConfig)
         changes["env"] = dataclasses.replace(env, cameras="switch")
+        learner = changes.pop("learner", self.learner)
+        assert isinstance(learner, LearnerConfig)
+        changes["learner"] = dataclasses.replace(learner, switcher_reward="intrinsic")
         return dataclasses.replace(self, variant=variant, **changes)  # type: ignore[arg-type]
 
     @property
