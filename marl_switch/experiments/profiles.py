@@ -12,12 +12,13 @@ class Profile:
     """Training episodes of every comparison run."""
     seeds: int
     evaluation_episodes: int
-    """Greedy held-out episodes per run for the summary table."""
+    """Greedy held-out episodes per run for the summary table (>= 2: the reference rows give
+    intervals over episodes)."""
     transfer_episodes: int
     """Episodes of fine-tuning (and of training from scratch) in the shifted domain."""
     checkpoint_every: int
     target_seeds: int | None = None
-    """Seeds per agent the power analysis asks for (``power.py``), reached by adding seeds to one
+    """Seeds per variant the power analysis asks for (``power.py``), reached by adding seeds to one
     results folder over several calls (``compare --seeds``); None: the profile's seeds are all."""
 
     def __post_init__(self) -> None:
@@ -25,12 +26,13 @@ class Profile:
             raise ValueError(f"Profile.target_seeds must be None or an integer >= 2, got {self.target_seeds!r}")
         for name in ("episodes", "seeds", "evaluation_episodes", "transfer_episodes", "checkpoint_every"):
             value = getattr(self, name)
-            if not (isinstance(value, int) and value >= 1):
-                raise ValueError(f"Profile.{name} must be an integer >= 1, got {value!r}")
+            least = 2 if name == "evaluation_episodes" else 1
+            if not (isinstance(value, int) and value >= least):
+                raise ValueError(f"Profile.{name} must be an integer >= {least}, got {value!r}")
 
 
 MEDIUM_TARGET_SEEDS = 11
-"""Seeds per agent for a 0.05 m reward difference at p < 0.05 with 80 % power: ``power.plan`` on
+"""Seeds per variant for a 0.05 m reward difference at p < 0.05 with 80 % power: ``power.plan`` on
 the committed quick runs' seed-level spread of switching, head and hand (0.038 m; those runs are
 of the old v0 task) and the headroom of docs/sensor-value (0.011 m, so delta = 0.05 m). A test
 recomputes it from those files."""
@@ -53,9 +55,9 @@ PROFILES: dict[str, Profile] = {
     ),
     "tiny": Profile(name="tiny", episodes=2, seeds=2, evaluation_episodes=2, transfer_episodes=2, checkpoint_every=1),
 }
-"""``medium``: one call (2 seeds of every agent, the transfer of those seeds, the reference rows)
+"""``medium``: one call (2 seeds of every variant, the transfer of those seeds, the reference rows)
 sized to about 2 hours on 2 cores at the speed measured before the speed work of issue 11 (seconds
-per training episode, one worker, loaded machine: 0.5-1.4 per learning agent); later calls with
+per training episode, one worker, loaded machine: 0.5-1.4 per learning variant); later calls with
 ``--seeds`` add seeds to the same folder until ``target_seeds``. Evaluation on 100 held-out
 episodes (each with its twin). ``paper``: 18000 simulated episodes as the paper (section 4) and
 6000 of fine-tuning, as its real-robot phase; ``tiny``: the smallest end-to-end run, for tests."""

@@ -87,7 +87,7 @@ def test_summary_has_every_variant_and_the_significance_tests(results):
     assert re.search(
         r"2\. \*\*Does learned switching beat head-only and hand-only\?\*\* \*\*(yes|no|not decided)\*\*", summary
     )
-    assert "| agent | seeds | joint actions differ | follow gain | verdict per seed |" in summary
+    assert "| variant | seeds | joint actions differ | follow gain | verdict per seed |" in summary
     assert re.search(r"\| random policy \| 2 \| 0\.0% \| [-0-9.]+ \| open-loop, open-loop \|", summary)
 
 

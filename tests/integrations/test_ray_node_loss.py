@@ -21,7 +21,7 @@ from marl_switch.experiments.runs import finished_episodes
 from tests.train.helpers import FAST
 
 PROFILE = Profile(
-    name="node-loss", episodes=10, seeds=2, evaluation_episodes=1, transfer_episodes=1, checkpoint_every=2
+    name="node-loss", episodes=10, seeds=2, evaluation_episodes=2, transfer_episodes=1, checkpoint_every=2
 )
 WAIT = 300.0
 """Seconds the test waits for a checkpoint from the worker node, or for the comparison."""
