@@ -34,9 +34,11 @@ __all__ = ["EnvWorker", "EnvWorkerError", "step_while"]
 
 T = TypeVar("T")
 
-START_TIMEOUT_S = 120.0
-"""How long the parent waits for the child to build its env (imports and URDF loading take
-a few seconds on a loaded 2-core machine)."""
+START_TIMEOUT_S = 900.0
+"""How long the parent waits, while the child is alive, for it to build its env. Imports and
+URDF loading take a few seconds on a quiet machine but minutes on an overloaded one (a
+``train`` started beside two busy ``compare`` workers took over 120 s), so this only guards
+against a child that hangs; a child that dies is reported at once."""
 
 
 class EnvWorkerError(RuntimeError):
@@ -182,7 +184,10 @@ class EnvWorker:
             if timeout is not None:
                 timeout -= 1.0
                 if timeout <= 0:
-                    raise EnvWorkerError("the env worker process did not answer in time")
+                    raise EnvWorkerError(
+                        "the env worker process did not answer in time (is the machine overloaded? "
+                        "--inline-env steps the env in this process instead)"
+                    )
         status, value = self._connection.recv()
         if status == "error":
             raise EnvWorkerError(f"the env worker process failed:\n{value}")
