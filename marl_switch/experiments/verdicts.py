@@ -23,15 +23,22 @@ RULE = (
 """The rule in words, printed on the results page."""
 
 
-def answer(comparison: Comparison | None, margin: float, *, alpha: float = ALPHA) -> Answer:
-    """The answer to 'is a - b > 0?' from the Welch test of a - b (None: too few seeds to test)."""
+def _decide(comparison: Comparison | None, margin: float, alpha: float, if_equivalent: Answer) -> Answer:
+    """yes / no by the sign of a significant a - b; ``if_equivalent`` when its 95 % interval lies
+    inside +-margin; otherwise (or with too few seeds to test: None) not decided."""
     if comparison is None:
         return "not decided"
     if comparison.p_value < alpha:
         return "yes" if comparison.difference > 0 else "no"
     if -margin < comparison.low and comparison.high < margin:
-        return "no"
+        return if_equivalent
     return "not decided"
+
+
+def answer(comparison: Comparison | None, margin: float, *, alpha: float = ALPHA) -> Answer:
+    """The answer to 'is a - b > 0?' from the Welch test of a - b (None: too few seeds to test);
+    an equivalence answers no."""
+    return _decide(comparison, margin, alpha, if_equivalent="no")
 
 
 def all_of(answers: Sequence[Answer]) -> Answer:
@@ -48,10 +55,4 @@ def reaches(comparison: Comparison | None, margin: float, *, alpha: float = ALPH
     """The answer to 'does a come back to b's level?' from the Welch test of a - b: yes iff a is
     significantly above b or equivalent to it (interval inside +-margin); no iff significantly
     below; otherwise not decided."""
-    if comparison is None:
-        return "not decided"
-    if comparison.p_value < alpha:
-        return "yes" if comparison.difference > 0 else "no"
-    if -margin < comparison.low and comparison.high < margin:
-        return "yes"
-    return "not decided"
+    return _decide(comparison, margin, alpha, if_equivalent="yes")
