@@ -33,6 +33,7 @@ from marl_switch.agents.exploration import epsilon_greedy
 from marl_switch.agents.intrinsic import intrinsic_reward
 from marl_switch.agents.networks import HeadLayout, QNetwork
 from marl_switch.agents.replay import Batch, ReplayBuffer, Transition
+from marl_switch.agents.rmsprop import RMSprop
 
 
 def td_target(rewards: Tensor, next_values: Tensor, terminated: Tensor, gamma: float | Tensor) -> Tensor:
@@ -102,9 +103,7 @@ class SwitchingDQN:
             self.online = {mode: QNetwork(layout, network).to(self.device) for mode in self.modes}
         self.target = {mode: copy.deepcopy(net).requires_grad_(False) for mode, net in self.online.items()}
         self.optimizers = {
-            mode: torch.optim.RMSprop(
-                net.parameters(), lr=learner.learning_rate, alpha=learner.rms_rho, eps=learner.rms_eps
-            )
+            mode: RMSprop(net.parameters(), lr=learner.learning_rate, alpha=learner.rms_rho, eps=learner.rms_eps)
             for mode, net in self.online.items()
         }
         self.buffers = {
@@ -194,7 +193,7 @@ class SwitchingDQN:
         errors = functional.huber_loss(q_taken, self.targets(batch), delta=self.config.huber_delta, reduction="none")
         loss = (errors * self._loss_weights).mean()
         optimizer = self.optimizers[mode]
-        optimizer.zero_grad(set_to_none=True)
+        optimizer.zero_grad()
         loss.backward()  # type: ignore[no-untyped-call]
         optimizer.step()
         soft_update(self.target[mode], self.online[mode], self.config.target_update)
