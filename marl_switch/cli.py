@@ -36,6 +36,7 @@ try:
     from marl_switch.experiments.runs import RunError
     from marl_switch.results import ResultsDir, RunDir, atomic_write_text, records_csv, run_name
     from marl_switch.train import config_io
+    from marl_switch.train.allocator import keep_freed_memory
     from marl_switch.train.checkpoint import CheckpointError
     from marl_switch.train.config import TrainConfig
     from marl_switch.train.config_io import ConfigError, ConfigFlags, add_dashed_flag
@@ -343,6 +344,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    if argv is None:  # this process is the command's own (not a caller's that passed argv)
+        keep_freed_memory()
     try:
         return int(args.handler(args))
     except INPUT_ERRORS as error:

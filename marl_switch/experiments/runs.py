@@ -22,6 +22,7 @@ from tqdm import tqdm
 
 from marl_switch.results import RunDir, atomic_write_text, count_rows, records_csv
 from marl_switch.train import config_io
+from marl_switch.train.allocator import keep_freed_memory
 from marl_switch.train.checkpoint import load_checkpoint
 from marl_switch.train.config import TrainConfig
 from marl_switch.train.metrics import EVALUATION_COLUMNS
@@ -148,7 +149,9 @@ def run_all(
     """
     executor: ProcessPoolExecutor | None = None
     if submit is None:
-        executor = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"))
+        executor = ProcessPoolExecutor(
+            max_workers=workers, mp_context=multiprocessing.get_context("spawn"), initializer=keep_freed_memory
+        )
         submit = lambda spec: executor.submit(execute_run, spec)  # noqa: E731
     try:
         futures = [submit(spec) for spec in specs]
