@@ -7,7 +7,9 @@ exactly, and the training curves.
 
 from __future__ import annotations
 
+import contextlib
 import statistics
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
@@ -138,11 +140,22 @@ def train(
     bit for bit, in less wall time when a second core is free.
     """
     run_dir.mkdir(parents=True, exist_ok=True)
+    threading.Thread(target=_import_plotting, name="import-plotting", daemon=True).start()
     system: SystemView | EnvWorker = EnvWorker(config.env) if env_worker else SystemView(build_env(config))
     try:
         return _train(config, run_dir, system, resume, init_from, progress, timer or LoopTimer(), on_checkpoint)
     finally:
         system.env.close()
+
+
+def _import_plotting() -> None:
+    """Import what the end-of-run plot needs (matplotlib: about a second) while the run trains.
+
+    Run in a thread at the start of ``train``, so that the plot at the end finds it imported:
+    the loop spends much of its time in torch kernels and waiting for the env worker, with
+    the GIL released. A failure here is left for the plot's own import to report."""
+    with contextlib.suppress(Exception):
+        import marl_switch.train.plots  # noqa: F401
 
 
 def _train(
