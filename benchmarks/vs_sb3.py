@@ -15,18 +15,23 @@ hits both alike), two fresh processes:
 
 Both times include the interpreter start and imports. Prints every pair, the medians, the
 ratio SB3 / marl-switch per env step (issue 11's goal: >= 1.5) and the settings. Needs the
-``sb3`` extra.
+``sb3`` extra. ``--base REV`` adds a third process to every pair: the same ``marl-switch
+train`` with the code of commit REV (``git archive`` into a temporary folder, on
+``PYTHONPATH``), and prints this checkout's speed-up over it; the order rotates over the three.
 
-    python benchmarks/vs_sb3.py [--episodes 40] [--pairs 3] [--sb3-threads 1]
+    python benchmarks/vs_sb3.py [--episodes 40] [--pairs 3] [--sb3-threads 1] [--base REV]
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
+import io
+import os
 import statistics
 import subprocess
 import sys
+import tarfile
 import tempfile
 import time
 from pathlib import Path
@@ -68,10 +73,25 @@ def sb3_child(env_steps: int, threads: int) -> None:
     vector.close()
 
 
-def timed(command: list[str]) -> float:
+REPOSITORY = Path(__file__).resolve().parent.parent
+
+
+def timed(command: list[str], code: Path | None = None) -> float:
+    """Wall time of a fresh process; ``code``: a source tree to import marl_switch from instead."""
+    environment = dict(os.environ)
+    if code is not None:
+        environment["PYTHONPATH"] = str(code)
     started = time.perf_counter()
-    subprocess.run(command, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    subprocess.run(command, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=environment)
     return time.perf_counter() - started
+
+
+def extract(commit: str, folder: Path) -> Path:
+    """The tree of ``commit`` in ``folder`` (``git archive``)."""
+    archive = subprocess.run(["git", "archive", commit], cwd=REPOSITORY, check=True, capture_output=True)
+    with tarfile.open(fileobj=io.BytesIO(archive.stdout)) as tar:
+        tar.extractall(folder, filter="data")
+    return folder
 
 
 def marl_switch_steps(run_dir: Path) -> int:
@@ -84,6 +104,7 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=40, help="marl-switch training episodes per run")
     parser.add_argument("--pairs", type=int, default=3, help="paired, interleaved runs")
     parser.add_argument("--sb3-threads", type=int, default=1, help="torch threads of the SB3 process")
+    parser.add_argument("--base", help="also time marl-switch with this commit's code (e.g. the one before a change)")
     parser.add_argument("--sb3-child", type=int, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.sb3_child is not None:
@@ -96,34 +117,56 @@ def main() -> None:
         f"settings: marl-switch train --episodes {args.episodes} (default config, switching agent, batch {BATCH}, "
         f"buffer {BUFFER} per mode, one update per {BATCH} env steps per mode) vs SB3 DQN MultiInputPolicy, "
         f"SuperSuit 1 env x 8 slots, {env_steps} env steps, train_freq {BATCH}, batch {BATCH}, buffer "
-        f"{BUFFER} x 8, {args.sb3_threads} torch thread(s); {args.pairs} pairs, order alternating"
+        f"{BUFFER} x 8, {args.sb3_threads} torch thread(s); {args.pairs} pairs, order rotating"
     )
-    ours, theirs, ours_rate, theirs_rate = [], [], [], []
+    with tempfile.TemporaryDirectory() as code_folder:
+        base_code = extract(args.base, Path(code_folder)) if args.base else None
+        pairs(args, marl_switch, sb3, env_steps, base_code)
+
+
+def pairs(args: argparse.Namespace, marl_switch: str, sb3: list[str], env_steps: int, base_code: Path | None) -> None:
+    ours, theirs, base, ours_rate, theirs_rate, base_rate = [], [], [], [], [], []
     for pair in range(args.pairs):
         with tempfile.TemporaryDirectory() as folder:
-            run_dir = Path(folder) / "run"
-            command = [marl_switch, "train", "--episodes", str(args.episodes), "--run-dir", str(run_dir)]
-            command.append("--no-progress")
-            if pair % 2 == 0:
-                a, b = timed(command), timed(sb3)
-            else:
-                b, a = timed(sb3), timed(command)
+            run_dir, base_dir = Path(folder) / "run", Path(folder) / "base"
+            flags = ["train", "--episodes", str(args.episodes), "--no-progress", "--run-dir"]
+            jobs: dict[str, tuple[list[str], Path | None]] = {
+                "ours": ([marl_switch, *flags, str(run_dir)], None),
+                "sb3": (sb3, None),
+            }
+            if base_code is not None:
+                jobs["base"] = ([sys.executable, "-m", "marl_switch.cli", *flags, str(base_dir)], base_code)
+            order = list(jobs)[pair % len(jobs) :] + list(jobs)[: pair % len(jobs)]
+            times = {name: timed(*jobs[name]) for name in order}
             steps = marl_switch_steps(run_dir)
+            if base_code is not None:
+                base.append(times["base"])
+                base_rate.append(marl_switch_steps(base_dir) / times["base"])
+        a, b = times["ours"], times["sb3"]
         ours.append(a)
         theirs.append(b)
         ours_rate.append(steps / a)
         theirs_rate.append(env_steps / b)
-        print(
+        line = (
             f"pair {pair}: marl-switch {a:6.1f} s for {steps} env steps ({steps / a:5.1f} steps/s) | "
             f"SB3 {b:6.1f} s for {env_steps} env steps ({env_steps / b:5.1f} steps/s) | "
             f"speed ratio {ours_rate[-1] / theirs_rate[-1]:.2f}"
         )
+        if base_code is not None:
+            line += f" | {args.base} {base[-1]:6.1f} s, this checkout {ours_rate[-1] / base_rate[-1]:.2f}x as fast"
+        print(line + f" (order: {', '.join(order)})", flush=True)
     ratio = statistics.median(o / t for o, t in zip(ours_rate, theirs_rate, strict=True))
     print(
         f"medians: marl-switch {statistics.median(ours):.1f} s ({statistics.median(ours_rate):.1f} env steps/s), "
         f"SB3 {statistics.median(theirs):.1f} s ({statistics.median(theirs_rate):.1f} env steps/s); "
         f"marl-switch is {ratio:.2f}x as fast per env step (median of the pairs' ratios; goal >= 1.5)"
     )
+    if base_code is not None:
+        speedup = statistics.median(o / b for o, b in zip(ours_rate, base_rate, strict=True))
+        print(
+            f"against {args.base}: {statistics.median(base):.1f} s ({statistics.median(base_rate):.1f} env steps/s); "
+            f"this checkout is {speedup:.2f}x as fast per env step (median of the pairs' ratios)"
+        )
 
 
 if __name__ == "__main__":
