@@ -149,14 +149,18 @@ def test_plot_refuses_a_folder_without_runs(tmp_path, capsys):
     assert plot_all(tmp_path).written == []
 
 
-def test_plot_reproduces_the_committed_quick_tables_exactly(tmp_path):
-    """The committed results: regenerating from their CSVs gives the committed tables byte for byte."""
-    committed = Path(__file__).resolve().parents[2] / "results" / "quick"
+@pytest.mark.parametrize(("folder", "least_runs"), [("quick", 15), ("medium", 32)])
+def test_plot_reproduces_the_committed_tables_exactly(tmp_path, folder, least_runs):
+    """The committed results: regenerating from their CSVs gives the committed tables byte for byte.
+
+    ``medium`` grows as later sessions add seeds, so it must hold at least the runs committed
+    when this test was written (8 variants x seeds 0-3)."""
+    committed = Path(__file__).resolve().parents[2] / "results" / folder
     if not (committed / "summary.md").is_file():
-        pytest.skip("no committed quick results in this checkout")
+        pytest.skip(f"no committed {folder} results in this checkout")
     runs = sorted(path.parent.name for path in (committed / "runs").glob("*/metrics.csv"))
-    assert len(runs) == 15, f"results/quick/runs must hold the 15 committed runs' CSVs, found {runs}"
-    copy = tmp_path / "quick"
+    assert len(runs) >= least_runs, f"results/{folder}/runs must hold the committed runs' CSVs, found {runs}"
+    copy = tmp_path / folder
     shutil.copytree(committed, copy, ignore=shutil.ignore_patterns("checkpoints", "tensorboard", "*.png"))
     tables = [
         "summary.md",
@@ -167,6 +171,7 @@ def test_plot_reproduces_the_committed_quick_tables_exactly(tmp_path):
         "figures/camera_usage.csv",
         "transfer/figures/transfer_reward.csv",
         "transfer/figures/transfer_tracking_error.csv",
+        *(["figures/closed_loop.csv"] if folder == "medium" else []),  # the quick runs predate the closed-loop check
     ]
     for name in tables:
         (copy / name).unlink()
