@@ -11,7 +11,15 @@ import torch
 from marl_switch.agents.rmsprop import RMSprop
 
 SHAPES = [(8, 40, 51), (16, 1, 5, 5), (32,), (8, 1, 3)]
-OPTIONS = {"lr": 1e-3, "alpha": 0.9, "eps": 1e-7}
+LR, ALPHA, EPS = 1e-3, 0.9, 1e-7
+
+
+def torch_rmsprop(params: list[torch.Tensor], momentum: float = 0.0) -> torch.optim.RMSprop:
+    return torch.optim.RMSprop(params, lr=LR, alpha=ALPHA, eps=EPS, momentum=momentum)
+
+
+def our_rmsprop(params: list[torch.Tensor]) -> RMSprop:
+    return RMSprop(params, lr=LR, alpha=ALPHA, eps=EPS)
 
 
 def _pair() -> tuple[list[torch.Tensor], list[torch.Tensor]]:
@@ -37,8 +45,8 @@ def _steps(
 
 def test_steps_equal_torch_rmsprop_bit_for_bit() -> None:
     theirs, ours = _pair()
-    torch_opt = torch.optim.RMSprop(theirs, **OPTIONS)
-    our_opt = RMSprop(ours, **OPTIONS)
+    torch_opt = torch_rmsprop(theirs)
+    our_opt = our_rmsprop(ours)
     _steps([torch_opt, our_opt], [theirs, ours], steps=15, seed=1, skip=3)  # one parameter without gradients
     _steps([torch_opt, our_opt], [theirs, ours], steps=15, seed=2)
     for their, our in zip(theirs, ours, strict=True):
@@ -48,8 +56,8 @@ def test_steps_equal_torch_rmsprop_bit_for_bit() -> None:
 
 def test_state_dict_is_torch_format_and_loads_both_ways() -> None:
     theirs, ours = _pair()
-    torch_opt = torch.optim.RMSprop(theirs, **OPTIONS)
-    our_opt = RMSprop(ours, **OPTIONS)
+    torch_opt = torch_rmsprop(theirs)
+    our_opt = our_rmsprop(ours)
     _steps([torch_opt, our_opt], [theirs, ours], steps=10, seed=1, skip=3)
     their_state, our_state = torch_opt.state_dict(), our_opt.state_dict()
     assert sorted(our_state["state"]) == sorted(their_state["state"]) == [0, 1, 2]  # index 3 never had a gradient
@@ -70,7 +78,7 @@ def test_state_dict_is_torch_format_and_loads_both_ways() -> None:
 
 def test_state_dict_is_a_copy() -> None:
     _, ours = _pair()
-    optimiser = RMSprop(ours, **OPTIONS)
+    optimiser = our_rmsprop(ours)
     _steps([optimiser], [ours], steps=2, seed=1)
     saved = optimiser.state_dict()
     before = saved["state"][0]["square_avg"].clone()
@@ -80,18 +88,18 @@ def test_state_dict_is_a_copy() -> None:
 
 def test_load_refuses_other_options_and_shapes() -> None:
     theirs, ours = _pair()
-    momentum = torch.optim.RMSprop(theirs, **OPTIONS, momentum=0.5)
+    momentum = torch_rmsprop(theirs, momentum=0.5)
     _steps([momentum], [theirs], steps=1, seed=1)
-    optimiser = RMSprop(ours, **OPTIONS)
+    optimiser = our_rmsprop(ours)
     with pytest.raises(ValueError, match="momentum"):
         optimiser.load_state_dict(momentum.state_dict())
-    fewer = RMSprop(ours[:2], **OPTIONS)
+    fewer = our_rmsprop(ours[:2])
     with pytest.raises(ValueError, match="this optimiser has 2"):
         fewer.load_state_dict(optimiser.state_dict())
     other = [torch.zeros(shape[::-1], requires_grad=True) for shape in SHAPES]
     _steps([optimiser], [ours], steps=1, seed=1)
     with pytest.raises(ValueError, match="shape"):
-        RMSprop(other, **OPTIONS).load_state_dict(optimiser.state_dict())
+        our_rmsprop(other).load_state_dict(optimiser.state_dict())
 
 
 def test_building_a_learner_does_not_import_dynamo() -> None:
