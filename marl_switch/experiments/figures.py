@@ -215,21 +215,20 @@ def plot_camera_usage(step_groups: dict[str, list[dict[str, str]]], path: Path) 
     figure = Figure(figsize=(11, 4.2))
     left, right = figure.subplots(1, 2)
     width = 0.8 / len(step_groups)
+    bin_names = [f"{edges[index]:.2f}-{edges[index + 1]:.2f}" for index in range(len(edges) - 1)]
     rows = []
     for offset, (name, steps) in enumerate(step_groups.items()):
         distances = np.array([float(step["distance"]) for step in steps])
         hand = np.array([step["camera"] == "hand" for step in steps])
         bins = np.clip(np.searchsorted(edges, distances, side="right") - 1, 0, len(edges) - 2)
-        shares, names = [], []
-        for index in range(len(edges) - 1):
+        shift = (offset - (len(step_groups) - 1) / 2) * width  # this group's bar beside the others
+        shares = []
+        for index, bin_name in enumerate(bin_names):
             chosen = bins == index
-            names.append(f"{edges[index]:.2f}-{edges[index + 1]:.2f}")
             shares.append(float(hand[chosen].mean()) if chosen.any() else math.nan)
-            rows.append((name, "distance", names[-1], shares[-1], int(chosen.sum())))
-        positions = np.arange(len(names)) + (offset - (len(step_groups) - 1) / 2) * width
+            rows.append((name, "distance", bin_name, shares[-1], int(chosen.sum())))
         label = f"{label_of(name)} ({len(steps)} steps)"
-        left.bar(positions, shares, width=width, color=color_of(name), label=label)
-        left.set_xticks(range(len(names)), names, rotation=30, fontsize=8)
+        left.bar(np.arange(len(bin_names)) + shift, shares, width=width, color=color_of(name), label=label)
         values = []
         for category, head_visible, hand_visible in VISIBILITY:
             chosen = np.array(
@@ -237,8 +236,8 @@ def plot_camera_usage(step_groups: dict[str, list[dict[str, str]]], path: Path) 
             )
             values.append(float(hand[chosen].mean()) if chosen.any() else math.nan)
             rows.append((name, "visible to", category, values[-1], int(chosen.sum())))
-        positions = np.arange(len(VISIBILITY)) + (offset - (len(step_groups) - 1) / 2) * width
-        right.bar(positions, values, width=width, color=color_of(name), label=label)
+        right.bar(np.arange(len(VISIBILITY)) + shift, values, width=width, color=color_of(name), label=label)
+    left.set_xticks(range(len(bin_names)), bin_names, rotation=30, fontsize=8)
     right.set_xticks(range(len(VISIBILITY)), [category for category, _, _ in VISIBILITY], fontsize=8)
     left.set_xlabel("tip-to-cube distance (m)")
     left.set_ylabel("share of steps on the hand camera")

@@ -46,8 +46,6 @@ class RunSpec:
     run_dir: str
     evaluation_episodes: int
     init_from: str | None = None
-    threads: int = 1
-    """Torch's thread count in the worker process before the learner sets its own (``LearnerConfig.threads``)."""
     env_worker: bool = False
     """Step the env in a child process of the run (see ``env_worker_per_run``); results are the same either way."""
 
@@ -62,6 +60,12 @@ def finished_episodes(run_dir: Path) -> int:
     return int(load_checkpoint(path)["episode"]) if path.is_file() else 0
 
 
+def holds_whole_run(run_dir: Path, episodes: int, evaluation_episodes: int) -> bool:
+    """Whether a run folder's CSVs cover ``episodes`` of training and its whole evaluation."""
+    files = RunDir(run_dir)
+    return count_rows(files.metrics) >= episodes and count_rows(files.evaluation) == evaluation_episodes
+
+
 def committed_complete(run_dir: Path, episodes: int, evaluation_episodes: int) -> bool:
     """Whether a run folder without a checkpoint holds a whole run: its config, one metrics row
     per training episode and its evaluation. Committed run folders keep only these files (no
@@ -69,8 +73,7 @@ def committed_complete(run_dir: Path, episodes: int, evaluation_episodes: int) -
     files = RunDir(run_dir)
     if files.checkpoint.is_file() or not files.evaluation.is_file():
         return False  # a run in progress (or one that crashed before its first checkpoint)
-    complete = count_rows(files.metrics) >= episodes and count_rows(files.evaluation) == evaluation_episodes
-    if not (complete and files.config.is_file()):
+    if not (holds_whole_run(run_dir, episodes, evaluation_episodes) and files.config.is_file()):
         raise RunError(
             f"{run_dir} holds a finished run without a checkpoint ({count_rows(files.metrics)} training and "
             f"{count_rows(files.evaluation)} evaluation episodes), not the {episodes} and {evaluation_episodes} "
@@ -86,7 +89,7 @@ def execute_run(spec: RunSpec, on_checkpoint: Callable[[Path], None] | None = No
     """
     import torch
 
-    torch.set_num_threads(max(1, spec.threads))
+    torch.set_num_threads(1)  # one thread per run (runs x processes x threads <= cores) until a learner sets its own
     config = spec.train_config
     run_dir = Path(spec.run_dir)
     files = RunDir(run_dir)

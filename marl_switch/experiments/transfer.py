@@ -19,8 +19,8 @@ from marl_switch.envs.config import shifted_domain
 from marl_switch.experiments.compare import source_checkpoint, write_manifest
 from marl_switch.experiments.figures import Report, plot_all
 from marl_switch.experiments.profiles import Profile
-from marl_switch.experiments.runs import RunSpec, default_workers, env_worker_per_run, run_all
-from marl_switch.results import ResultsDir, TransferDir, count_rows, run_name
+from marl_switch.experiments.runs import RunSpec, default_workers, env_worker_per_run, holds_whole_run, run_all
+from marl_switch.results import ResultsDir, TransferDir, run_name
 from marl_switch.train import config_io
 from marl_switch.train.config import TrainConfig
 
@@ -28,10 +28,7 @@ from marl_switch.train.config import TrainConfig
 def needs_source(folder: TransferDir, profile: Profile, seed: int) -> bool:
     """Whether the seed's fine-tuned run is still to train or evaluate (so its source checkpoint is needed)."""
     run = folder.group("finetune").run("switching", seed)
-    return not (
-        count_rows(run.metrics) >= profile.transfer_episodes
-        and count_rows(run.evaluation) == profile.evaluation_episodes
-    )
+    return not holds_whole_run(run.path, profile.transfer_episodes, profile.evaluation_episodes)
 
 
 def transfer_specs(

@@ -5,7 +5,7 @@ gradients, the first head layer's 6.7 MB of them). glibc serves an allocation ab
 mmap threshold with fresh pages, which the kernel zero-fills on first touch, and gives the
 top of the heap back to the kernel beyond its trim threshold, so the same pages are faulted
 in again at the next update. Raising both thresholds once keeps those pages in the process:
-8-19 % less update time on the reference machine (docs/speed.md), the same results bit for
+9-19 % less update time on the reference machine (docs/speed.md), the same results bit for
 bit (where memory comes from changes no arithmetic). The cost is that a process keeps its
 peak heap until it exits; a training process runs at its peak throughout anyway.
 
