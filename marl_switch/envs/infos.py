@@ -1,9 +1,10 @@
 """The two shapes of ``infos``: rich (nested, readable) and numeric (flat, fixed keys).
 
-Rich infos suit people and most libraries. Libraries that turn infos into tensors with
-a spec fixed at reset (TorchRL, BenchMARL) need every value numeric and every key
-present from the first reset on: ``info_format="numeric"`` gives that, with
-``action = -1`` after reset and ``tracking_error = nan`` until the episode ends.
+Both have one structure from reset to the last step (the env's docstring lists each key,
+its unit and its "not yet" value). Rich infos suit people and libraries that stack infos
+into arrays (Tianshou's buffers, a DataFrame of steps): nested per-camera dicts, the
+camera by name. Libraries that turn infos into tensors with a spec fixed at reset
+(TorchRL, BenchMARL) need every value a number and no nesting: ``info_format="numeric"``.
 """
 
 from __future__ import annotations
@@ -28,9 +29,9 @@ def numeric_info(rich: dict[str, Any]) -> dict[str, Any]:
         "camera": CAMERA_CODES[rich["camera"]],
         "cube_visible_head": bool(rich["cube_visible"]["head"]),
         "cube_visible_hand": bool(rich["cube_visible"]["hand"]),
-        "cube_pixels": int(sum(rich["cube_pixels"].values())),
+        "cube_pixels": int(sum(count for count in rich["cube_pixels"].values() if count > 0)),
         "is_success": bool(rich["is_success"]),
         "step": int(rich["step"]),
-        "action": int(rich.get("action", -1)),
-        "tracking_error": float(rich.get("tracking_error", math.nan)),
+        "action": int(rich["action"]),
+        "tracking_error": float(rich["tracking_error"]) if rich["tracking_error"] >= 0 else math.nan,
     }

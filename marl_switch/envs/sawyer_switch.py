@@ -56,14 +56,36 @@ overrides each). The cube then moves by `cube.model` (default: a bounded random 
 with momentum). An episode terminates when the end point is within `success_radius` of the
 cube centre and truncates after `max_cycles` steps.
 
-`infos[agent]` holds: `distance`, `end_effector` and `cube` positions, `camera` (the
-camera of this observation: "head", "hand" or "both"), `cube_visible` per camera (from
-the segmentation mask of each camera rendered this step, else a render-free ray test),
-`cube_pixels` and `cube_centroid` (the cube's mean pixel (row, column), None when unseen:
-a perfect detector) per rendered camera, `is_success`, `step`, the agent's applied `action`
-(after reset: none), and at episode end `tracking_error`, the paper's eq. 15.
-`info_format="numeric"` flattens these into fixed numeric keys for libraries that turn
-infos into tensors (TorchRL, BenchMARL).
+`infos[agent]` has the same keys, types and shapes at reset and at every step, in every
+camera setup (libraries that stack infos into arrays, such as Tianshou's buffers, need
+that); a value that does not exist yet is -1 (never NaN: Tianshou's collectors refuse NaN
+in the buffer, infos included), where the value itself is never negative:
+
+| key              | type                 | meaning (unit)                                      | not yet       |
+|------------------|----------------------|-----------------------------------------------------|---------------|
+| `distance`       | float                | end point to cube centre (m)                        |               |
+| `end_effector`   | float64 (3,)         | end point position (m, world frame)                 |               |
+| `cube`           | float64 (3,)         | cube centre (m, world frame)                        |               |
+| `camera`         | str                  | this observation's camera: head, hand or both       |               |
+| `cube_visible`   | {camera: bool}       | in view and unoccluded (mask, else a ray test)      |               |
+| `cube_rendered`  | {camera: bool}       | the camera was rendered this step                   |               |
+| `cube_pixels`    | {camera: int}        | pixels the cube covers in the camera's image        | -1            |
+| `cube_centroid`  | {camera: float (2,)} | the cube's mean pixel (row, column)                 | (-1, -1)      |
+| `is_success`     | bool                 | within `success_radius` of the cube                 |               |
+| `step`           | int                  | env steps taken this episode                        |               |
+| `action`         | int                  | the agent's applied action                          | -1 at reset   |
+| `tracking_error` | float                | the paper's eq. 15 over the episode                 | -1 before end |
+
+`{camera: ...}` holds both cameras, always. `cube_visible` comes from the segmentation
+mask of a camera rendered this step (the observed one; both with `render_all_cameras` or
+in `both` mode), else from a render-free ray test. `cube_pixels` and `cube_centroid` (a
+perfect detector's output) are -1 for a camera not rendered, the centroid also where the
+camera does not see the cube.
+
+`info_format="numeric"` flattens these into fixed numeric keys with no nesting and no
+strings (`camera` as an index, 2 for "both"; one `cube_visible_<camera>` per camera;
+`cube_pixels` summed over the rendered cameras; no centroids; `tracking_error` NaN until
+the last step), for libraries that turn infos into tensors with a spec (TorchRL, BenchMARL).
 
 ### Saved state
 `state = env.save_state()` / `env.restore_state(state)`: joint positions and velocities,
@@ -123,6 +145,18 @@ END_EFFECTOR_BOUND = 1.5
 """|x|, |y|, |z| bound (m) of the end point in ``state()``: the flange reaches 1.356 m from
 the base, the gripper tip 0.136 m further (1.492 m)."""
 RESET_OPTIONS = ("cube_position", "joint_angles", "camera")
+NOT_YET = -1
+"""A rich info's value that does not exist (yet): ``action`` after reset, ``tracking_error``
+before the last step, ``cube_pixels`` and ``cube_centroid`` of a camera that was not rendered
+or (centroid) does not see the cube. Every such value is otherwise >= 0. Not NaN: Tianshou's
+collectors refuse NaN anywhere in the buffer, infos included (``raise_on_nan_in_buffer``)."""
+
+
+def _centroid_array(shot: Capture | None) -> FloatArray:
+    """The cube's pixel centroid (row, column) as a (2,) array; ``NOT_YET`` where unseen or not rendered."""
+    if shot is None or shot.target_centroid is None:
+        return np.full(2, float(NOT_YET))
+    return np.array(shot.target_centroid, dtype=np.float64)
 
 
 class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
@@ -210,7 +244,7 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
         frame, captures = self._capture()
         observations = self._builder.reset(frame, self._world.joint_angles(), self._camera)
         info = self._info(captures, end_effector, cube)
-        return observations, {agent: self._format_info(dict(info)) for agent in self.agents}
+        return observations, {agent: self._format_info({**info}) for agent in self.agents}
 
     def _start_from(self, options: Mapping[str, Any]) -> tuple[FloatArray, FloatArray, int]:
         config = self.config
@@ -344,11 +378,16 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
         return np.stack(images, axis=-1), captures
 
     def _info(self, captures: dict[CameraName, Capture], end_effector: FloatArray, cube: FloatArray) -> dict[str, Any]:
+        """The info every agent gets: the same keys, types and shapes at reset and at every step.
+
+        Per-camera entries hold every camera, rendered this step or not (``cube_rendered``
+        says which); a value that does not exist (yet) is ``NOT_YET``, so that libraries
+        which stack infos into arrays see one structure all episode.
+        """
         height, width = self.config.image_size
-        pixels = {name: shot.target_pixels for name, shot in captures.items()}
         visible = {
-            name: pixels[name] > 0
-            if name in pixels
+            name: captures[name].target_pixels > 0
+            if name in captures
             else self._world.cube_in_line_of_sight(name, height=height, width=width, cube=cube)
             for name in CAMERA_NAMES
         }
@@ -359,10 +398,15 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
             "cube": cube,
             "camera": "both" if self.config.cameras == "both" else CAMERA_NAMES[self._camera],
             "cube_visible": visible,
-            "cube_pixels": pixels,
-            "cube_centroid": {name: shot.target_centroid for name, shot in captures.items()},
+            "cube_rendered": {name: name in captures for name in CAMERA_NAMES},
+            "cube_pixels": {
+                name: captures[name].target_pixels if name in captures else NOT_YET for name in CAMERA_NAMES
+            },
+            "cube_centroid": {name: _centroid_array(captures.get(name)) for name in CAMERA_NAMES},
             "is_success": is_success(current, self.config.success_radius),
             "step": self._steps,
+            "action": NOT_YET,
+            "tracking_error": float(NOT_YET),
         }
 
     def _format_info(self, info: dict[str, Any]) -> dict[str, Any]:

@@ -20,7 +20,8 @@ episode exactly as a learned policy would.
   which covers the most table.
 
 A controller only ever reads the observed camera's centroid (``infos["cube_centroid"]``
-holds the rendered cameras'; in ``switch`` mode that is the observed one), the observed
+holds every camera's, (-1, -1) where a camera was not rendered or does not see the cube; in
+``switch`` mode only the observed one is rendered), the observed
 joint angles, and for the oracle the true cube position.
 """
 
@@ -130,10 +131,10 @@ class CameraEstimate:
         self.saw_last_step = False
         if camera not in self.cameras:
             return  # e.g. the hand controller's first observation comes from the initial camera
-        pixel = info["cube_centroid"].get(camera)
-        if pixel is None:
+        row, column = info["cube_centroid"][camera]
+        if row < 0:  # not seen (or not rendered) this step: the env's "not yet" value
             return
-        estimate = self.model.estimate_cube(joints, camera, pixel)
+        estimate = self.model.estimate_cube(joints, camera, (float(row), float(column)))
         if estimate is not None:
             self.estimate = estimate
             self.sightings += 1

@@ -124,19 +124,20 @@ def test_truncation_after_max_cycles_with_tracking_error(make_env):
         distances.append(infos["joint_0"]["distance"])
         assert not any(terminations.values())
         assert all(truncations.values()) == (step == 4)
-        assert ("tracking_error" in infos["joint_0"]) == (step == 4)
+        assert (infos["joint_0"]["tracking_error"] == -1) == (step != 4)  # "not yet" until the last step
     assert env.agents == []
     assert infos["joint_0"]["tracking_error"] == pytest.approx(min(distances) / (initial * 5))
 
 
 def test_termination_when_within_the_success_radius(make_env):
     env = make_env(success_radius=0.9)  # every start is closer than 0.9 m, so one step succeeds
-    env.reset(seed=0)
+    _, infos = env.reset(seed=0)
+    initial = infos["joint_0"]["distance"]
     _, _, terminations, truncations, infos = env.step(dict.fromkeys(env.agents, 1))
     assert all(terminations.values())
     assert not any(truncations.values())
     assert infos["joint_0"]["is_success"]
-    assert "tracking_error" in infos["joint_0"]
+    assert infos["joint_0"]["tracking_error"] == pytest.approx(infos["joint_0"]["distance"] / initial)  # one step
     assert env.agents == []
 
 
@@ -158,7 +159,8 @@ def test_switcher_chooses_the_next_camera(make_env):
     joints_keep = dict.fromkeys(JOINT_AGENTS, 1)
     observations, _, _, _, infos = env.step({**joints_keep, SWITCHER: 2})
     assert observations["joint_0"]["camera"] == 1 and infos["joint_0"]["camera"] == "hand"
-    assert set(infos["joint_0"]["cube_pixels"]) == {"hand"}  # only the active camera is rendered
+    assert infos["joint_0"]["cube_rendered"] == {"head": False, "hand": True}  # only the active camera
+    assert infos["joint_0"]["cube_pixels"]["head"] == -1 and (infos["joint_0"]["cube_centroid"]["head"] == -1).all()
     observations, _, _, _, infos = env.step({**joints_keep, SWITCHER: 1})
     assert observations["joint_0"]["camera"] == 1
     observations, _, _, _, _ = env.step({**joints_keep, SWITCHER: 0})
@@ -205,9 +207,10 @@ def test_visibility_info_matches_the_rendered_mask(make_env):
         _, infos = env.reset(seed=seed)
         while env.agents:
             info = infos["joint_0"]
-            assert set(info["cube_pixels"]) == {"head", "hand"}
+            assert info["cube_rendered"] == {"head": True, "hand": True}
             for camera in ("head", "hand"):
                 assert info["cube_visible"][camera] == (info["cube_pixels"][camera] > 0)
+                assert info["cube_visible"][camera] == (info["cube_centroid"][camera] > 0).all()
                 seen[camera].add(info["cube_visible"][camera])
             _, _, _, _, infos = env.step(random_actions(env, rng))
     assert seen == {"head": {True, False}, "hand": {True, False}}
