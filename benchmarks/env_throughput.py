@@ -23,7 +23,7 @@ from marl_switch.envs import sawyer_switch_v0
 from marl_switch.envs.actions import agent_names, joint_deltas, next_camera
 from marl_switch.envs.config import SawyerSwitchConfig
 from marl_switch.sim.bullet import BulletSim
-from marl_switch.sim.cameras import CAMERA_NAMES, CAMERAS
+from marl_switch.sim.cameras import CAMERA_NAMES, camera_specs
 from marl_switch.sim.sawyer import SawyerArm
 from marl_switch.sim.scene import CUBE_CENTER_Z, Scene
 
@@ -63,8 +63,8 @@ def floor_rate(config: SawyerSwitchConfig, plan: np.ndarray) -> float:
     joints = [joint.index for joint in arm.joints]
     forces = [joint.max_force for joint in arm.joints]
     velocities = [joint.max_velocity for joint in arm.joints]
-    camera_links = [sim.link_index(SawyerArm.BODY, CAMERAS[name].link) for name in CAMERA_NAMES]
-    specs = [CAMERAS[name] for name in CAMERA_NAMES]
+    specs = [camera_specs(config.sim.hand_camera_mount)[name] for name in CAMERA_NAMES]
+    camera_links = [sim.link_index(SawyerArm.BODY, spec.link) for spec in specs]
     light = config.sim.light
     height, width = config.image_size
     aspects = [spec.projection_aspect(config.sim.field_of_view, height=height, width=width) for spec in specs]
@@ -93,8 +93,10 @@ def floor_rate(config: SawyerSwitchConfig, plan: np.ndarray) -> float:
         for _ in range(config.sim.substeps):
             client.stepSimulation()
         state = client.getLinkState(robot, camera_link, computeForwardKinematics=True)
-        rotation = np.asarray(client.getMatrixFromQuaternion(state[5])).reshape(3, 3)
-        eye = np.asarray(state[4])
+        pose = spec.optical_pose(
+            np.asarray(state[4]), np.asarray(client.getMatrixFromQuaternion(state[5])).reshape(3, 3)
+        )
+        eye, rotation = pose.eye, pose.rotation
         view = client.computeViewMatrix(eye.tolist(), (eye + rotation[:, 2]).tolist(), (-rotation[:, 1]).tolist())
         projection = client.computeProjectionMatrixFOV(spec.vertical_fov_deg, aspects[camera], spec.near, spec.far)
         client.getCameraImage(

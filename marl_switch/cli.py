@@ -31,7 +31,7 @@ try:
     from marl_switch.envs.config import SawyerSwitchConfig
     from marl_switch.envs.presets import TASK_PRESETS, task_preset
     from marl_switch.experiments.controllers import CONTROLLERS
-    from marl_switch.experiments.diagnose import DEFAULT_EPISODES, DiagnoseTask, run_diagnosis, write_report
+    from marl_switch.experiments.diagnose import DEFAULT_EPISODES, DiagnoseTask, run_diagnosis, visibility, write_report
     from marl_switch.experiments.profiles import PROFILES
     from marl_switch.experiments.runs import RunError
     from marl_switch.results import ResultsDir, RunDir, atomic_write_text, records_csv, run_name
@@ -253,11 +253,18 @@ def _env_config_from(args: argparse.Namespace) -> SawyerSwitchConfig:
 def _diagnose(args: argparse.Namespace) -> int:
     config = _env_config_from(args)
     controllers = args.controllers.split(",") if args.controllers else list(CONTROLLERS)
+    step_logs: dict[str, list[dict[str, Any]]] = {"oracle": []} if "oracle" in controllers else {}
     rows = run_diagnosis(
-        config, episodes=args.episodes, seed=args.seed, controllers=controllers, progress=not args.no_progress
+        config,
+        episodes=args.episodes,
+        seed=args.seed,
+        controllers=controllers,
+        progress=not args.no_progress,
+        step_logs=step_logs,
     )
     command = " ".join(["marl-switch", *sys.argv[1:]]) if sys.argv[1:2] == ["diagnose"] else None
-    report = write_report(rows, Path(args.out), command)
+    seen = visibility(step_logs["oracle"]) if "oracle" in step_logs else None
+    report = write_report(rows, Path(args.out), command, seen)
     print(report.table)
     print("\n".join(f"wrote {path}" for path in report.written))
     return 0

@@ -28,14 +28,37 @@ def v0_task() -> SawyerSwitchConfig:
     distribution and no start-pose noise."""
     base = SawyerSwitchConfig()
     sim = dataclasses.replace(
-        base.sim, scene="open_table", field_of_view="vertical_crop", gripper=False, end_effector="flange"
+        base.sim,
+        scene="open_table",
+        field_of_view="vertical_crop",
+        gripper=False,
+        end_effector="flange",
+        hand_camera_mount="published",
     )
     cube = dataclasses.replace(base.cube, start="normal")
     return dataclasses.replace(base, sim=sim, cube=cube, start_joint_noise=0.0)
 
 
-TASK_PRESETS: dict[str, Callable[[], SawyerSwitchConfig]] = {"default": default_task, "v0": v0_task}
+def published_mount_task() -> SawyerSwitchConfig:
+    """The default task with the wrist camera at Rethink's published right_hand_camera mount
+    (at 90 degrees to the tool axis): the default before the eye-in-hand mount, which
+    results/medium was made with."""
+    base = SawyerSwitchConfig()
+    return dataclasses.replace(base, sim=dataclasses.replace(base.sim, hand_camera_mount="published"))
+
+
+TASK_PRESETS: dict[str, Callable[[], SawyerSwitchConfig]] = {
+    "default": default_task,
+    "published_mount": published_mount_task,
+    "v0": v0_task,
+}
 """Preset name -> a function building it."""
+TASK_SUMMARIES: dict[str, str] = {
+    "default": "the eye-in-hand wrist camera on the gripper, looking along the tool axis",
+    "published_mount": "the wrist camera at Rethink's published mount, at 90 degrees to the tool axis",
+    "v0": "marl-switch v0's task: no gripper, square centre-crop images, the published wrist camera",
+}
+"""Preset name -> what sets it apart, in a phrase (results pages say which task their runs used)."""
 
 
 def task_preset(name: str, **overrides: Any) -> SawyerSwitchConfig:

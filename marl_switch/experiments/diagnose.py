@@ -17,12 +17,14 @@ from __future__ import annotations
 
 import io
 import itertools
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 from tqdm import tqdm
 
 from marl_switch.envs.config import SawyerSwitchConfig
@@ -63,10 +65,20 @@ ALPHA = 0.01
 
 @dataclass(frozen=True, kw_only=True)
 class Targets:
-    """The issue's bars for a task in which switching has room to help."""
+    """The bars of a task in which switching has room to help (issue 18)."""
 
     oracle_success: float = 0.9
     blind_success: float = 0.3
+    camera_gap: float = 0.1
+    """Each single camera's success at least this far below the oracle's."""
+    switching_margin: float = 0.1
+    """Switching-perception's success at least this far above each single camera's (p < ALPHA)."""
+
+
+VISIBILITY_BANDS: tuple[float, ...] = (0.1, 0.3)
+"""Distance (m, end point to cube) edges of the visibility table's bands."""
+VISIBILITY_COLUMNS = ("band", "steps", "head", "hand", "either", "neither")
+VISIBILITY_FILE = "visibility.csv"
 
 
 def run_episode(
@@ -218,17 +230,24 @@ def target_checks(rows: Sequence[dict[str, Any]], targets: Targets | None = None
             checks.append(("blind reward clearly below the oracle's", met, _evidence(comparison)))
     for camera in ("head", "hand"):
         if camera in table and "oracle" in table:
-            met, comparison = test("oracle", camera, "success")
-            checks.append((f"{camera}-perception success clearly short of the oracle's", met, _evidence(comparison)))
+            _, comparison = test("oracle", camera, "success")
+            checks.append(
+                (
+                    f"{camera}-perception success at least {targets.camera_gap} below the oracle's",
+                    comparison.difference >= targets.camera_gap,
+                    _evidence(comparison),
+                )
+            )
     for camera in ("head", "hand"):
         if camera in table and "switching" in table:
             by_success, on_success = test("switching", camera, "success")
-            by_error, on_error = test("switching", camera, "tracking_error")
+            _, on_distance = test("switching", camera, "final_distance")
             checks.append(
                 (
-                    f"switching beats {camera}-perception (success or tracking error, p < {ALPHA})",
-                    by_success or by_error,
-                    f"success {_evidence(on_success)}; tracking error {_evidence(on_error)}",
+                    f"switching beats {camera}-perception by at least {targets.switching_margin} in success "
+                    f"(p < {ALPHA}), with a smaller final distance",
+                    by_success and on_success.difference >= targets.switching_margin and on_distance.difference < 0,
+                    f"success {_evidence(on_success)}; final distance {_evidence(on_distance)}",
                 )
             )
     return checks
@@ -245,6 +264,59 @@ def _p(comparison: Comparison) -> str:
 def _fmt(interval: Interval) -> str:
     digits = 3 if abs(interval.mean) >= 0.01 or interval.mean == 0 else 5
     return f"{interval.mean:.{digits}f} [{interval.low:.{digits}f}, {interval.high:.{digits}f}]"
+
+
+def _band_names() -> list[str]:
+    edges = [0.0, *VISIBILITY_BANDS]
+    names = [f"{low:g}-{high:g} m" for low, high in itertools.pairwise(edges)]
+    return [*names, f">= {VISIBILITY_BANDS[-1]:g} m"]
+
+
+def visibility(steps: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Per band of end-point-to-cube distance, the fraction of steps in which each camera sees the cube.
+
+    ``steps`` is a step log (``run_episode``), normally the oracle's: its path is the one every
+    perception controller would like to follow, so this says where along it each camera helps.
+    The observed camera's visibility comes from its segmentation mask, the other's from the
+    env's render-free ray test (``infos["cube_visible"]``).
+    """
+    distance = np.array([step["distance"] for step in steps], dtype=np.float64)
+    head = np.array([step["head_visible"] for step in steps], dtype=bool)
+    hand = np.array([step["hand_visible"] for step in steps], dtype=bool)
+    bands = np.digitize(distance, VISIBILITY_BANDS)
+    rows = []
+    for index, name in enumerate(_band_names()):
+        inside = bands == index
+        n = int(inside.sum())
+
+        def share(seen: NDArray[np.bool_], inside: NDArray[np.bool_] = inside, n: int = n) -> float:
+            return float(seen[inside].mean()) if n else math.nan
+
+        rows.append(
+            {
+                "band": name,
+                "steps": n,
+                "head": share(head),
+                "hand": share(hand),
+                "either": share(head | hand),
+                "neither": share(~(head | hand)),
+            }
+        )
+    return rows
+
+
+def visibility_markdown(rows: Sequence[dict[str, Any]], controller: str = "oracle") -> str:
+    out = [
+        f"Where each camera sees the cube, on the {LABELS.get(controller, controller)}'s path: the fraction of "
+        "steps, by the end point's distance to the cube.",
+        "",
+        "| distance to the cube | steps | head sees it | wrist sees it | either | neither |",
+        "|---|---|---|---|---|---|",
+    ]
+    for row in rows:
+        cells = [f"{row[key]:.2f}" for key in ("head", "hand", "either", "neither")]
+        out.append(f"| {row['band']} | {row['steps']} | " + " | ".join(cells) + " |")
+    return "\n".join(out) + "\n"
 
 
 def summary_csv(rows: Sequence[dict[str, Any]]) -> str:
@@ -282,7 +354,7 @@ def summary_markdown(rows: Sequence[dict[str, Any]], command: str | None = None)
         out.append(f"| {a} - {b} | " + " | ".join(cells) + " |")
     checks = target_checks(rows)
     if checks:
-        out += ["", "Targets of issue 10:", ""]
+        out += ["", "Targets (issue 18):", ""]
         out += [f"- [{'x' if met else ' '}] {statement}: {evidence}" for statement, met, evidence in checks]
     return "\n".join(out) + "\n"
 
@@ -339,12 +411,23 @@ class DiagnoseReport:
     table: str
 
 
-def write_report(rows: Sequence[dict[str, Any]], out: Path, command: str | None = None) -> DiagnoseReport:
-    """Write the episode rows, the table (CSV and Markdown) and the figure under ``out``."""
+def write_report(
+    rows: Sequence[dict[str, Any]],
+    out: Path,
+    command: str | None = None,
+    visibility_rows: Sequence[dict[str, Any]] | None = None,
+) -> DiagnoseReport:
+    """Write the episode rows, the table (CSV and Markdown), the visibility table (when given)
+    and the figure under ``out``."""
     episodes = out / EPISODES_FILE
     atomic_write_text(episodes, records_csv(EPISODE_COLUMNS, rows))
     table_csv, table_md = out / TABLE_CSV, out / TABLE_MD
     atomic_write_text(table_csv, summary_csv(rows))
     table = summary_markdown(rows, command)
+    written = [episodes, table_csv, table_md]
+    if visibility_rows is not None:
+        table += "\n" + visibility_markdown(visibility_rows)
+        atomic_write_text(out / VISIBILITY_FILE, records_csv(VISIBILITY_COLUMNS, visibility_rows))
+        written.append(out / VISIBILITY_FILE)
     atomic_write_text(table_md, table)
-    return DiagnoseReport(written=[episodes, table_csv, table_md, plot(rows, out / FIGURE)], table=table)
+    return DiagnoseReport(written=[*written, plot(rows, out / FIGURE)], table=table)

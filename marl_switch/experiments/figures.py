@@ -309,6 +309,25 @@ REFERENCE_COLUMNS = {"return_ext": "reward", "tracking_error": "tracking_error",
 """Evaluation column of the learned runs -> the reference controllers' column of the same number."""
 
 
+def switching_headroom_line(reference: dict[str, list[dict[str, float]]]) -> str | None:
+    """The task's switching headroom on these episodes: switching-perception minus the better
+    single-camera perception, in reward and success (None without those reference rows)."""
+    if not all(name in reference for name in ("head", "hand", "switching")):
+        return None
+    cells = []
+    for column, label, digits in (("reward", "reward", 3), ("success", "success", 2)):
+        means = {
+            name: statistics.fmean(row[column] for row in reference[name]) for name in ("head", "hand", "switching")
+        }
+        best = max(("head", "hand"), key=lambda name: means[name])
+        cells.append(f"{means['switching'] - means[best]:+.{digits}f} {label} (over {best}-perception)")
+    return (
+        "Switching headroom of this task (switching-perception minus the better single-camera perception): "
+        + ", ".join(cells)
+        + "."
+    )
+
+
 def comparison_pairs() -> list[tuple[str, str]]:
     """Every Welch test of the summary: switching against each single camera and each switching
     control, every camera-using agent against the blind baseline."""
@@ -355,6 +374,9 @@ def summary(
             "\nReference rows: the controllers of `marl-switch diagnose` on the same evaluation episodes "
             "(intervals over episodes, not seeds: a controller has no seeds)."
         )
+        headroom = switching_headroom_line(reference)
+        if headroom:
+            lines.append(f"\n{headroom}")
     tests = []
     for first, other in comparison_pairs():
         if first not in groups or other not in groups:

@@ -3,16 +3,19 @@ and the verdict on issue 12's four questions, each computed from the CSVs (``ver
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import statistics
 from collections.abc import Sequence
 from typing import Any
 
+from marl_switch.envs.config import SawyerSwitchConfig
+from marl_switch.envs.presets import TASK_PRESETS, TASK_SUMMARIES
 from marl_switch.experiments import power, verdicts
 from marl_switch.experiments.stats import Comparison, welch
 from marl_switch.results import ResultsDir, TransferDir
 from marl_switch.train import config_io
-from marl_switch.train.config import TrainConfig, learner_env
+from marl_switch.train.config import LEARNER_ENV_FORMAT, TrainConfig
 
 PAPER_EPISODES = 18000
 """The paper's training episodes per run in simulation (section 4), of K = 50 steps."""
@@ -48,12 +51,12 @@ def task_section(folder: ResultsDir, groups: dict[str, Any]) -> str:
     lines.append("| variant | seeds | episodes per run | env steps per run (at most) | paper: steps per run | "
                  "measured wall time per run (one worker) |")  # fmt: skip
     lines.append("|---|---|---|---|---|---|")
-    earlier = False
+    tasks = set()
     for name, runs in groups.items():
         config = config_io.load_json(TrainConfig, runs[0].path.config) if runs[0].path.config.is_file() else None
         if config is None:
             continue
-        earlier = earlier or config.env.replace(cameras="switch") != learner_env()
+        tasks.add(task_of(config.env))
         seconds = [json.loads(run.path.timing.read_text())["seconds"] for run in runs if run.path.timing.is_file()]
         wall = f"{statistics.fmean(seconds) / 60:.1f} min ({len(seconds)} runs)" if seconds else "not measured"
         steps = config.episodes * config.env.max_cycles
@@ -62,12 +65,35 @@ def task_section(folder: ResultsDir, groups: dict[str, Any]) -> str:
         "",
         f"The paper trained {PAPER_EPISODES} episodes of 50 steps per run and reports no number of seeds.",
         "",
-        "**Not today's default task**: these runs' config.json files hold another env (earlier runs, "
-        "or a task chosen on purpose); read them as such."
-        if earlier
-        else "All runs use today's default task.",
+        _task_sentence(tasks),
     ]
     return "\n".join(lines) + "\n"
+
+
+def task_of(env: SawyerSwitchConfig) -> str | None:
+    """The task preset (``envs.presets``) a run's env is, in the learner's format and whatever its
+    cameras; None for a task of its own."""
+    plain = env.replace(cameras="switch")
+    for name, build in TASK_PRESETS.items():
+        if plain == dataclasses.replace(build(), **LEARNER_ENV_FORMAT):  # type: ignore[arg-type]
+            return name
+    return None
+
+
+def _task_sentence(tasks: set[str | None]) -> str:
+    if tasks == {"default"}:
+        return "All runs use today's default task (the `default` preset: the eye-in-hand wrist camera)."
+    named = {task for task in tasks if task is not None}
+    if len(tasks) == 1 and named:
+        name = next(iter(named))
+        return (
+            f"All runs use the `{name}` task preset ({TASK_SUMMARIES[name]}), as their config.json files say: "
+            "**not today's default task** (the eye-in-hand wrist camera since issue 18); read them as such."
+        )
+    return (
+        "**Not today's default task**: these runs' config.json files hold other envs (earlier runs, "
+        "or a task chosen on purpose); read them as such."
+    )
 
 
 def headroom_of(reference: dict[str, list[dict[str, float]]]) -> float | None:

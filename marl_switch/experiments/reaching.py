@@ -15,7 +15,7 @@ import dataclasses
 import numpy as np
 
 from marl_switch.envs.config import SawyerSwitchConfig
-from marl_switch.sim.cameras import CAMERAS, CameraName, back_project, in_view
+from marl_switch.sim.cameras import CameraName, back_project, in_view
 from marl_switch.sim.scene import CUBE_CENTER_Z
 from marl_switch.sim.types import FloatArray
 from marl_switch.sim.world import SawyerWorld
@@ -41,14 +41,21 @@ class ArmModel:
         pose = self._world.camera_pose(camera)
         aspect = self._world.projection_aspect(camera, height=self.height, width=self.width)
         return back_project(
-            CAMERAS[camera], pose, pixel, plane_z=CUBE_CENTER_Z, height=self.height, width=self.width, aspect=aspect
+            self._world.camera_spec(camera),
+            pose,
+            pixel,
+            plane_z=CUBE_CENTER_Z,
+            height=self.height,
+            width=self.width,
+            aspect=aspect,
         )
 
     def in_view(self, joints: FloatArray, camera: CameraName, point: FloatArray) -> bool:
         """Whether ``point`` lies in the camera's field of view at ``joints`` (occlusion aside)."""
         self._world.place_arm(joints)
         aspect = self._world.projection_aspect(camera, height=self.height, width=self.width)
-        return bool(in_view(CAMERAS[camera], self._world.camera_pose(camera), point[None, :], aspect)[0])
+        spec = self._world.camera_spec(camera)
+        return bool(in_view(spec, self._world.camera_pose(camera), point[None, :], aspect)[0])
 
     def close(self) -> None:
         self._world.close()

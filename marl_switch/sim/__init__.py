@@ -1,6 +1,6 @@
 """Simulation layer: the only part of marl-switch that touches PyBullet."""
 
-from marl_switch.sim.cameras import CAMERA_NAMES, CAMERAS, CameraName, CameraSpec
+from marl_switch.sim.cameras import CAMERA_NAMES, CameraName, CameraSpec, HandCameraMount, camera_specs
 from marl_switch.sim.cube_motion import CubeMotion, CubeMotionConfig, Workspace, sample_start
 from marl_switch.sim.sawyer import ARM_JOINT_LIMITS, ARM_JOINTS, NAMED_POSES
 from marl_switch.sim.scene import SceneColors
@@ -9,16 +9,17 @@ from marl_switch.sim.world import SawyerWorld, SimConfig
 __all__ = [
     "ARM_JOINTS",
     "ARM_JOINT_LIMITS",
-    "CAMERAS",
     "CAMERA_NAMES",
     "NAMED_POSES",
     "CameraName",
     "CameraSpec",
     "CubeMotion",
     "CubeMotionConfig",
+    "HandCameraMount",
     "SawyerWorld",
     "SceneColors",
     "SimConfig",
     "Workspace",
+    "camera_specs",
     "sample_start",
 ]

@@ -13,7 +13,7 @@ import contextlib
 import os
 import sys
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -22,6 +22,7 @@ import pybullet
 from numpy.typing import NDArray
 from pybullet_utils.bullet_client import BulletClient
 
+from marl_switch.sim import render_watch
 from marl_switch.sim.types import FloatArray, Light
 
 
@@ -259,29 +260,37 @@ class BulletSim:
         height: int,
         light: Light,
         aspect: float | None = None,
+        describe: Callable[[], str] | None = None,
     ) -> tuple[NDArray[np.uint8], NDArray[np.int32]]:
         """Render RGBA (H, W, 4) uint8 and the segmentation mask (H, W) of body ids.
 
         ``aspect`` is tan(horizontal fov / 2) / tan(vertical fov / 2); the default,
-        width / height, gives square pixels.
+        width / height, gives square pixels. ``describe`` names what is rendered (camera and
+        pose) for ``render_watch``, which a parent process reads if this render never returns.
         """
         client = self.client
         view = client.computeViewMatrix(eye.tolist(), (eye + forward).tolist(), up.tolist())
         ratio = width / height if aspect is None else aspect
         projection = client.computeProjectionMatrixFOV(vertical_fov_deg, ratio, near, far)
-        _, _, rgba, _, segmentation = client.getCameraImage(
-            width,
-            height,
-            view,
-            projection,
-            lightDirection=light.direction,
-            lightColor=light.color,
-            lightAmbientCoeff=light.ambient,
-            lightDiffuseCoeff=light.diffuse,
-            lightSpecularCoeff=light.specular,
-            shadow=0,
-            renderer=pybullet.ER_TINY_RENDERER,
+        render_watch.begin(
+            describe or (lambda: f"a {width} x {height} view from eye {eye.tolist()} along {forward.tolist()}")
         )
+        try:
+            _, _, rgba, _, segmentation = client.getCameraImage(
+                width,
+                height,
+                view,
+                projection,
+                lightDirection=light.direction,
+                lightColor=light.color,
+                lightAmbientCoeff=light.ambient,
+                lightDiffuseCoeff=light.diffuse,
+                lightSpecularCoeff=light.specular,
+                shadow=0,
+                renderer=pybullet.ER_TINY_RENDERER,
+            )
+        finally:
+            render_watch.end()
         image = np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)
         mask = np.asarray(segmentation, dtype=np.int32).reshape(height, width)
         return image, mask

@@ -1,8 +1,16 @@
-"""The head and wrist cameras at their published mounts, rendered headless.
+"""The head and wrist cameras, rendered headless.
 
-Each camera is a fixed URDF frame in the ROS optical convention (+z looks along the
-view, +x is image right, +y is image down), so the view matrix follows from the frame
-alone: eye = frame origin, forward = +z, up = -y (facts sheet sections 4 and 12).
+Each camera renders from an optical frame in the ROS convention (+z looks along the view,
++x is image right, +y is image down): eye = frame origin, forward = +z, up = -y. The head
+camera and the published wrist camera are fixed URDF frames of that kind (facts sheet
+sections 4 and 12). The wrist camera has two mounts (``HandCameraMount``):
+
+- ``published``: Rethink's ``right_hand_camera`` on right_l5, looking along +x of l5, at 90
+  degrees to the tool axis;
+- ``eye_in_hand``: the convention of the field's simulators, a camera on the gripper
+  between the fingers looking out along the approach axis (robosuite's ``eye_in_hand``
+  camera of its Rethink gripper model). Its optical frame is a fixed transform of the
+  ``right_gripper_tip`` frame (``CameraSpec.eye_in_link``, ``axes_in_link``).
 
 The published sensors are not square (1280 x 800 head, 752 x 480 wrist). With
 ``field_of_view="full"`` (the default) an image shows the whole sensor, both published
@@ -15,6 +23,7 @@ the sensor's view (marl-switch v0's images).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Literal, get_args
 
@@ -30,6 +39,8 @@ CameraName = Literal["head", "hand"]
 CAMERA_NAMES: tuple[CameraName, ...] = get_args(CameraName)
 """Camera names in index order: the observation's ``camera`` value is an index into this."""
 FieldOfView = Literal["full", "vertical_crop"]
+HandCameraMount = Literal["eye_in_hand", "published"]
+IDENTITY_AXES = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -43,6 +54,18 @@ class CameraSpec:
     horizontal_fov_deg: float
     near: float
     far: float
+    eye_in_link: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    """The eye's position (m) in the link frame."""
+    axes_in_link: tuple[tuple[float, float, float], ...] = IDENTITY_AXES
+    """The optical frame's image-right, image-down and view axes, in link coordinates
+    (the identity: the link frame is the optical frame, as for the URDF camera frames)."""
+
+    def optical_pose(self, origin: FloatArray, rotation: FloatArray) -> CameraPose:
+        """The camera's pose from its link's world pose (``origin``, ``rotation``)."""
+        if self.axes_in_link == IDENTITY_AXES and not any(self.eye_in_link):
+            return CameraPose(eye=origin, rotation=rotation)
+        axes = np.array(self.axes_in_link, dtype=np.float64).T  # columns: right, down, view
+        return CameraPose(eye=origin + rotation @ np.array(self.eye_in_link), rotation=rotation @ axes)
 
     @property
     def sensor_aspect(self) -> float:
@@ -62,7 +85,37 @@ HAND_CAMERA = CameraSpec(
     name="hand", link="right_hand_camera", vertical_fov_deg=42.71, horizontal_fov_deg=62.99, near=0.02, far=10.0
 )
 """Wrist camera on right_l5: 62.99 deg horizontal over 752 x 480, i.e. 42.71 deg vertical."""
-CAMERAS: dict[CameraName, CameraSpec] = {"head": HEAD_CAMERA, "hand": HAND_CAMERA}
+EYE_IN_HAND_SETBACK = 0.0035
+"""How far (m) the eye-in-hand camera sits behind the fingertips, along the tool axis:
+robosuite's ``eye_in_hand`` camera sits at ``grip_site``, level with the fingertip frames and
+3.5 mm short of the ends of their boxes (rethink_gripper.xml: fingertip boxes end at z =
+0.1155 m, the camera at 0.112 m beyond the flange). Here the fingers end at
+``right_gripper_tip``, so the eye is 3.5 mm behind it, 0.13212 m beyond the flange. This also
+keeps every face of the gripper off the eye's plane: a face lying in that plane, to one side
+of the eye, makes TinyRenderer's rasteriser loop for ever (bullet3 issue 2297; docs/cameras.md)."""
+EYE_IN_HAND_CAMERA = CameraSpec(
+    name="hand",
+    link="right_gripper_tip",
+    vertical_fov_deg=75.0,
+    horizontal_fov_deg=75.0,
+    near=0.002,
+    far=10.0,
+    eye_in_link=(0.0, 0.0, -EYE_IN_HAND_SETBACK),
+    axes_in_link=((0.0, -1.0, 0.0), (1.0, 0.0, 0.0), (0.0, 0.0, 1.0)),
+)
+"""Eye-in-hand wrist camera (robosuite's ``eye_in_hand`` on its Rethink gripper,
+robosuite/models/assets/grippers/rethink_gripper.xml): ``fovy="75"`` on a square image, so 75
+x 75 degrees; it looks out of the gripper along the tool axis (+z of the gripper frames); image
+right is -y of the gripper (the fingers lie at the left and right edges, beyond the view) and
+image up is -x, as robosuite's ``quat="0 -1 1 0"`` gives. Near clip 2 mm: robosuite's
+``<map znear="0.001"/>`` (base.xml) is relative to the model's extent, about 2 m for the arm on
+its table."""
+HAND_CAMERAS: dict[HandCameraMount, CameraSpec] = {"published": HAND_CAMERA, "eye_in_hand": EYE_IN_HAND_CAMERA}
+
+
+def camera_specs(hand_mount: HandCameraMount) -> dict[CameraName, CameraSpec]:
+    """The two cameras, with the wrist camera at ``hand_mount``."""
+    return {"head": HEAD_CAMERA, "hand": HAND_CAMERAS[hand_mount]}
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -131,7 +184,15 @@ def to_gray(rgba: NDArray[np.uint8]) -> NDArray[np.uint8]:
 
 
 def _render(
-    sim: BulletSim, spec: CameraSpec, pose: CameraPose, *, height: int, width: int, light: Light, aspect: float
+    sim: BulletSim,
+    spec: CameraSpec,
+    pose: CameraPose,
+    *,
+    height: int,
+    width: int,
+    light: Light,
+    aspect: float,
+    describe: Callable[[], str] | None = None,
 ) -> tuple[NDArray[np.uint8], NDArray[np.int32]]:
     """RGBA and segmentation of the camera's view: the eye at the frame, looking along +z, -y up."""
     return sim.render(
@@ -145,6 +206,7 @@ def _render(
         height=height,
         light=light,
         aspect=aspect,
+        describe=describe,
     )
 
 
@@ -165,9 +227,12 @@ def capture(
     light: Light,
     aspect: float,
     target_body: int,
+    describe: Callable[[], str] | None = None,
 ) -> Capture:
-    """Render one grayscale frame; count and locate the pixels the target body covers."""
-    rgba, mask = _render(sim, spec, pose, height=height, width=width, light=light, aspect=aspect)
+    """Render one grayscale frame; count and locate the pixels the target body covers.
+
+    ``describe`` says what is rendered, for a watching parent process (``render_watch``)."""
+    rgba, mask = _render(sim, spec, pose, height=height, width=width, light=light, aspect=aspect, describe=describe)
     target = mask == target_body
     pixels = int(np.count_nonzero(target))
     return Capture(gray=to_gray(rgba), target_pixels=pixels, target_centroid=_centroid(target) if pixels else None)

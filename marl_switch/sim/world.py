@@ -7,19 +7,21 @@ images; how PyBullet does them stays in this package.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
 from marl_switch.choices import check_choice
 from marl_switch.sim.cameras import (
-    CAMERAS,
     CameraName,
     CameraOffset,
     CameraPose,
+    CameraSpec,
     Capture,
     FieldOfView,
+    HandCameraMount,
+    camera_specs,
     capture,
     line_of_sight,
 )
@@ -33,6 +35,10 @@ ControlMode = Literal["position", "kinematic"]
 @dataclass(frozen=True, kw_only=True)
 class SimConfig:
     """Physics, control and appearance of the simulated world."""
+
+    ADDED_FIELDS: ClassVar[dict[str, Any]] = {"hand_camera_mount": "published"}
+    """Fields added since config.json files were first written, with the value those runs had:
+    a whole ``sim`` section without them (results/quick, results/medium) loads as it ran."""
 
     timestep: float = 1.0 / 240.0
     """Physics step in seconds (PyBullet's default)."""
@@ -52,6 +58,11 @@ class SimConfig:
     """Mounting error of the head camera (rendering only)."""
     hand_camera_offset: CameraOffset = field(default_factory=CameraOffset)
     """Mounting error of the wrist camera (rendering only)."""
+    hand_camera_mount: HandCameraMount = "eye_in_hand"
+    """Where the wrist camera sits: ``eye_in_hand`` (on the gripper, 3.5 mm behind the
+    fingertips, looking out along the tool axis, 75 x 75 deg: robosuite's Rethink gripper
+    camera; needs ``gripper``) or ``published`` (Rethink's right_hand_camera on right_l5,
+    looking at 90 degrees to the tool axis, 63 x 43 deg). See sim/cameras.py."""
     field_of_view: FieldOfView = "full"
     """``full``: each image shows the camera's whole published field of view (115 x 89 deg
     head, 63 x 43 deg wrist), resized to the image shape as the paper does; ``vertical_crop``:
@@ -83,12 +94,19 @@ class SimConfig:
         check_choice("SimConfig.field_of_view", self.field_of_view, FieldOfView)
         check_choice("SimConfig.end_effector", self.end_effector, EndEffector)
         check_choice("SimConfig.scene", self.scene, SceneLayout)
+        check_choice("SimConfig.hand_camera_mount", self.hand_camera_mount, HandCameraMount)
         if not isinstance(self.gripper, bool):
             raise TypeError(f"SimConfig.gripper must be true or false, got {self.gripper!r}")
         if self.end_effector == "gripper_tip" and not self.gripper:
             raise ValueError(
                 "SimConfig.end_effector='gripper_tip' needs the gripper mounted (gripper=True); "
                 "use end_effector='flange' for the bare arm"
+            )
+        if self.hand_camera_mount == "eye_in_hand" and not self.gripper:
+            raise ValueError(
+                "SimConfig.hand_camera_mount='eye_in_hand' puts the wrist camera on the gripper, between its "
+                "fingers, so it needs the gripper mounted (gripper=True); use hand_camera_mount='published' "
+                "for the bare arm"
             )
 
     @property
@@ -132,7 +150,10 @@ class SawyerWorld:
         # The cube is a tracked target, not an obstacle: the arm passes through it.
         self._sim.disable_collisions(SawyerArm.BODY, Scene.CUBE)
         self._cube_id = self._scene.cube_body_id()
-        self._camera_links = {name: self._sim.link_index(SawyerArm.BODY, spec.link) for name, spec in CAMERAS.items()}
+        self._camera_specs = camera_specs(config.hand_camera_mount)
+        self._camera_links = {
+            name: self._sim.link_index(SawyerArm.BODY, spec.link) for name, spec in self._camera_specs.items()
+        }
         self._camera_offsets = {"head": config.head_camera_offset, "hand": config.hand_camera_offset}
         self._initial_state = self._sim.save_state()
 
@@ -186,28 +207,42 @@ class SawyerWorld:
     def cube_position(self) -> FloatArray:
         return self._scene.cube_position()
 
+    def camera_spec(self, camera: CameraName) -> CameraSpec:
+        """The camera's mount and optics (the wrist camera's follow ``SimConfig.hand_camera_mount``)."""
+        return self._camera_specs[camera]
+
     def camera_pose(self, camera: CameraName) -> CameraPose:
-        """Where the camera renders from: its URDF frame, moved by its mounting offset."""
-        eye, rotation = self._sim.link_frame(SawyerArm.BODY, self._camera_links[camera])
-        pose = CameraPose(eye=eye, rotation=rotation)
+        """Where the camera renders from: its link's frame through the mount, moved by its mounting offset."""
+        origin, rotation = self._sim.link_frame(SawyerArm.BODY, self._camera_links[camera])
+        pose = self._camera_specs[camera].optical_pose(origin, rotation)
         offset = self._camera_offsets[camera]
         return pose if offset.is_zero else offset.apply(pose)
 
     def projection_aspect(self, camera: CameraName, *, height: int, width: int) -> float:
         """tan(h/2) / tan(v/2) of the camera's images at this size (see ``SimConfig.field_of_view``)."""
-        return CAMERAS[camera].projection_aspect(self.config.field_of_view, height=height, width=width)
+        return self._camera_specs[camera].projection_aspect(self.config.field_of_view, height=height, width=width)
 
     def capture(self, camera: CameraName, *, height: int, width: int) -> Capture:
         """The grayscale image the camera sees now, and the cube's pixel count and centroid in it."""
+        pose = self.camera_pose(camera)
         return capture(
             self._sim,
-            CAMERAS[camera],
-            self.camera_pose(camera),
+            self._camera_specs[camera],
+            pose,
             height=height,
             width=width,
             light=self.config.light,
             aspect=self.projection_aspect(camera, height=height, width=width),
             target_body=self._cube_id,
+            describe=lambda: self.describe_view(camera, pose),
+        )
+
+    def describe_view(self, camera: CameraName, pose: CameraPose) -> str:
+        """The camera, its pose and the arm's joint angles and cube position: enough to render it again."""
+        return (
+            f"the {camera} camera ({self.config.hand_camera_mount if camera == 'hand' else 'head'} mount) "
+            f"at eye {pose.eye.tolist()} looking along {pose.rotation[:, 2].tolist()}, "
+            f"joint angles {self.joint_angles().tolist()}, cube at {self.cube_position().tolist()}"
         )
 
     def cube_in_line_of_sight(
@@ -216,7 +251,7 @@ class SawyerWorld:
         """Render-free visibility: the cube (at ``cube``, default: where it is) is in view, unoccluded."""
         return line_of_sight(
             self._sim,
-            CAMERAS[camera],
+            self._camera_specs[camera],
             self.camera_pose(camera),
             cube_corners(self.cube_position() if cube is None else cube),
             aspect=self.projection_aspect(camera, height=height, width=width),

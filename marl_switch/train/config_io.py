@@ -46,6 +46,28 @@ def renamed_fields(cls: type) -> Mapping[str, str]:
     return getattr(cls, "RENAMED_FIELDS", {})
 
 
+def added_fields(cls: type) -> Mapping[str, Any]:
+    """Field -> the value that runs had before ``cls`` had the field (its ``ADDED_FIELDS``)."""
+    return getattr(cls, "ADDED_FIELDS", {})
+
+
+def _completed(cls: type, data: Mapping[str, Any]) -> Mapping[str, Any]:
+    """A section saved before fields were added: every other field given, the added ones missing.
+
+    Such a section is a whole config.json written by an older version, so the missing fields
+    take the value that version ran with (``ADDED_FIELDS``), not today's default. A partial
+    section (a user's override file) keeps today's defaults for what it omits.
+    """
+    added = added_fields(cls)
+    if not added:
+        return data
+    names = {field.name for field in dataclasses.fields(cls)}
+    missing = names - set(data)
+    if not missing or not missing <= set(added):
+        return data
+    return {**data, **{name: added[name] for name in missing}}
+
+
 def _renamed(cls: type, data: Mapping[str, Any], where: str) -> Mapping[str, Any]:
     """``data`` with ``cls``'s old field names replaced by the new ones; both at once is refused."""
     renames = renamed_fields(cls)
@@ -150,7 +172,7 @@ def from_dict(cls: type[T], data: Mapping[str, Any], where: str = "", base: T | 
     """
     if not isinstance(data, Mapping):
         raise ConfigError(f"{where or cls.__name__} must be a mapping of fields, got {data!r}")
-    data = _renamed(cls, data, where)
+    data = _completed(cls, _renamed(cls, data, where))
     hints = _hints(cls)
     names = {field.name for field in dataclasses.fields(cls)}  # type: ignore[arg-type]
     unknown = sorted(set(data) - names)

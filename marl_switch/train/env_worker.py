@@ -9,7 +9,9 @@ an in-process ``SystemView`` (then one after the other).
 
 The child imports the env alone (no torch), and is started with ``spawn`` (no fork of a
 process that holds torch's thread pools). Errors in the child come back as a
-``EnvWorkerError`` with the child's traceback; a dead child is reported, not waited for.
+``EnvWorkerError`` with the child's traceback; a dead child is reported, not waited for, and
+so is a render that never returns (``RenderTimeoutError``, naming the camera and its pose:
+``marl_switch.sim.render_watch``).
 """
 
 from __future__ import annotations
@@ -29,8 +31,10 @@ from numpy.typing import NDArray
 from marl_switch.envs.config import SawyerSwitchConfig
 from marl_switch.envs.observations import Observation
 from marl_switch.envs.system import SystemStep, SystemView
+from marl_switch.sim import render_watch
+from marl_switch.sim.render_watch import RenderRecord
 
-__all__ = ["EnvWorker", "EnvWorkerError", "step_while"]
+__all__ = ["EnvWorker", "EnvWorkerError", "RenderTimeoutError", "step_while"]
 
 T = TypeVar("T")
 
@@ -41,14 +45,26 @@ URDF loading take a few seconds on a quiet machine but minutes on an overloaded 
 against a child that hangs; a child that dies is reported at once."""
 
 
+RENDER_TIMEOUT_S = 60.0
+"""How long one render may run in the child before the parent calls it hung. A render takes
+milliseconds (80 x 80: about 1-3 ms; the rgb_array frame: tens); one that runs for a minute is
+TinyRenderer's endless loop (``marl_switch.sim.render_watch``), not a busy machine."""
+
+
 class EnvWorkerError(RuntimeError):
     """The env's child process failed (its traceback is in the message) or died."""
 
 
-def _serve(connection: Connection, config: SawyerSwitchConfig) -> None:
+class RenderTimeoutError(EnvWorkerError):
+    """A render in the env's child process did not return in time; the child was stopped."""
+
+
+def _serve(connection: Connection, config: SawyerSwitchConfig, record: RenderRecord) -> None:
     """The child: build the env, then answer (command, argument) requests until ``close``."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle: it closes the child
     from marl_switch.envs import sawyer_switch_v0
+
+    render_watch.arm(record)  # every render writes what it draws where the parent can read it
 
     try:
         env = sawyer_switch_v0.parallel_env(config)
@@ -122,10 +138,16 @@ class RemoteEnv:
 class EnvWorker:
     """A ``SystemView`` of an env that runs in a child process (see the module docstring)."""
 
-    def __init__(self, config: SawyerSwitchConfig) -> None:
+    def __init__(self, config: SawyerSwitchConfig, *, render_timeout_s: float = RENDER_TIMEOUT_S) -> None:
+        if not render_timeout_s > 0:
+            raise ValueError(f"render_timeout_s must be a positive number of seconds, got {render_timeout_s!r}")
         context = multiprocessing.get_context("spawn")
         self._connection, child = context.Pipe()
-        self._process = context.Process(target=_serve, args=(child, config), name="marl-switch-env", daemon=True)
+        self._render_timeout_s = render_timeout_s
+        self._record = RenderRecord(context)
+        self._process = context.Process(
+            target=_serve, args=(child, config, self._record), name="marl-switch-env", daemon=True
+        )
         self._process.start()
         child.close()
         self._stepping = False
@@ -181,6 +203,15 @@ class EnvWorker:
         while not self._connection.poll(1.0 if timeout is None else min(timeout, 1.0)):
             if not self._process.is_alive():
                 raise EnvWorkerError(f"the env worker process died (exit code {self._process.exitcode})")
+            hung = self._record.overdue(self._render_timeout_s)
+            if hung is not None:
+                self._stop_hung_child()
+                raise RenderTimeoutError(
+                    f"a render did not return within {self._render_timeout_s:g} s, so the env worker was stopped: "
+                    f"{hung}. PyBullet's TinyRenderer loops for ever when a face of some body lies in the "
+                    "camera's eye plane (docs/cameras.md): move the camera off it (SimConfig.hand_camera_offset "
+                    "shifts the wrist camera along its view axis)"
+                )
             if timeout is not None:
                 timeout -= 1.0
                 if timeout <= 0:
@@ -192,6 +223,14 @@ class EnvWorker:
         if status == "error":
             raise EnvWorkerError(f"the env worker process failed:\n{value}")
         return value
+
+    def _stop_hung_child(self) -> None:
+        """Kill a child stuck in C code (it cannot answer), and mark this worker closed."""
+        self._closed = True
+        self._stepping = self._running = False
+        self._process.kill()
+        self._process.join(timeout=10)
+        self._connection.close()
 
     def close(self) -> None:
         if self._closed:

@@ -66,7 +66,7 @@ def test_defaults_follow_the_paper_and_derive_the_reward_bound():
     assert config.has_switcher
     # 7 joints x (1.4 m + the gripper's 0.13562 m) x 0.05 rad + 0.05 m/s x 0.1 s
     assert config.extrinsic_reward_bound == pytest.approx(7 * (1.4 + 0.13562) * 0.05 + 0.005)
-    flange = make_config(sim=SimConfig(gripper=False, end_effector="flange"))
+    flange = make_config(sim=SimConfig(gripper=False, end_effector="flange", hand_camera_mount="published"))
     assert flange.extrinsic_reward_bound == pytest.approx(7 * 1.4 * 0.05 + 0.005)
     assert make_config(image_size=64).image_size == (64, 64)
     assert make_config(config, cube=CubeMotionConfig(model="static")).cube.model == "static"

@@ -79,8 +79,8 @@ def test_light_and_colours_change_the_picture(make_env):
     base, _ = first_image(make_env(**HEAD_ONLY))
     dim, _ = first_image(make_env(**HEAD_ONLY, sim=SimConfig(light=Light(ambient=0.3, diffuse=0.3))))
     assert dim.mean() < base.mean() - 10
-    env = make_env(cameras="hand", sim=SimConfig(colors=SHIFTED_COLORS))
-    image, info = first_image(env, cube_position=(0.45, 0.1))  # the cube below the wrist camera
+    env = make_env(cameras="hand", sim=SimConfig(colors=SHIFTED_COLORS, hand_camera_mount="published"))
+    image, info = first_image(env, cube_position=(0.45, 0.1))  # the cube below the published wrist camera
     assert info["cube_pixels"]["hand"] > 50
     assert image.min() < 60 < np.median(image)  # a black cube on a lighter table
 

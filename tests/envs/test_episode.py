@@ -185,7 +185,11 @@ def test_fixed_modes_have_no_switcher_and_a_fixed_camera(make_env, mode, camera)
 def test_joints_follow_their_agents_and_settle(make_env, gripper, first_step_tolerance):
     """The bare arm settles within 5 mrad in one step; with the gripper's 0.39 kg on the wrist,
     right_j4 (9 N m) overshoots by up to 20 mrad in the first step and settles in the next."""
-    sim = SimConfig(gripper=gripper, end_effector="gripper_tip" if gripper else "flange")
+    sim = SimConfig(
+        gripper=gripper,
+        end_effector="gripper_tip" if gripper else "flange",
+        hand_camera_mount="eye_in_hand" if gripper else "published",
+    )
     env = make_env(sim=sim)
     observations, _ = env.reset(seed=0)
     start = observations["joint_0"]["joints"].copy()

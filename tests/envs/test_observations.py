@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from marl_switch.envs.actions import JOINT_AGENTS, SWITCHER
+from marl_switch.sim.world import SimConfig
 
 
 def test_default_dict_observation(make_env):
@@ -82,7 +83,7 @@ def test_both_mode_has_the_head_and_hand_images_as_channels(make_env):
 
 
 def test_images_show_the_scene_not_a_blank(make_env):
-    env = make_env(cameras="hand")
+    env = make_env(cameras="hand", sim=SimConfig(hand_camera_mount="published"))
     observations, infos = env.reset(seed=0, options={"cube_position": (0.45, 0.1)})
     image = observations["joint_0"]["image"][..., 0]
     assert infos["joint_0"]["cube_pixels"]["hand"] > 25  # the full 63 x 43 deg view in 80 x 80 pixels

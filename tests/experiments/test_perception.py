@@ -11,12 +11,14 @@ import pytest
 from marl_switch.envs.config import SawyerSwitchConfig
 from marl_switch.envs.sawyer_switch import SawyerSwitchEnv
 from marl_switch.experiments.reaching import ArmModel
-from marl_switch.sim.cameras import CAMERAS, CameraPose, back_project, pixel_ray
+from marl_switch.sim.cameras import CameraPose, back_project, camera_specs, pixel_ray
+
+PUBLISHED = camera_specs("published")  # written for the published wrist camera
 
 
 def test_pixel_ray_through_the_image_centre_is_the_optical_axis_and_corners_span_the_fov():
     pose = CameraPose(eye=np.zeros(3), rotation=np.eye(3))
-    spec = CAMERAS["head"]
+    spec = PUBLISHED["head"]
     aspect = spec.sensor_aspect
     assert aspect == pytest.approx(1280 / 800, rel=2e-3)  # the full sensor's shape
     np.testing.assert_allclose(pixel_ray(spec, pose, (40.0, 40.0), height=80, width=80, aspect=aspect), (0, 0, 1))
@@ -27,7 +29,7 @@ def test_pixel_ray_through_the_image_centre_is_the_optical_axis_and_corners_span
 
 def test_back_project_meets_the_plane_or_refuses():
     pose = CameraPose(eye=np.array([0.0, 0.0, 1.0]), rotation=np.diag([1.0, -1.0, -1.0]))  # looking down
-    spec = CAMERAS["hand"]
+    spec = PUBLISHED["hand"]
     point = back_project(spec, pose, (40.0, 40.0), plane_z=0.2, height=80, width=80, aspect=1.0)
     assert point is not None
     np.testing.assert_allclose(point, np.array([0.0, 0.0, 0.2]))
@@ -52,7 +54,10 @@ CASES = [
 def test_estimate_from_rendered_scene_is_within_a_few_mm(camera, size, tolerance, positions, field_of_view):
     base = SawyerSwitchConfig(image_size=size, render_all_cameras=True)
     config = dataclasses.replace(
-        base, sim=dataclasses.replace(base.sim, field_of_view=field_of_view, scene="open_table")
+        base,
+        sim=dataclasses.replace(
+            base.sim, field_of_view=field_of_view, scene="open_table", hand_camera_mount="published"
+        ),
     )
     env, model = SawyerSwitchEnv(config), ArmModel(config)
     for xy in positions:

@@ -5,16 +5,17 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from marl_switch.sim.cameras import CAMERA_NAMES, CAMERAS, CameraName, CameraPose, in_view, to_gray
+from marl_switch.sim.cameras import CAMERA_NAMES, CameraName, CameraPose, camera_specs, in_view, to_gray
 from marl_switch.sim.sawyer import NAMED_POSES
 from marl_switch.sim.world import SawyerWorld, SimConfig
 
 START = np.array(NAMED_POSES["camera_down"])
+PUBLISHED = camera_specs("published")  # these tests were written for the published wrist camera
 
 
 @pytest.fixture(scope="module")
 def world():
-    world = SawyerWorld(SimConfig())
+    world = SawyerWorld(SimConfig(hand_camera_mount="published"))
     yield world
     world.close()
 
@@ -30,7 +31,7 @@ def test_to_gray_uses_bt601_weights():
 
 def test_in_view_follows_the_optical_axis():
     pose = CameraPose(eye=np.zeros(3), rotation=np.eye(3))  # looks along +z
-    spec = CAMERAS["hand"]
+    spec = PUBLISHED["hand"]
     points = np.array([[0, 0, 1.0], [0, 0, -1.0], [0.5, 0, 1.0], [0, 0.3, 1.0], [0, 0, 0.01], [0, 0, 20.0]])
     # vertical half-angle 21.4 deg: tan = 0.391; y = 0.3 at depth 1 is inside, x = 0.5 is outside
     assert in_view(spec, pose, points, aspect=1.0).tolist() == [True, False, False, True, False, False]
@@ -43,7 +44,7 @@ def grid_pixels(world: SawyerWorld, camera: CameraName) -> dict[tuple[float, flo
         for y in np.linspace(-0.25, 0.35, 7):
             world.reset(START, np.array([x, y]))
             pixels = world.capture(camera, height=80, width=80).target_pixels
-            framed = bool(in_view(CAMERAS[camera], world.camera_pose(camera), world.cube_position()[None], 1.0)[0])
+            framed = bool(in_view(PUBLISHED[camera], world.camera_pose(camera), world.cube_position()[None], 1.0)[0])
             result[(round(x, 3), round(y, 3))] = (pixels, framed)
     return result
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from marl_switch.sim.bullet import BulletSim
-from marl_switch.sim.cameras import CAMERA_NAMES, CAMERAS, CameraPose, capture
+from marl_switch.sim.cameras import CAMERA_NAMES, CameraPose, camera_specs, capture
 from marl_switch.sim.sawyer import ARM_JOINT_LIMITS, GRIPPER_TIP_OFFSET, NAMED_POSES, SawyerArm
 from marl_switch.sim.scene import (
     FLOOR_HALF_EXTENTS,
@@ -72,7 +72,12 @@ def test_gripper_is_rendered_in_the_head_camera():
     pixels = {}
     for gripper in (False, True):
         world = SawyerWorld(
-            SimConfig(gripper=gripper, end_effector="gripper_tip" if gripper else "flange", scene="open_table")
+            SimConfig(
+                gripper=gripper,
+                end_effector="gripper_tip" if gripper else "flange",
+                scene="open_table",
+                hand_camera_mount="published",
+            )
         )
         world.reset(np.array(NAMED_POSES["camera_down"]), np.array([0.6, 0.0]))
         pixels[gripper] = world.capture("head", height=320, width=320).gray
@@ -119,7 +124,7 @@ def test_shelf_hides_a_cube_under_it_from_the_head_camera_only_by_its_board():
 def _shots(sim: BulletSim, arm: SawyerArm, cube: int) -> list[tuple[np.ndarray, int]]:
     shots = []
     for name in CAMERA_NAMES:
-        spec = CAMERAS[name]
+        spec = camera_specs("published")[name]
         eye, rotation = arm.link_frame(spec.link)
         shot = capture(
             sim,
