@@ -42,6 +42,12 @@ def test_random_rollout_statistics_are_consistent():
 def test_camera_views_writes_png_and_gif(tmp_path):
     frames = camera_views.record(seed=0, max_cycles=6)
     assert len(frames) == 7
+    published = camera_views.record(seed=0, max_cycles=6, mount="published")
+    both = camera_views.side_by_side(frames, published)
+    column = frames[0].shape[0] // 2
+    assert both[0].shape[1] == frames[0].shape[1] + column  # a second camera column
+    assert np.array_equal(both[0][:, -column:], published[0][:, -column:])
+    assert not np.array_equal(frames[0][column:, -column:], published[0][column:, -column:])  # the wrist views differ
     gif = camera_views.save(frames, tmp_path / "views.png", moments=2)
     png = Image.open(tmp_path / "views.png")
     assert png.size == (frames[0].shape[1], 2 * frames[0].shape[0])

@@ -44,6 +44,11 @@ def _framed(image: NDArray[np.uint8], color: NDArray[np.uint8]) -> NDArray[np.ui
     return framed
 
 
+def camera_column_width(height: int) -> int:
+    """Width of the camera column ``compose_frame`` puts beside a third-person view ``height`` tall."""
+    return height // 2
+
+
 def compose_frame(
     third_person: NDArray[np.uint8],
     head: NDArray[np.uint8],
@@ -55,7 +60,7 @@ def compose_frame(
     The camera images are what the agents see (grayscale), enlarged to H/2 each; a green
     border marks the camera(s) the agents observe this step.
     """
-    panel = third_person.shape[0] // 2
+    panel = camera_column_width(third_person.shape[0])
     tiles = [
         _framed(_upscale(image, panel), ACTIVE_BORDER if is_active else IDLE_BORDER)
         for image, is_active in zip((head, hand), active, strict=True)

@@ -96,3 +96,22 @@ def test_config_files_written_before_the_vocabulary_rename_still_load():
         config_io.from_dict(TrainConfig, {"agent": "hand", "variant": "head"})
     with pytest.raises(config_io.ConfigError, match=r"env.sensor_mode is the old name of env.cameras"):
         config_io.from_dict(TrainConfig, {"env": {"sensor_mode": "hand", "cameras": "hand"}})
+
+
+def test_a_whole_config_json_from_before_the_wrist_camera_mount_loads_as_it_ran(tmp_path):
+    """results/medium's runs predate SimConfig.hand_camera_mount: they ran the published camera."""
+    from pathlib import Path
+
+    saved = Path(__file__).resolve().parents[2] / "results" / "medium" / "runs" / "switching-seed0" / "config.json"
+    data = json.loads(saved.read_text())
+    assert "hand_camera_mount" not in data["env"]["sim"]
+    assert config_io.load_json(TrainConfig, saved).env.sim.hand_camera_mount == "published"
+    # today's files say so themselves, and load as written
+    today = tmp_path / "today.json"
+    today.write_text(config_io.save_json(TrainConfig()))
+    assert json.loads(today.read_text())["env"]["sim"]["hand_camera_mount"] == "eye_in_hand"
+    assert config_io.load_json(TrainConfig, today) == TrainConfig()
+    # a partial section (a user's override file) keeps today's default for what it omits
+    partial = tmp_path / "partial.json"
+    partial.write_text(json.dumps({"env": {"sim": {"scene": "shelf"}}}))
+    assert config_io.load_json(TrainConfig, partial).env.sim.hand_camera_mount == "eye_in_hand"
