@@ -6,12 +6,17 @@ Importing the package registers the env with PettingZoo (1.27 and newer):
     env = pettingzoo.make("parallel", "marl_switch/SawyerSwitch-v0")
 
 and ``marl_switch.make("parallel")`` (or ``"aec"``) builds it with any PettingZoo version,
-registry or not (AgileRL pins PettingZoo 1.26, which has none).
+registry or not (AgileRL pins PettingZoo 1.26, which has none). It also registers the
+whole robot as one Gymnasium env, for single-agent libraries:
+
+    import marl_switch, gymnasium
+    env = gymnasium.make("marl_switch/SawyerSwitchSystem-v0")
 """
 
 from importlib.metadata import PackageNotFoundError, version
 from typing import Any
 
+import gymnasium
 import pettingzoo
 
 try:
@@ -20,6 +25,11 @@ except PackageNotFoundError:  # running from a source tree that was not installe
     __version__ = "0.0.0+unknown"
 
 ENV_ID = "marl_switch/SawyerSwitch-v0"
+SYSTEM_ENV_ID = "marl_switch/SawyerSwitchSystem-v0"
+"""The Gymnasium id of the whole robot as one env (``envs.sawyer_switch_system_v0``)."""
+
+if SYSTEM_ENV_ID not in gymnasium.registry:
+    gymnasium.register(SYSTEM_ENV_ID, entry_point="marl_switch.envs.sawyer_switch_system_v0:env")
 
 # PettingZoo's registry (pettingzoo.make / register) arrived in PettingZoo 1.27; with older
 # versions use the module style, marl_switch.envs.sawyer_switch_v0.parallel_env().
@@ -47,4 +57,4 @@ def make(api: str = "parallel", **kwargs: Any) -> Any:
     raise ValueError(f"api must be one of {API_NAMES}, got {api!r}")
 
 
-__all__ = ["API_NAMES", "ENV_ID", "__version__", "make"]
+__all__ = ["API_NAMES", "ENV_ID", "SYSTEM_ENV_ID", "__version__", "make"]
