@@ -96,3 +96,22 @@ def test_cnn_policy_trains_on_the_image_pipeline():
 def test_image_pipeline_refuses_what_supersuit_gets_wrong(overrides, message):
     with pytest.raises(ValueError, match=message):
         sb3.image_pipeline(**overrides)
+
+
+def test_ppo_trains_on_the_system_env_with_one_multidiscrete_action():
+    """The whole robot as one Gymnasium env: SB3's own checker, then PPO's MultiInputPolicy."""
+    import gymnasium
+    from stable_baselines3.common.env_checker import check_env
+
+    import marl_switch
+    from examples import sb3_system_ppo
+
+    env = gymnasium.make(marl_switch.SYSTEM_ENV_ID, max_cycles=8)
+    check_env(env.unwrapped)
+    env.close()
+    model = sb3_system_ppo.train(128, 2, subprocess=False, max_cycles=8)
+    assert model.num_timesteps >= 128
+    assert model.action_space.nvec.tolist() == [3] * 8  # the 7 joints and the switcher
+    observation, _ = gymnasium.make(marl_switch.SYSTEM_ENV_ID, max_cycles=8).reset(seed=0)
+    action, _ = model.predict(observation, deterministic=True)
+    assert action.shape == (8,) and all(0 <= a < 3 for a in action)
