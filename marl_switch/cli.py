@@ -43,6 +43,7 @@ try:
     from marl_switch.train.metrics import EVALUATION_COLUMNS
     from marl_switch.train.trainer import evaluate, load_run_config, train
     from marl_switch.train.variants import VARIANTS
+    from marl_switch.train.video import VIDEO_SUFFIXES, EpisodeRecorder
 except ModuleNotFoundError as missing:  # the env alone was installed, without the [train] extra
     raise SystemExit(f"marl-switch needs the training extra ({missing}): pip install 'marl-switch[train]'") from missing
 
@@ -121,8 +122,17 @@ def _train(args: argparse.Namespace) -> int:
 def _evaluate(args: argparse.Namespace) -> int:
     target = Path(args.checkpoint)
     checkpoint = RunDir(target).checkpoint if target.is_dir() else target
+    outside = [episode for episode in args.video_episodes if episode >= args.episodes]
+    if args.video is not None and outside:
+        raise ConfigError(f"--video-episodes {outside} are not among the {args.episodes} evaluation episodes (0..)")
+    video = _video_for(args)
     result = evaluate(
-        checkpoint, episodes=args.episodes, progress=not args.no_progress, closed_loop=not args.no_closed_loop
+        checkpoint,
+        episodes=args.episodes,
+        progress=not args.no_progress,
+        closed_loop=not args.no_closed_loop,
+        video=video,
+        video_episodes=args.video_episodes,
     )
     report: dict[str, Any] = {
         "checkpoint": str(checkpoint),
@@ -138,11 +148,50 @@ def _evaluate(args: argparse.Namespace) -> int:
     if result.closed_loop is not None:
         report["closed_loop"] = dataclasses.asdict(result.closed_loop)
         print(result.closed_loop.describe())
+    if video is not None:
+        print(f"wrote {video.save(args.video, progress=not args.no_progress)} ({len(video.frames)} frames)")
     if args.csv:
         atomic_write_text(Path(args.csv), records_csv(EVALUATION_COLUMNS, result.rows))
     if args.json:
         atomic_write_text(Path(args.json), json.dumps(report, indent=2) + "\n")
     return 0
+
+
+def _video_path(text: str) -> Path:
+    path = Path(text)
+    if path.suffix.lower() not in VIDEO_SUFFIXES:
+        raise argparse.ArgumentTypeError(f"a video path ends in one of {', '.join(VIDEO_SUFFIXES)}, got {text!r}")
+    return path
+
+
+def _episode_list(text: str) -> list[int]:
+    try:
+        episodes = [int(part) for part in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"episodes are comma-separated indices such as 0,3; got {text!r}") from None
+    if any(episode < 0 for episode in episodes):
+        raise argparse.ArgumentTypeError(f"episode indices start at 0, got {text!r}")
+    return episodes
+
+
+def _add_video_args(parser: argparse.ArgumentParser, each: str = "") -> None:
+    add_dashed_flag(
+        parser,
+        "--video",
+        type=_video_path,
+        metavar="PATH",
+        help=f"also record a video ({each}.gif, or .mp4 with the video extra): the third-person view beside "
+        "what the agents see, the observed camera marked, step, camera and tip-to-cube distance written on",
+    )
+    add_dashed_flag(
+        parser, "--video-scale", type=float, default=1.0, help="shrink the video's frames (0.5: half size; default 1)"
+    )
+
+
+def _video_for(args: argparse.Namespace) -> EpisodeRecorder | None:
+    if not 0 < args.video_scale <= 1:
+        raise ConfigError(f"--video-scale must be in (0, 1], got {args.video_scale}")
+    return EpisodeRecorder(scale=args.video_scale) if args.video is not None else None
 
 
 def _seed_list(text: str) -> list[int]:
@@ -254,6 +303,9 @@ def _diagnose(args: argparse.Namespace) -> int:
     config = _env_config_from(args)
     controllers = args.controllers.split(",") if args.controllers else list(CONTROLLERS)
     step_logs: dict[str, list[dict[str, Any]]] = {"oracle": []} if "oracle" in controllers else {}
+    if args.video is not None and not 0 <= args.video_episode < args.episodes:
+        raise ConfigError(f"--video-episode {args.video_episode} is not among the {args.episodes} episodes (0..)")
+    videos = {name: recorder for name in controllers if (recorder := _video_for(args))} or None
     rows = run_diagnosis(
         config,
         episodes=args.episodes,
@@ -261,7 +313,12 @@ def _diagnose(args: argparse.Namespace) -> int:
         controllers=controllers,
         progress=not args.no_progress,
         step_logs=step_logs,
+        videos=videos,
+        video_episode=args.video_episode,
     )
+    for name, recorder in (videos or {}).items():
+        path = args.video.with_name(f"{args.video.stem}-{name}{args.video.suffix}")
+        print(f"wrote {recorder.save(path, progress=not args.no_progress)} ({len(recorder.frames)} frames)")
     command = " ".join(["marl-switch", *sys.argv[1:]]) if sys.argv[1:2] == ["diagnose"] else None
     seen = visibility(step_logs["oracle"]) if "oracle" in step_logs else None
     report = write_report(rows, Path(args.out), command, seen)
@@ -314,6 +371,15 @@ def build_parser() -> argparse.ArgumentParser:
         help="skip the closed-loop check (it plays each episode's twin too)",
     )
     add_dashed_flag(eval_parser, "--no-progress", action="store_true", help="no progress bar")
+    _add_video_args(eval_parser)
+    add_dashed_flag(
+        eval_parser,
+        "--video-episodes",
+        type=_episode_list,
+        default=[0],
+        metavar="I,J",
+        help="which evaluation episodes the video shows, comma-separated indices (default: 0)",
+    )
     eval_parser.set_defaults(handler=_evaluate)
     compare_parser = commands.add_parser(
         "compare",
@@ -342,6 +408,10 @@ def build_parser() -> argparse.ArgumentParser:
     diagnose_parser.add_argument("--preset", choices=sorted(TASK_PRESETS), default="default", help="task to start from")
     diagnose_parser.add_argument("--controllers", help=f"comma-separated subset of {','.join(CONTROLLERS)}")
     add_dashed_flag(diagnose_parser, "--no-progress", action="store_true", help="no progress bar")
+    _add_video_args(diagnose_parser, each="one file per controller: PATH's name with -CONTROLLER added, ")
+    add_dashed_flag(
+        diagnose_parser, "--video-episode", type=int, default=0, help="which episode the videos show (default: 0)"
+    )
     diagnose_parser.set_defaults(
         config_flags=config_io.add_config_flags(diagnose_parser, DiagnoseTask, title="task (every env field)")
     )

@@ -63,7 +63,8 @@ class SawyerSwitchSystemEnv(gymnasium.Env[Observation, NDArray[np.int64]]):
         self.agents: tuple[str, ...] = self._system.agents
         """The PettingZoo agent each entry of the action stands for."""
         self.observation_space = self._env.observation_space(SYSTEM_AGENT)
-        self.action_space = spaces.MultiDiscrete(np.array(self._system.action_sizes, dtype=np.int64))
+        # MultiDiscrete is a Space of integer arrays; Gymnasium's stubs type it for any integer width
+        self.action_space = spaces.MultiDiscrete(np.array(self._system.action_sizes, dtype=np.int64))  # type: ignore[assignment]
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None

@@ -35,6 +35,7 @@ from marl_switch.experiments.reaching import ArmModel
 from marl_switch.experiments.stats import Comparison, Interval, mean_ci, welch
 from marl_switch.results import atomic_write_bytes, atomic_write_text, csv_text, records_csv
 from marl_switch.train.policy import Policy
+from marl_switch.train.video import EpisodeRecorder
 
 METRICS: tuple[str, ...] = ("success", "reward", "tracking_error", "final_distance")
 """The per-episode numbers the table summarises, in column order."""
@@ -82,13 +83,19 @@ VISIBILITY_FILE = "visibility.csv"
 
 
 def run_episode(
-    system: SystemView, controller: Policy, seed: int, step_log: list[dict[str, Any]] | None = None
+    system: SystemView,
+    controller: Policy,
+    seed: int,
+    step_log: list[dict[str, Any]] | None = None,
+    video: EpisodeRecorder | None = None,
 ) -> dict[str, float]:
     """One episode of ``controller``; its reward, success, tracking error, final distance.
 
     ``step_log`` gets, for every observation acted on, the camera, distance and visibility (the
     columns of the learned runs' evaluation steps, without the episode index)."""
     observation, info = system.reset(seed=seed)
+    if video is not None:
+        video.record(info)
     total = 0.0
     seen = hand = steps = 0
     while system.running:
@@ -104,6 +111,8 @@ def run_episode(
             )
         step = system.step(controller.act(observation, info, 0.0))
         observation, info = step.observation, step.info
+        if video is not None:
+            video.record(info)
         total += step.reward
         steps += 1
         seen += bool(info["cube_visible"][info["camera"]]) if info["camera"] != "both" else 0
@@ -128,11 +137,14 @@ def run_diagnosis(
     progress: bool = True,
     seeds: Sequence[int] | None = None,
     step_logs: dict[str, list[dict[str, Any]]] | None = None,
+    videos: dict[str, EpisodeRecorder] | None = None,
+    video_episode: int = 0,
 ) -> list[dict[str, Any]]:
     """Every controller over episodes ``seed .. seed + episodes - 1`` (or over the env ``seeds``
     given, e.g. the learned runs' held-out evaluation episodes): one row per episode.
     ``step_logs[name]``, for the controllers named there, gets each step (``run_episode``) with
-    its episode index."""
+    its episode index. ``videos[name]`` records episode ``video_episode`` of that controller
+    (the env then renders ``rgb_array`` frames; no trajectory changes)."""
     seeds = list(seeds) if seeds is not None else [seed + episode for episode in range(episodes)]
     episodes = len(seeds)
     if episodes < 2:
@@ -146,7 +158,12 @@ def run_diagnosis(
     except ValueError:
         model.close()
         raise
-    system = SystemView(SawyerSwitchEnv(config))
+    if videos and not 0 <= video_episode < episodes:
+        raise ValueError(f"video_episode must be one of the episodes 0..{episodes - 1}, got {video_episode}")
+    env = SawyerSwitchEnv(config, render_mode="rgb_array" if videos else None)
+    for recorder in (videos or {}).values():
+        recorder.bind(env.render, float(env.metadata["render_fps"]))
+    system = SystemView(env)
     rows: list[dict[str, Any]] = []
     bar = tqdm(total=episodes * len(controllers), desc="diagnose", unit="episode", disable=not progress)
     try:
@@ -154,7 +171,10 @@ def run_diagnosis(
             bar.set_postfix_str(name)
             for episode, env_seed in enumerate(seeds):
                 log: list[dict[str, Any]] | None = [] if step_logs is not None and name in step_logs else None
-                result = run_episode(system, controller, env_seed, log)
+                video = (videos or {}).get(name)
+                if video is not None:
+                    video.start(f"{LABELS.get(name, name)}, episode {episode}" if episode == video_episode else None)
+                result = run_episode(system, controller, env_seed, log, video)
                 rows.append({"controller": name, "episode": episode, "seed": env_seed, **result})
                 if step_logs is not None and log is not None:
                     step_logs[name] += [{"episode": episode, **step} for step in log]

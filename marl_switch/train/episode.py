@@ -20,6 +20,7 @@ from marl_switch.train.env_worker import EnvWorker, step_while
 from marl_switch.train.metrics import EpisodeMetrics
 from marl_switch.train.policy import Policy
 from marl_switch.train.timing import LoopTimer
+from marl_switch.train.video import EpisodeRecorder
 
 __all__ = ["EVALUATION_SEED", "LoopTimer", "episode_seed", "run_episode"]
 
@@ -42,12 +43,14 @@ def run_episode(
     step_log: list[dict[str, Any]] | None = None,
     trace: EpisodeTrace | None = None,
     reset_options: dict[str, Any] | None = None,
+    video: EpisodeRecorder | None = None,
 ) -> EpisodeMetrics:
     """Play one episode of ``policy`` (learning from it when ``learn``).
 
     ``step_log`` collects, for every observation acted on, the camera, the distance and
     the cube's visibility in each camera (for camera-usage analysis); ``trace`` records
-    what the closed-loop check needs; ``reset_options`` go to the env's reset.
+    what the closed-loop check needs; ``reset_options`` go to the env's reset; ``video``
+    records a frame after the reset and after every step.
     """
     timer = timer or LoopTimer()
     joint_rows = [system.agents.index(agent) for agent in JOINT_AGENTS]
@@ -55,6 +58,8 @@ def run_episode(
     observation, info = system.reset(seed=env_seed, options=reset_options)
     if trace is not None:
         trace.start(system.env.state())
+    if video is not None:
+        video.record(info)
     timer.lap("env")
 
     return_ext = return_int = 0.0
@@ -90,6 +95,8 @@ def run_episode(
         switches += step.info["camera"] != info["camera"]
         if trace is not None:
             trace.record(actions[joint_rows].tolist(), info, step.info)
+        if video is not None:
+            video.record(step.info)
         feedback = policy.observe(step, learn=learn)  # a learning policy laps its own act / store time
         if feedback.intrinsic is not None:
             return_int += feedback.intrinsic

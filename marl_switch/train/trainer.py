@@ -11,7 +11,7 @@ import contextlib
 import statistics
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Collection
 from dataclasses import asdict, dataclass
 from functools import partial
 from pathlib import Path
@@ -38,6 +38,7 @@ from marl_switch.train.config import TWIN_SEED, TrainConfig
 from marl_switch.train.config_io import ConfigError
 from marl_switch.train.env_worker import EnvWorker, RemoteEnv
 from marl_switch.train.episode import EVALUATION_SEED, episode_seed, run_episode
+from marl_switch.train.video import EpisodeRecorder
 
 __all__ = ["CHECKPOINT", "RunResult", "build_env", "build_learner", "build_policy", "evaluate", "run_episode", "train"]
 from marl_switch.train.metrics import MetricsLog
@@ -52,8 +53,8 @@ class RunResult:
     plot: Path
 
 
-def build_env(config: TrainConfig) -> SawyerSwitchEnv:
-    return sawyer_switch_v0.parallel_env(config.env)
+def build_env(config: TrainConfig, render_mode: str | None = None) -> SawyerSwitchEnv:
+    return sawyer_switch_v0.parallel_env(config.env, render_mode=render_mode)
 
 
 def switcher_range(learner: LearnerConfig) -> dict[str, float]:
@@ -293,16 +294,23 @@ def evaluate(
     config: TrainConfig | None = None,
     step_log: list[dict[str, Any]] | None = None,
     closed_loop: bool = True,
+    video: EpisodeRecorder | None = None,
+    video_episodes: Collection[int] = (0,),
 ) -> Evaluation:
     """Run a checkpoint greedily (epsilon 0, no learning) on held-out env seeds.
 
     ``config`` overrides the checkpoint's (e.g. to evaluate in a shifted domain).
     ``closed_loop`` also runs every episode's twin (same start pose and policy randomness,
     another cube; seeds from TWIN_SEED) for the closed-loop check (see closed_loop.py).
+    ``video`` records the episodes ``video_episodes`` (indices; not their twins); the env
+    then renders ``rgb_array`` frames, which changes no trajectory.
     """
     payload = load_checkpoint(checkpoint)
     config = config or config_io.from_dict(TrainConfig, payload["config"])
-    system = SystemView(build_env(config))
+    env = build_env(config, render_mode="rgb_array" if video is not None else None)
+    if video is not None:
+        video.bind(env.render, float(env.metadata["render_fps"]))
+    system = SystemView(env)
     policy = build_policy(config, system, np.random.default_rng(EVALUATION_SEED + config.seed))
     policy.load_weights(payload["policy"])
     rows = []
@@ -310,7 +318,11 @@ def evaluate(
         greedy = partial(run_episode, system, policy, episode=index, epsilon=0.0, learn=False, total_steps=0)
         at_start = policy.state_dict() if closed_loop else {}  # the twin starts from the same policy state
         trace = EpisodeTrace() if closed_loop else None
-        row = asdict(greedy(env_seed=episode_seed(EVALUATION_SEED, index), step_log=step_log, trace=trace))
+        if video is not None:
+            video.start(f"{config.variant}, evaluation episode {index}" if index in video_episodes else None)
+        row = asdict(greedy(env_seed=episode_seed(EVALUATION_SEED, index), step_log=step_log, trace=trace, video=video))
+        if video is not None:
+            video.start(None)  # not the twin
         if trace is not None:
             after = policy.state_dict()
             policy.load_state_dict(at_start)
