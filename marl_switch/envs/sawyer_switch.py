@@ -108,7 +108,10 @@ them, e.g. `cameras`, `switcher_actions`, `max_cycles`, `obs_layout`, `cube`).
 ### Version history
 * v0: initial release. Its task is the `v0` preset (`marl_switch.envs.presets`); the
   default task since adds the gripper, full-field-of-view images, start-pose noise and
-  left / right cube starts (docs/sensor-value.md).
+  left / right cube starts, and the eye-in-hand wrist camera on the gripper
+  (`sim.hand_camera_mount`; the `published_mount` preset keeps Rethink's wrist camera;
+  docs/sensor-value.md, docs/cameras.md). Infos keep one structure from reset to the last
+  step (every camera's entries always; -1 where a value does not exist yet).
 """
 
 from __future__ import annotations

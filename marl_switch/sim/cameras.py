@@ -183,33 +183,6 @@ def to_gray(rgba: NDArray[np.uint8]) -> NDArray[np.uint8]:
     return gray
 
 
-def _render(
-    sim: BulletSim,
-    spec: CameraSpec,
-    pose: CameraPose,
-    *,
-    height: int,
-    width: int,
-    light: Light,
-    aspect: float,
-    describe: Callable[[], str] | None = None,
-) -> tuple[NDArray[np.uint8], NDArray[np.int32]]:
-    """RGBA and segmentation of the camera's view: the eye at the frame, looking along +z, -y up."""
-    return sim.render(
-        eye=pose.eye,
-        forward=pose.rotation[:, 2],
-        up=-pose.rotation[:, 1],
-        vertical_fov_deg=spec.vertical_fov_deg,
-        near=spec.near,
-        far=spec.far,
-        width=width,
-        height=height,
-        light=light,
-        aspect=aspect,
-        describe=describe,
-    )
-
-
 def _centroid(mask: NDArray[np.bool_]) -> tuple[float, float] | None:
     rows, columns = np.nonzero(mask)
     if rows.size == 0:
@@ -232,7 +205,19 @@ def capture(
     """Render one grayscale frame; count and locate the pixels the target body covers.
 
     ``describe`` says what is rendered, for a watching parent process (``render_watch``)."""
-    rgba, mask = _render(sim, spec, pose, height=height, width=width, light=light, aspect=aspect, describe=describe)
+    rgba, mask = sim.render(  # the eye at the optical frame, looking along its +z, with -y up
+        eye=pose.eye,
+        forward=pose.rotation[:, 2],
+        up=-pose.rotation[:, 1],
+        vertical_fov_deg=spec.vertical_fov_deg,
+        near=spec.near,
+        far=spec.far,
+        width=width,
+        height=height,
+        light=light,
+        aspect=aspect,
+        describe=describe,
+    )
     target = mask == target_body
     pixels = int(np.count_nonzero(target))
     return Capture(gray=to_gray(rgba), target_pixels=pixels, target_centroid=_centroid(target) if pixels else None)

@@ -18,18 +18,24 @@ from marl_switch.envs.actions import SWITCHER
 def test_gymnasiums_checker_passes(overrides):
     env = gymnasium.make(marl_switch.SYSTEM_ENV_ID, max_cycles=8, **overrides).unwrapped  # a spec: render modes too
     check_env(env)
-    env.close()
+    env.close()  # type: ignore[no-untyped-call]
+
+
+def nvec(env: gymnasium.Env) -> list[int]:
+    space = env.action_space
+    assert isinstance(space, gymnasium.spaces.MultiDiscrete)
+    return [int(n) for n in space.nvec]
 
 
 def test_spaces_are_the_shared_observation_and_one_action_per_agent():
     env = sawyer_switch_system_v0.env()
-    assert isinstance(env.action_space, gymnasium.spaces.MultiDiscrete)
-    assert env.action_space.nvec.tolist() == [3] * 8 and env.agents[-1] == SWITCHER
+    assert nvec(env) == [3] * 8 and env.agents[-1] == SWITCHER
+    assert isinstance(env.observation_space, gymnasium.spaces.Dict)
     assert set(env.observation_space.spaces) == {"image", "joints", "camera"}  # no agent id
     head = sawyer_switch_system_v0.env(cameras="head", switcher_actions="binary")
-    assert head.action_space.nvec.tolist() == [3] * 7  # no switcher in a fixed mode
+    assert nvec(head) == [3] * 7  # no switcher in a fixed mode
     binary = sawyer_switch_system_v0.env(switcher_actions="binary")
-    assert binary.action_space.nvec.tolist() == [3] * 7 + [2]
+    assert nvec(binary) == [3] * 7 + [2]
     for made in (env, head, binary):
         made.close()
 
@@ -62,18 +68,19 @@ def test_same_seed_and_actions_give_the_parallel_envs_trajectory():
 
 def test_registered_with_gymnasium_and_built_with_overrides():
     env = gymnasium.make(marl_switch.SYSTEM_ENV_ID, max_cycles=3, render_mode="rgb_array")
+    assert isinstance(env.unwrapped, sawyer_switch_system_v0.SawyerSwitchSystemEnv)
     assert env.unwrapped.config.max_cycles == 3
     env.reset(seed=0)
-    frame = env.render()
-    assert frame is not None and frame.ndim == 3
-    env.close()
+    frame: object = env.render()
+    assert isinstance(frame, np.ndarray) and frame.ndim == 3
+    env.close()  # type: ignore[no-untyped-call]
 
 
 def test_async_vector_env_steps_in_worker_processes_like_the_env_itself():
     envs = gymnasium.make_vec(marl_switch.SYSTEM_ENV_ID, num_envs=2, vectorization_mode="async", max_cycles=6)
     actions = np.random.default_rng(0).integers(0, 3, size=(4, 2, 8))
     try:
-        observations, _ = envs.reset(seed=[3, 4])
+        observations, _ = envs.reset(seed=[3, 4])  # type: ignore[arg-type]  # a seed per env works
         batched = [observations["image"].copy()]
         for step in actions:
             observations, *_ = envs.step(step)

@@ -111,6 +111,7 @@ def test_ppo_trains_on_the_system_env_with_one_multidiscrete_action():
     env.close()
     model = sb3_system_ppo.train(128, 2, subprocess=False, max_cycles=8)
     assert model.num_timesteps >= 128
+    assert isinstance(model.action_space, gymnasium.spaces.MultiDiscrete)
     assert model.action_space.nvec.tolist() == [3] * 8  # the 7 joints and the switcher
     observation, _ = gymnasium.make(marl_switch.SYSTEM_ENV_ID, max_cycles=8).reset(seed=0)
     action, _ = model.predict(observation, deterministic=True)

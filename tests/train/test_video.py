@@ -16,6 +16,11 @@ from marl_switch.train.video import TEXT_BAND, EpisodeRecorder, annotate, write_
 from tests.train.helpers import fast
 
 
+def frame_count(path) -> int:
+    with Image.open(path) as image:
+        return int(getattr(image, "n_frames", 1))
+
+
 @pytest.fixture(scope="module")
 def checkpoint(tmp_path_factory):
     folder = tmp_path_factory.mktemp("run")
@@ -34,7 +39,7 @@ def test_recording_changes_no_evaluation_and_shows_the_chosen_episodes(checkpoin
     assert height == 180 + TEXT_BAND and width == 330  # the 660 x 360 frame at half size, with the text band
     assert video.fps == pytest.approx(10.0)  # real time: the env's 10 Hz control rate
     gif = video.save(tmp_path / "eval.gif", progress=False)
-    assert Image.open(gif).n_frames == len(video.frames)
+    assert frame_count(gif) == len(video.frames)
     mp4 = video.save(tmp_path / "eval.mp4", progress=False)
     assert mp4.stat().st_size > 1000
     assert not list(tmp_path.glob(".*partial*"))  # written atomically
@@ -88,7 +93,7 @@ def test_evaluate_and_diagnose_write_videos_from_the_command_line(checkpoint, tm
             str(tmp_path / "e.gif"),
         ]
     )
-    assert code == 0 and Image.open(tmp_path / "e.gif").n_frames > 1
+    assert code == 0 and frame_count(tmp_path / "e.gif") > 1
     code = main(
         [
             "diagnose", "--episodes", "2", "--controllers", "oracle,head", "--out", str(tmp_path / "d"),
@@ -97,6 +102,6 @@ def test_evaluate_and_diagnose_write_videos_from_the_command_line(checkpoint, tm
     )  # fmt: skip
     assert code == 0
     for name in ("oracle", "head"):
-        frames = Image.open(tmp_path / f"d-{name}.gif").n_frames
+        frames = frame_count(tmp_path / f"d-{name}.gif")
         assert 2 <= frames <= 5
     assert capsys.readouterr().out.count(".gif (") == 3  # "wrote PATH (N frames)" per video
