@@ -66,7 +66,8 @@ ALPHA = 0.01
 
 @dataclass(frozen=True, kw_only=True)
 class Targets:
-    """The bars of a task in which switching has room to help (issue 18)."""
+    """The bars of a task in which switching has room to help: each camera alone short of the
+    oracle, switching between them clearly ahead of both."""
 
     oracle_success: float = 0.9
     blind_success: float = 0.3
@@ -374,7 +375,7 @@ def summary_markdown(rows: Sequence[dict[str, Any]], command: str | None = None)
         out.append(f"| {a} - {b} | " + " | ".join(cells) + " |")
     checks = target_checks(rows)
     if checks:
-        out += ["", "Targets (issue 18):", ""]
+        out += ["", "Targets (a task in which switching has room to help):", ""]
         out += [f"- [{'x' if met else ' '}] {statement}: {evidence}" for statement, met, evidence in checks]
     return "\n".join(out) + "\n"
 

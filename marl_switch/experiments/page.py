@@ -88,7 +88,7 @@ def _task_sentence(tasks: set[str | None]) -> str:
         name = next(iter(named))
         return (
             f"All runs use the `{name}` task preset ({TASK_SUMMARIES[name]}), as their config.json files say: "
-            "**not today's default task** (the eye-in-hand wrist camera since issue 18); read them as such."
+            "**not today's default task** (the `default` preset: the eye-in-hand wrist camera); read them as such."
         )
     return (
         "**Not today's default task**: these runs' config.json files hold other envs (earlier runs, "

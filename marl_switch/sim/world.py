@@ -64,10 +64,10 @@ class SimConfig:
     camera; needs ``gripper``) or ``published`` (Rethink's right_hand_camera on right_l5,
     looking at 90 degrees to the tool axis, 63 x 43 deg). See sim/cameras.py."""
     field_of_view: FieldOfView = "full"
-    """``full``: each image shows the camera's whole published field of view (115 x 89 deg
-    head, 63 x 43 deg wrist), resized to the image shape as the paper does; ``vertical_crop``:
-    the published vertical field of view with square pixels, i.e. the centre of the sensor
-    (v0's images: 89 and 43 deg horizontally at 80 x 80)."""
+    """``full``: each image shows the camera's whole field of view (115 x 89 deg head; wrist
+    75 x 75 eye-in-hand or 63 x 43 published), resized to the image shape as the paper does;
+    ``vertical_crop``: the vertical field of view with square pixels, i.e. the centre of the
+    sensor (v0's images: 89 and 43 deg horizontally at 80 x 80)."""
     gripper: bool = True
     """Mount the Rethink electric gripper (standard narrow fingers, open) on the flange: it
     renders, occludes the cameras and collides with the table; ``False``: the bare flange (v0)."""
