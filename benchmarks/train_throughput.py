@@ -64,7 +64,7 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3, help="interleaved env / inline / worker measurements")
     parser.add_argument("--variant", default="switching", help="variant (default: switching)")
     args = parser.parse_args()
-    config = dataclasses.replace(TrainConfig(), episodes=args.episodes, tensorboard=False).for_variant(args.variant)
+    config = dataclasses.replace(TrainConfig(), episodes=args.episodes, tensorboard=False, variant=args.variant)
     print(
         f"settings: agent {config.variant}, {args.episodes} episodes x {config.env.max_cycles} steps per measurement, "
         f"{config.env.image_size[0]}x{config.env.image_size[1]} images, batch D={config.learner.batch_size}, "

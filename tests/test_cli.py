@@ -8,7 +8,7 @@ import pytest
 
 from marl_switch import cli
 from marl_switch.train import config_io
-from marl_switch.train.config import TrainConfig
+from marl_switch.train.config import SET_BY_THE_RUN, TrainConfig
 
 TINY = [
     "--episodes", "2", "--tensorboard", "false", "--env.max-cycles", "4", "--env.image-size", "16,16",
@@ -25,12 +25,13 @@ def train_help(capsys) -> str:
 
 def test_help_gives_every_field_its_meaning_choices_and_default(capsys):
     text = train_help(capsys)
-    assert "--env.cameras {switch,head,hand,both} 'switch': one camera at a time" in text
+    assert "--env.max-cycles INT Steps before truncation (the paper's K = 50)" in text
     assert "--learner.gamma FLOAT Discount factor (paper: 0.9). (default: 0.9)" in text
     assert "--network.head-hidden INT[,INT...] Dense layers of every agent's head" in text
     for dotted, _ in config_io.flat_fields(TrainConfig):
         assert config_io.field_doc(TrainConfig, dotted), f"{dotted} has no docstring, so its flag has no help"
-        assert f"--{dotted.replace('_', '-')} " in text
+        listed = f"--{dotted.replace('_', '-')} " in text
+        assert listed == (dotted not in SET_BY_THE_RUN), dotted  # a run sets those itself: no flag
 
 
 def test_dashed_and_underscored_spellings_are_one_flag():
@@ -44,13 +45,23 @@ def test_dashed_and_underscored_spellings_are_one_flag():
 
 def test_flags_of_renamed_fields_still_work_and_are_not_listed(capsys):
     parser = cli.build_parser()
-    old = parser.parse_args(["train", "--agent", "head", "--env.sensor-mode", "head"])
-    new = parser.parse_args(["train", "--variant", "head", "--env.cameras", "head"])
-    assert (
-        old.config_flags.overrides(old) == new.config_flags.overrides(new) == {"variant": "head", "env.cameras": "head"}
-    )
+    old = parser.parse_args(["train", "--agent", "head"])
+    new = parser.parse_args(["train", "--variant", "head"])
+    assert old.config_flags.overrides(old) == new.config_flags.overrides(new) == {"variant": "head"}
     text = train_help(capsys)
     assert "--agent" not in text and "sensor-mode" not in text
+
+
+def test_the_fields_a_run_sets_are_refused_as_flags_naming_who_sets_them(capsys):
+    for flag, setter in (
+        ("--env.cameras", "the variant"),
+        ("--env.info-format", "the learner"),
+        ("--env.agent_id", "the learner"),
+    ):
+        with pytest.raises(SystemExit):
+            cli.build_parser().parse_args(["train", flag, "head"])
+        error = capsys.readouterr().err
+        assert f"{flag.replace('_', '-')} is not a choice: a run sets it from {setter}" in error
 
 
 def test_resume_accepts_the_same_command_line_and_names_each_change(tmp_path, capsys):

@@ -20,10 +20,8 @@ Exploration = Literal["joint", "per_agent"]
 IntrinsicState = Literal["next", "current"]
 EpsilonSchedule = Literal["episode", "budget"]
 SwitcherReward = Literal["intrinsic", "extrinsic"]
-
-EXTRINSIC_REWARD_BOUND = 1.0
-"""|r_ext| per step never exceeds 1 m (the paper's bound, which the env enforces on its configs):
-the range a switcher head on r_ext must be able to output, scaled by 1 / (1 - switcher_gamma)."""
+"""What the learner trains its switcher head on (the env's ``SwitcherAgentReward`` is what the
+env hands the switcher agent, another choice)."""
 
 
 def _positive_ints(name: str, values: tuple[int, ...], length: int | None = None) -> None:
@@ -89,7 +87,7 @@ class LearnerConfig:
     switcher_reward: SwitcherReward = "intrinsic"
     """What the switcher head learns from: ``intrinsic``, r_int (Algorithm 1); ``extrinsic``, the
     joints' r_ext, the control that asks whether r_int is what helps. A sigmoid switcher head
-    then spans [-B, B] / (1 - switcher_gamma) with B = EXTRINSIC_REWARD_BOUND (r_ext can be
+    then spans [-B, B] / (1 - switcher_gamma) with B = the env's MAX_EXTRINSIC_REWARD (r_ext can be
     negative) instead of [0, 1] / (1 - switcher_gamma)."""
     switcher_loss_weight: float = 1.0
     """Weight of the switcher head's loss against each joint head's (the paper sums them)."""

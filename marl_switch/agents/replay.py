@@ -75,7 +75,8 @@ class ReplayBuffer:
         self._cursor = 0
         self.size = 0
         self.added = 0
-        """Transitions ever added (drives Algorithm 1's 'grew by D' schedule)."""
+        """Transitions ever added (kept in the state dict; the learner's 'grew by D' schedule
+        counts its own pending transitions)."""
 
     def __len__(self) -> int:
         return self.size

@@ -96,8 +96,6 @@ class SwitchingDQN:
         self.modes = tuple(modes)
         self.config = learner
         self.device = device or resolve_device(learner.device)
-        if learner.threads:
-            torch.set_num_threads(learner.threads)
         with torch.random.fork_rng(devices=[]):  # seeded init without touching the caller's torch RNG
             torch.manual_seed(seed)
             self.online = {mode: QNetwork(layout, network).to(self.device) for mode in self.modes}

@@ -32,11 +32,13 @@ CameraSetup = Literal["switch", "head", "hand", "both"]
 SwitcherActions = Literal["ternary", "binary"]
 ObsLayout = Literal["dict", "flat", "image"]
 MissingActions = Literal["error", "noop"]
-SwitcherReward = Literal["extrinsic", "none"]
+SwitcherAgentReward = Literal["extrinsic", "none"]
+"""What the env hands the switcher agent (a learner may train it on its own reward instead)."""
 InfoFormat = Literal["rich", "numeric"]
 
 MAX_EXTRINSIC_REWARD = 1.0
-"""The paper restricts |r_ext| <= 1 m per step (section 3.2); configs must respect it."""
+"""The paper restricts |r_ext| <= 1 m per step (section 3.2); configs must respect it, and a
+switcher head trained on r_ext outputs that range, scaled by 1 / (1 - switcher_gamma)."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -95,7 +97,7 @@ class SawyerSwitchConfig:
     missing_actions: MissingActions = "error"
     """What ``step`` does when a live agent has no action: ``error`` raises, ``noop`` uses
     the agent's no-op (joint: keep; switcher: keep the camera)."""
-    switcher_reward: SwitcherReward = "extrinsic"
+    switcher_reward: SwitcherAgentReward = "extrinsic"
     """Reward the env gives the switcher: ``extrinsic`` (the joints' reward) or ``none`` (0).
     The paper's intrinsic reward is the learner's business, computed from its Q-values."""
 
@@ -118,7 +120,7 @@ class SawyerSwitchConfig:
             ("switcher_actions", SwitcherActions),
             ("obs_layout", ObsLayout),
             ("missing_actions", MissingActions),
-            ("switcher_reward", SwitcherReward),
+            ("switcher_reward", SwitcherAgentReward),
             ("info_format", InfoFormat),
             ("initial_camera", CameraName),
         ):

@@ -289,8 +289,9 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
         return joints, cube_xy, camera
 
     def _fixed_camera(self) -> int:
-        mode = self.config.cameras
-        name: CameraName = self.config.initial_camera if mode in ("switch", "both") else mode  # type: ignore[assignment]
+        """The camera index an episode starts with: the setup's one camera, else ``initial_camera``."""
+        setup = self.config.cameras
+        name: CameraName = self.config.initial_camera if setup in ("switch", "both") else setup  # type: ignore[assignment]
         return CAMERA_NAMES.index(name)
 
     def step(

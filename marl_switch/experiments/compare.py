@@ -89,8 +89,9 @@ def comparison_specs(
     specs = []
     for variant in variants:
         for seed in seeds:
-            config = base.for_variant(
-                variant,  # type: ignore[arg-type]  # checked against VARIANTS above
+            config = dataclasses.replace(
+                base,
+                variant=variant,  # type: ignore[arg-type]  # checked against VARIANTS above
                 seed=seed,
                 episodes=profile.episodes,
                 checkpoint_every=profile.checkpoint_every,

@@ -52,7 +52,6 @@ CONTROLLERS: tuple[ControllerName, ...] = ("oracle", "blind", "head", "hand", "s
 """Controller names in table order."""
 
 Observations = Mapping[str, Any]
-Infos = Mapping[str, Mapping[str, Any]]
 Info = Mapping[str, Any]
 
 

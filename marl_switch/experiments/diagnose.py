@@ -53,7 +53,7 @@ LABELS = {
     "hand": "hand-perception",
     "switching": "switching-perception",
 }
-EPISODE_COLUMNS = ("controller", "episode", "seed", *METRICS, "steps", "seen_fraction", "hand_fraction")
+CONTROLLER_EPISODE_COLUMNS = ("controller", "episode", "seed", *METRICS, "steps", "seen_fraction", "hand_fraction")
 EPISODES_FILE = "episodes.csv"
 TABLE_CSV = "sensor_value.csv"
 TABLE_MD = "sensor_value.md"
@@ -441,7 +441,7 @@ def write_report(
     """Write the episode rows, the table (CSV and Markdown), the visibility table (when given)
     and the figure under ``out``."""
     episodes = out / EPISODES_FILE
-    atomic_write_text(episodes, records_csv(EPISODE_COLUMNS, rows))
+    atomic_write_text(episodes, records_csv(CONTROLLER_EPISODE_COLUMNS, rows))
     table_csv, table_md = out / TABLE_CSV, out / TABLE_MD
     atomic_write_text(table_csv, summary_csv(rows))
     table = summary_markdown(rows, command)

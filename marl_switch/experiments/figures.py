@@ -24,7 +24,7 @@ from matplotlib.figure import Figure
 
 from marl_switch.experiments.diagnose import LABELS as REFERENCE_LABELS
 from marl_switch.experiments.page import results_page
-from marl_switch.experiments.stats import Interval, mean_ci, welch
+from marl_switch.experiments.stats import ALPHA, Interval, mean_ci, welch
 from marl_switch.results import (
     ResultsDir,
     RunDir,
@@ -46,7 +46,7 @@ TRANSFER_GROUPS: dict[str, tuple[str, str]] = {
 """Label and colour of the transfer experiment's groups (variants have theirs in their records)."""
 DISPLAY_ORDER: tuple[str, ...] = (*VARIANTS, *TRANSFER_GROUPS)
 SINGLE_SENSOR = tuple(name for name, spec in VARIANT_SPECS.items() if spec.image_input and spec.cameras in CAMERA_NAMES)
-"""Agents that see one camera only: the state switching agent is tested against each."""
+"""Variants that see one camera only: the state switching variant is tested against each."""
 CAMERA_VARIANTS = tuple(name for name, spec in VARIANT_SPECS.items() if spec.image_input)
 """Agents whose networks read images: each is tested against the blind baseline."""
 
@@ -204,7 +204,7 @@ VISIBILITY = (("neither", 0, 0), ("head only", 1, 0), ("hand only", 0, 1), ("bot
 
 
 def plot_camera_usage(step_groups: dict[str, list[dict[str, str]]], path: Path) -> Path | None:
-    """How often each camera-choosing agent (and the switching-perception controller) looks through
+    """How often each camera-choosing variant (and the switching-perception controller) looks through
     the hand camera, against the tip-to-cube distance (sextiles of all their steps) and against
     which cameras see the cube."""
     step_groups = {name: steps for name, steps in step_groups.items() if steps}
@@ -261,7 +261,7 @@ CLOSED_LOOP_PANELS = (
 
 
 def plot_closed_loop(groups: dict[str, list[Run]], path: Path) -> Path | None:
-    """The closed-loop check per agent: one dot per seed, a bar at the mean (``marl-switch evaluate``)."""
+    """The closed-loop check per variant: one dot per seed, a bar at the mean (``marl-switch evaluate``)."""
     checked = {
         name: [
             summarize(run.evaluation)
@@ -288,7 +288,7 @@ def plot_closed_loop(groups: dict[str, list[Run]], path: Path) -> Path | None:
         axis.set_xticks(range(len(names)), [label_of(name) for name in names], rotation=60, ha="right", fontsize=7)
         axis.set_title(title, fontsize=9)
         axis.grid(alpha=0.3, axis="y")
-    figure.suptitle("Closed-loop check per agent: each evaluation episode beside a twin with another cube")
+    figure.suptitle("Closed-loop check per variant: each evaluation episode beside a twin with another cube")
     figure.tight_layout()
     _save(figure, path)
     atomic_write_text(path.with_suffix(".csv"), csv_text(("variant", "figure", "seed_index", "value"), rows))
@@ -330,11 +330,11 @@ def switching_headroom_line(reference: dict[str, list[dict[str, float]]]) -> str
 
 def comparison_pairs() -> list[tuple[str, str]]:
     """Every Welch test of the summary: switching against each single camera and each switching
-    control, every camera-using agent against the blind baseline."""
+    control, every camera-using variant against the blind baseline."""
     return (
         [("switching", other) for other in SINGLE_SENSOR]
         + [("switching", other) for other in SWITCH_CONTROLS]
-        + [(agent, "blind") for agent in CAMERA_VARIANTS]
+        + [(variant, "blind") for variant in CAMERA_VARIANTS]
     )
 
 
@@ -343,8 +343,8 @@ def summary(
 ) -> tuple[str, str]:
     """The summary table as Markdown and CSV: greedy held-out scores, 95 % CIs over seeds, the
     reference controllers on the same episodes (intervals over episodes), and Welch tests of
-    switching against each single-sensor agent and each switching control, and of every
-    camera-using agent against the blind baseline."""
+    switching against each single-camera variant and each switching control, and of every
+    camera-using variant against the blind baseline."""
     metrics = (("return_ext", "reward (m)", 3), ("tracking_error", "tracking error", 4), ("success", "success rate", 2))
     lines = [
         "| variant | seeds | episodes | " + " | ".join(label for _, label, _ in metrics) + " |",
@@ -399,7 +399,7 @@ def summary(
     if tests:
         text += (
             "\n\nWelch's t-test over seeds (each seed's mean over its evaluation episodes), "
-            "difference with its 95 % interval; 'clear' means p < 0.05.\n\n"
+            f"difference with its 95 % interval; 'clear' means p < {ALPHA:g}.\n\n"
             "| comparison | metric | difference | p | clear |\n|---|---|---|---|---|\n" + "\n".join(tests)
         )
     return text + "\n", csv_text(("group", "metric", "value", "low", "high", "n_or_p"), rows)

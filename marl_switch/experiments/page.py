@@ -3,7 +3,6 @@ and the verdict on issue 12's four questions, each computed from the CSVs (``ver
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import statistics
 from collections.abc import Sequence
@@ -15,7 +14,7 @@ from marl_switch.experiments import power, verdicts
 from marl_switch.experiments.stats import Comparison, welch
 from marl_switch.results import ResultsDir, TransferDir
 from marl_switch.train import config_io
-from marl_switch.train.config import LEARNER_ENV_FORMAT, TrainConfig
+from marl_switch.train.config import TrainConfig
 
 PAPER_EPISODES = 18000
 """The paper's training episodes per run in simulation (section 4), of K = 50 steps."""
@@ -71,13 +70,8 @@ def task_section(folder: ResultsDir, groups: dict[str, Any]) -> str:
 
 
 def task_of(env: SawyerSwitchConfig) -> str | None:
-    """The task preset (``envs.presets``) a run's env is, in the learner's format and whatever its
-    cameras; None for a task of its own."""
-    plain = env.replace(cameras="switch")
-    for name, build in TASK_PRESETS.items():
-        if plain == dataclasses.replace(build(), **LEARNER_ENV_FORMAT):  # type: ignore[arg-type]
-            return name
-    return None
+    """The task preset (``envs.presets``) a run's task (``TrainConfig.env``) is; None for a task of its own."""
+    return next((name for name, build in TASK_PRESETS.items() if env == build()), None)
 
 
 def _task_sentence(tasks: set[str | None]) -> str:
@@ -117,7 +111,7 @@ def power_section(groups: dict[str, Any], reference: dict[str, list[dict[str, fl
     try:
         plan = power.plan(scores, headroom, source="these runs (greedy evaluation reward per seed)")
     except ValueError:
-        return "\n".join([*lines, "Too few seeds here (2 per agent needed) to measure the spread.", ""])
+        return "\n".join([*lines, "Too few seeds here (2 per variant needed) to measure the spread.", ""])
     return "\n".join(lines) + "\n" + plan.markdown()
 
 
@@ -133,10 +127,10 @@ def verdict_section(groups: dict[str, Any], transfer: dict[str, Any], sources: S
         f"Rule: {verdicts.RULE}; delta = {margin:.3f} m. All on the greedy evaluation reward.",
         "",
     ]
-    camera_agents = [name for name in ("switching", "head", "hand", "both") if name in groups]
-    parts = [(name, test(name, "blind")) for name in camera_agents]
+    camera_variants = [name for name in ("switching", "head", "hand", "both") if name in groups]
+    parts = [(name, test(name, "blind")) for name in camera_variants]
     q1 = verdicts.answer(dict(parts).get("switching"), margin)
-    lines.append(f"1. **Do learned agents use their images (beat blind)?** State switching: **{q1}**.")
+    lines.append(f"1. **Do learned variants use their images (beat blind)?** State switching: **{q1}**.")
     lines += [f"   - {verdicts.answer(c, margin)}: {_evidence(c, name, 'blind')}" for name, c in parts]
     singles = [(name, test("switching", name)) for name in ("head", "hand")]
     q2 = verdicts.all_of([verdicts.answer(c, margin) for _, c in singles])

@@ -24,9 +24,10 @@ from dataclasses import dataclass
 
 from scipy import stats as scipy_stats
 
+from marl_switch.experiments.stats import ALPHA
+
 MIN_DIFFERENCE = 0.05
 """Smallest reward difference (m) worth detecting, whatever the headroom (issue 12)."""
-ALPHA = 0.05
 POWER = 0.8
 MAX_SEEDS = 10_000
 """Search limit of ``seeds_needed`` (a larger answer means: not feasible by seeds)."""

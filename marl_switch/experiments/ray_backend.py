@@ -31,7 +31,6 @@ from marl_switch.experiments.runs import RunSpec, execute_run, finished_episodes
 from marl_switch.results import RunDir, atomic_write_bytes
 
 PackedFiles = dict[str, bytes]
-Submit = Callable[[RunSpec], Future[dict[str, Any]]]
 INIT_FROM = "init_from.pt"
 ATTEMPTS = "ray_attempts.json"
 DEFAULT_MAX_RETRIES = 3

@@ -15,21 +15,14 @@ from typing import Any
 
 from marl_switch.envs.config import SawyerSwitchConfig
 from marl_switch.experiments.controllers import CONTROLLERS
-from marl_switch.experiments.diagnose import EPISODE_COLUMNS, run_diagnosis
+from marl_switch.experiments.diagnose import CONTROLLER_EPISODE_COLUMNS, run_diagnosis
 from marl_switch.experiments.runs import STEP_COLUMNS
 from marl_switch.results import ResultsDir, atomic_write_text, count_rows, records_csv
-from marl_switch.train.config import EVALUATION_SEED, LEARNER_ENV_FORMAT
+from marl_switch.train.config import EVALUATION_SEED
 from marl_switch.train.episode import episode_seed
 
 STEP_CONTROLLERS: tuple[str, ...] = ("switching",)
 """Controllers whose every step is kept (the camera-use figure's switching-perception)."""
-
-
-def reference_env(env: SawyerSwitchConfig) -> SawyerSwitchConfig:
-    """The learned runs' task in the controllers' format: both cameras switchable, the env's own
-    defaults for the fields the learner fixes."""
-    defaults = SawyerSwitchConfig()
-    return env.replace(cameras="switch", **{name: getattr(defaults, name) for name in LEARNER_ENV_FORMAT})
 
 
 def evaluation_seeds(episodes: int) -> list[int]:
@@ -43,8 +36,8 @@ def run_reference(results: Path, env: SawyerSwitchConfig, episodes: int, *, prog
     if count_rows(folder.episodes) == episodes * len(CONTROLLERS):
         return False
     logs: dict[str, list[dict[str, Any]]] = {name: [] for name in STEP_CONTROLLERS}
-    rows = run_diagnosis(reference_env(env), seeds=evaluation_seeds(episodes), progress=progress, step_logs=logs)
+    rows = run_diagnosis(env, seeds=evaluation_seeds(episodes), progress=progress, step_logs=logs)
     folder.path.mkdir(parents=True, exist_ok=True)
     atomic_write_text(folder.steps, records_csv(STEP_COLUMNS, logs["switching"]))
-    atomic_write_text(folder.episodes, records_csv(EPISODE_COLUMNS, rows))  # last: its row count says done
+    atomic_write_text(folder.episodes, records_csv(CONTROLLER_EPISODE_COLUMNS, rows))  # last: its row count says done
     return True

@@ -35,6 +35,11 @@ def mean_ci(values: Sequence[float], confidence: float = 0.95) -> Interval:
     return Interval(mean=mean, low=mean - half, high=mean + half, n=int(data.size))
 
 
+ALPHA = 0.05
+"""The significance level of every test of the results (verdicts, power, 'clear'); diagnose's
+targets ask for more (``diagnose.ALPHA``)."""
+
+
 @dataclass(frozen=True, kw_only=True)
 class Comparison:
     """Welch's unequal-variance t-test of a - b."""
@@ -47,7 +52,7 @@ class Comparison:
     high: float
     """Welch confidence interval of the difference of means."""
 
-    def clear(self, alpha: float = 0.05) -> bool:
+    def clear(self, alpha: float = ALPHA) -> bool:
         return self.p_value < alpha
 
 

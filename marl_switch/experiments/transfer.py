@@ -35,13 +35,16 @@ def transfer_specs(
     folder: TransferDir, profile: Profile, seeds: list[int], base: TrainConfig, sources: ResultsDir, env_worker: bool
 ) -> tuple[list[RunSpec], list[RunSpec]]:
     """(source runs still to train here, fine-tune and scratch runs)."""
-    shifted = base.for_variant(
-        "switching",
+    shifted = dataclasses.replace(
+        base,
+        variant="switching",
         env=shifted_domain(base.env),
         episodes=profile.transfer_episodes,
         checkpoint_every=min(profile.checkpoint_every, profile.transfer_episodes),
     )
-    source_config = base.for_variant("switching", episodes=profile.episodes, checkpoint_every=profile.checkpoint_every)
+    source_config = dataclasses.replace(
+        base, variant="switching", episodes=profile.episodes, checkpoint_every=profile.checkpoint_every
+    )
     source_specs, target_specs = [], []
     for seed in seeds:
         checkpoint = source_checkpoint(sources.path, seed)

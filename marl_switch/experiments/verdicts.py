@@ -11,12 +11,11 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Literal
 
-from marl_switch.experiments.stats import Comparison
+from marl_switch.experiments.stats import ALPHA, Comparison
 
 Answer = Literal["yes", "no", "not decided"]
-ALPHA = 0.05
 RULE = (
-    "yes iff the difference is significant (Welch p < 0.05) in the claimed direction; no iff it is "
+    f"yes iff the difference is significant (Welch p < {ALPHA:g}) in the claimed direction; no iff it is "
     "significant the other way, or its 95 % interval lies inside +-delta (the smallest difference worth "
     "detecting, from the power analysis: an equivalence); otherwise not decided"
 )

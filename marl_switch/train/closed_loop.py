@@ -47,7 +47,7 @@ if TYPE_CHECKING:
 CLOSED_LOOP, REACTIVE, OPEN_LOOP = "closed-loop", "reactive", "open-loop"
 VERDICTS: tuple[str, ...] = (CLOSED_LOOP, REACTIVE, OPEN_LOOP)
 
-EPISODE_COLUMNS: tuple[str, ...] = (
+CLOSED_LOOP_COLUMNS: tuple[str, ...] = (
     "twin_shared_steps",
     "twin_action_divergence",
     "twin_camera_divergence",
@@ -134,7 +134,7 @@ def camera_on_cube(trace: EpisodeTrace) -> float:
 
 
 def pair_figures(trace: EpisodeTrace, twin: EpisodeTrace) -> dict[str, float]:
-    """The per-episode columns (``EPISODE_COLUMNS``) of an episode and its twin."""
+    """The per-episode columns (``CLOSED_LOOP_COLUMNS``) of an episode and its twin."""
     shared = min(trace.steps, twin.steps)
     chooses_camera = len(set(trace.next_cameras + twin.next_cameras + trace.cameras)) > 1
     row: dict[str, float] = {
@@ -209,7 +209,7 @@ def verdict(action_divergence: float, follow_gain: float, criteria: ClosedLoopCr
 
 
 def summarize(rows: Sequence[Mapping[str, float]], criteria: ClosedLoopCriteria | None = None) -> ClosedLoopFigures:
-    """The figures and verdict from per-episode rows holding ``EPISODE_COLUMNS`` (e.g. evaluation.csv)."""
+    """The figures and verdict from per-episode rows holding ``CLOSED_LOOP_COLUMNS`` (e.g. evaluation.csv)."""
     criteria = criteria or ClosedLoopCriteria()
     if not rows:
         raise ValueError("the closed-loop check needs at least one evaluated episode with its twin")

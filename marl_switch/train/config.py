@@ -3,15 +3,17 @@
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import ClassVar
+from typing import Any, ClassVar
 
 from marl_switch.agents.config import LearnerConfig, NetworkConfig
 from marl_switch.choices import check_choice
 from marl_switch.envs.config import SawyerSwitchConfig
+from marl_switch.train.config_io import to_dict
 from marl_switch.train.variants import VARIANT_SPECS, VARIANTS, Variant, VariantSpec
 
-__all__ = ["EVALUATION_SEED", "TWIN_SEED", "VARIANTS", "TrainConfig", "Variant", "learner_env"]
+__all__ = ["EVALUATION_SEED", "SET_BY_THE_RUN", "TWIN_SEED", "VARIANTS", "TrainConfig", "Variant"]
 
 EVALUATION_SEED = 1_000_000
 """Run seed of the held-out evaluation episodes, shared by every run so that agents are
@@ -30,41 +32,49 @@ LEARNER_ENV_FORMAT: dict[str, object] = {
 }
 """The env settings the trainer reads: dict observations with uint8 channels-last images,
 the binary switcher (the camera of the next observation, the switcher head's 2 outputs)
-and no agent id (every head already knows its agent). Other values are refused."""
+and no agent id (every head already knows its agent)."""
 
-
-def learner_env() -> SawyerSwitchConfig:
-    """The default env of a training run: the env's defaults in the learner's format."""
-    return SawyerSwitchConfig(**LEARNER_ENV_FORMAT)  # type: ignore[arg-type]
+SET_BY_THE_RUN: dict[str, str] = {
+    "env.cameras": "the variant (--variant)",
+    **{f"env.{name}": "the learner, which reads one observation format" for name in LEARNER_ENV_FORMAT},
+    "env.switcher_reward": "nothing in training: the learner takes the joints' r_ext and computes r_int itself",
+    "env.missing_actions": "nothing in training: the learner acts for every agent every step",
+    "env.info_format": "the learner, which reads the rich infos",
+    "learner.switcher_reward": "the variant (extrinsic-switch trains the switcher on r_ext)",
+}
+"""Fields of the env and learner configs that a run sets itself (dotted name -> who sets it):
+no flag sets them, a config file may only give their defaults, and ``run_env`` /
+``run_learner`` hold the values that run."""
 
 
 @dataclass(frozen=True, kw_only=True)
 class TrainConfig:
-    """A training run. Saved as ``config.json`` beside its results."""
+    """A training run: the user's choices. ``run_env`` and ``run_learner`` are what runs;
+    ``config.json`` holds both (``record``)."""
 
     RENAMED_FIELDS: ClassVar[dict[str, str]] = {"agent": "variant"}
     """Fields renamed since 0.1 (old name -> new), so older ``config.json`` files and checkpoints load."""
+    FIELDS_SET_BY_THE_RUN: ClassVar[dict[str, str]] = SET_BY_THE_RUN
+    """Dotted fields no flag sets (``config_io.add_config_flags`` refuses them, naming who sets them)."""
 
     variant: Variant = "switching"
     """``switching``: Algorithm 1 with head and hand networks and a switcher; ``random-switch``: the
     same learner with the camera chosen uniformly at random every step; ``extrinsic-switch``: the
-    same with the switcher trained on r_ext (its ``learner.switcher_reward`` follows); ``head`` / ``hand``:
-    one network on that camera only (the paper's baselines); ``both``: one network seeing both
-    images; ``blind``: the same learner and network without the image input (joint angles only),
-    the baseline a camera-using variant must beat for its cameras to count; ``random``: uniform
-    random actions, no learning."""
+    same with the switcher trained on r_ext; ``head`` / ``hand``: one network on that camera only
+    (the paper's baselines); ``both``: one network seeing both images; ``blind``: the same learner
+    and network without the image input (joint angles only), the baseline a camera-using variant
+    must beat for its cameras to count; ``random``: uniform random actions, no learning."""
     episodes: int = 150
-    """Training episodes (150 x 50 steps: about a minute and a half on 2 CPU cores)."""
+    """Training episodes, of at most ``env.max_cycles`` steps each."""
     seed: int = 0
     """Seeds the networks, exploration, replay sampling and each episode's env reset."""
-    env: SawyerSwitchConfig = field(default_factory=learner_env)
-    """The env, exactly as it runs: its ``cameras`` follows ``variant`` (a config given
-    ``switch`` for another variant holds that kind's mode once built), and the observation
-    format is the learner's (``LEARNER_ENV_FORMAT``; other values are refused)."""
+    env: SawyerSwitchConfig = field(default_factory=SawyerSwitchConfig)
+    """The task. Its camera setup follows ``variant`` and its observation format is the
+    learner's (``SET_BY_THE_RUN``); ``run_env`` is the env that runs."""
     network: NetworkConfig = field(default_factory=NetworkConfig)
     """Shape of each mode's Q-network."""
     learner: LearnerConfig = field(default_factory=LearnerConfig)
-    """Constants of Algorithm 1."""
+    """Constants of Algorithm 1 (its switcher reward follows ``variant``: ``run_learner``)."""
     checkpoint_every: int = 25
     """Episodes between checkpoints (one is always written at the end)."""
     tensorboard: bool = True
@@ -81,38 +91,54 @@ class TrainConfig:
                 f"TrainConfig.seed must be an integer in [0, {EVALUATION_SEED}) (above are evaluation seeds), "
                 f"got {self.seed!r}"
             )
-        env = self.env
-        cameras = self.variant_spec.cameras
-        if env.cameras not in ("switch", cameras):
-            raise ValueError(
-                f"TrainConfig.env.cameras={env.cameras!r} conflicts with variant={self.variant!r}; "
-                "choose the variant instead (it sets the camera setup)"
-            )
-        for name, wanted in LEARNER_ENV_FORMAT.items():
-            if getattr(env, name) != wanted:
+        defaults = {"env": SawyerSwitchConfig(), "learner": LearnerConfig()}
+        for dotted, setter in SET_BY_THE_RUN.items():
+            section, name = dotted.split(".")
+            value, default = getattr(getattr(self, section), name), getattr(defaults[section], name)
+            if value != default:
                 raise ValueError(
-                    f"TrainConfig.env.{name}={getattr(env, name)!r}: the learner reads the {wanted!r} format"
+                    f"TrainConfig.{dotted}={value!r}: a run sets this field itself (it follows {setter}); "
+                    f"leave it at its default {default!r}"
                 )
-        if env.cameras != cameras:  # record the env that runs, not the default asked for
-            object.__setattr__(self, "env", dataclasses.replace(env, cameras=cameras))
-        switcher_reward = self.variant_spec.switcher_reward
-        if self.learner.switcher_reward not in ("intrinsic", switcher_reward):
-            raise ValueError(
-                f"TrainConfig.learner.switcher_reward={self.learner.switcher_reward!r} conflicts with "
-                f"variant={self.variant!r}; choose the variant instead (extrinsic-switch trains the switcher on r_ext)"
-            )
-        if self.learner.switcher_reward != switcher_reward:  # the learner that runs, as for the sensor mode
-            object.__setattr__(self, "learner", dataclasses.replace(self.learner, switcher_reward=switcher_reward))
 
-    def for_variant(self, variant: Variant, **changes: object) -> TrainConfig:
-        """This run for another variant (its env's camera setup follows), other fields changed too."""
-        env = changes.pop("env", self.env)
-        assert isinstance(env, SawyerSwitchConfig)
-        changes["env"] = dataclasses.replace(env, cameras="switch")
-        learner = changes.pop("learner", self.learner)
-        assert isinstance(learner, LearnerConfig)
-        changes["learner"] = dataclasses.replace(learner, switcher_reward="intrinsic")
-        return dataclasses.replace(self, variant=variant, **changes)  # type: ignore[arg-type]
+    @property
+    def run_env(self) -> SawyerSwitchConfig:
+        """The env that runs: the task in the variant's camera setup and the learner's format."""
+        return self.env.replace(cameras=self.variant_spec.cameras, **LEARNER_ENV_FORMAT)
+
+    @property
+    def run_learner(self) -> LearnerConfig:
+        """The learner that runs: its switcher reward is the variant's."""
+        return dataclasses.replace(self.learner, switcher_reward=self.variant_spec.switcher_reward)
+
+    def record(self) -> dict[str, Any]:
+        """What ``config.json`` holds: the choices, and (under ``run``) the env and learner that ran."""
+        return {**to_dict(self), "run": {"env": to_dict(self.run_env), "learner": to_dict(self.run_learner)}}
+
+    @classmethod
+    def upgrade(cls, data: Mapping[str, Any]) -> dict[str, Any]:
+        """A config dict as this version reads it: ``run`` (derived) dropped, and the run-set fields
+        of files that recorded the env as it ran in ``env`` (before ``run`` existed) given back to
+        their defaults where they hold the value the run sets."""
+        upgraded = {key: value for key, value in data.items() if key != "run"}
+        variant = upgraded.get("variant", upgraded.get("agent", cls.variant))
+        spec = VARIANT_SPECS.get(variant)
+        if spec is None:
+            return upgraded  # refused by name when the config is built
+        ran: dict[str, dict[str, object]] = {
+            "env": {"cameras": spec.cameras, **LEARNER_ENV_FORMAT},
+            "learner": {"switcher_reward": spec.switcher_reward},
+        }
+        renamed = {"env": SawyerSwitchConfig.RENAMED_FIELDS, "learner": {}}
+        for section, values in ran.items():
+            given = upgraded.get(section)
+            if isinstance(given, Mapping):
+                given = {  # old names first (env.sensor_mode is env.cameras), unless both are given
+                    renamed[section].get(key, key) if renamed[section].get(key) not in given else key: value
+                    for key, value in given.items()
+                }
+                upgraded[section] = {key: value for key, value in given.items() if values.get(key, object()) != value}
+        return upgraded
 
     @property
     def variant_spec(self) -> VariantSpec:

@@ -34,7 +34,7 @@ class ConfigError(ValueError):
 
 
 @functools.cache
-def _cached_hints(cls: Any) -> dict[str, Any]:
+def _hints(cls: Any) -> dict[str, Any]:  # Any: functools.cache types its argument as Hashable
     hints = typing.get_type_hints(cls)
     if dataclasses.is_dataclass(cls):  # fields only, not ClassVars such as RENAMED_FIELDS
         return {field.name: hints[field.name] for field in dataclasses.fields(cls)}
@@ -80,10 +80,6 @@ def _renamed(cls: type, data: Mapping[str, Any], where: str) -> Mapping[str, Any
                 raise ConfigError(f"{where}{old} is the old name of {where}{new}; give only {where}{new}")
             updated[new] = updated.pop(old)
     return updated
-
-
-def _hints(cls: type) -> dict[str, Any]:
-    return _cached_hints(cls)
 
 
 @functools.cache
@@ -172,8 +168,11 @@ def from_dict(cls: type[T], data: Mapping[str, Any], where: str = "", base: T | 
     """
     if not isinstance(data, Mapping):
         raise ConfigError(f"{where or cls.__name__} must be a mapping of fields, got {data!r}")
+    upgrade = getattr(cls, "upgrade", None)
+    if upgrade is not None:  # files of older versions, in this version's terms (TrainConfig.upgrade)
+        data = upgrade(data)
     data = _completed(cls, _renamed(cls, data, where))
-    hints = _hints(cls)
+    hints = _hints(typing.cast(Any, cls))
     names = {field.name for field in dataclasses.fields(cls)}  # type: ignore[arg-type]
     unknown = sorted(set(data) - names)
     if unknown:
@@ -325,10 +324,8 @@ class ConfigFlags:
         return {dotted: getattr(args, dotted) for dotted in self.kinds if getattr(args, dotted) is not None}
 
 
-def add_config_flags(parser: argparse.ArgumentParser, cls: type, *, title: str, prefix: str = "") -> ConfigFlags:
+def add_config_flags(parser: argparse.ArgumentParser, cls: type, *, title: str) -> ConfigFlags:
     """One flag per leaf field of ``cls``: ``--section.field-name`` (underscores also accepted).
-
-    ``prefix`` keeps only the fields whose dotted name starts with it (``"env."``: the task).
 
     Help comes from the field's docstring, choices from its ``Literal`` type, the default
     from ``cls()``; a value is parsed (and type-checked) by ``parse_text`` for that field.
@@ -336,8 +333,19 @@ def add_config_flags(parser: argparse.ArgumentParser, cls: type, *, title: str, 
     group = parser.add_argument_group(title)
     defaults = to_dict(cls())
     kinds: dict[str, Any] = {}
+    set_by_the_run: Mapping[str, str] = getattr(cls, "FIELDS_SET_BY_THE_RUN", {})
     for dotted, kind in flat_fields(cls):
-        if not dotted.startswith(prefix):
+        if dotted in set_by_the_run:  # no flag: say who sets it, instead of argparse's "unrecognized"
+            add_dashed_flag(
+                group,
+                f"--{dotted.replace('_', '-')}",
+                dest=dotted,
+                type=_refusal(
+                    f"--{dotted.replace('_', '-')} is not a choice: a run sets it from {set_by_the_run[dotted]}"
+                ),
+                default=None,
+                help=argparse.SUPPRESS,
+            )
             continue
         default: Any = defaults
         for part in dotted.split("."):
@@ -386,6 +394,13 @@ def add_dashed_flag(parser: argparse.ArgumentParser | argparse._ArgumentGroup, d
     if underscored != dashed:
         alias = {key: value for key, value in options.items() if key != "metavar"}
         parser.add_argument(underscored, **{**alias, "dest": action.dest, "help": argparse.SUPPRESS})
+
+
+def _refusal(message: str) -> Any:
+    def refuse(text: str) -> Any:
+        raise argparse.ArgumentTypeError(message)
+
+    return refuse
 
 
 def _flag_parser(kind: Any, flag: str) -> Any:

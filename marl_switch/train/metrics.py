@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from marl_switch.results import atomic_write_text, csv_line, records_csv
-from marl_switch.train.closed_loop import EPISODE_COLUMNS
+from marl_switch.train.closed_loop import CLOSED_LOOP_COLUMNS
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -48,7 +48,7 @@ class EpisodeMetrics:
 COLUMNS: tuple[str, ...] = tuple(field.name for field in fields(EpisodeMetrics))
 
 
-EVALUATION_COLUMNS: tuple[str, ...] = COLUMNS + EPISODE_COLUMNS
+EVALUATION_COLUMNS: tuple[str, ...] = COLUMNS + CLOSED_LOOP_COLUMNS
 """Columns of a run's evaluation file: the episode metrics and the closed-loop check's figures."""
 
 

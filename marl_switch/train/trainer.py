@@ -8,6 +8,7 @@ exactly, and the training curves.
 from __future__ import annotations
 
 import contextlib
+import json
 import statistics
 import threading
 import time
@@ -18,16 +19,18 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import torch
 from gymnasium import spaces
 from tqdm import tqdm
 
 import marl_switch
-from marl_switch.agents.config import EXTRINSIC_REWARD_BOUND, LearnerConfig
+from marl_switch.agents.config import LearnerConfig
 from marl_switch.agents.exploration import epsilon_schedule
 from marl_switch.agents.networks import HeadLayout
 from marl_switch.agents.switching_dqn import SwitchingDQN, resolve_device
 from marl_switch.envs import sawyer_switch_v0
 from marl_switch.envs.actions import SWITCHER
+from marl_switch.envs.config import MAX_EXTRINSIC_REWARD
 from marl_switch.envs.sawyer_switch import SawyerSwitchEnv
 from marl_switch.envs.system import SystemView
 from marl_switch.results import CHECKPOINT, RunDir, atomic_write_text
@@ -54,7 +57,7 @@ class RunResult:
 
 
 def build_env(config: TrainConfig, render_mode: str | None = None) -> SawyerSwitchEnv:
-    return sawyer_switch_v0.parallel_env(config.env, render_mode=render_mode)
+    return sawyer_switch_v0.parallel_env(config.run_env, render_mode=render_mode)
 
 
 def switcher_range(learner: LearnerConfig) -> dict[str, float]:
@@ -63,8 +66,8 @@ def switcher_range(learner: LearnerConfig) -> dict[str, float]:
     horizon = 1.0 / (1.0 - learner.switcher_gamma)
     if learner.switcher_reward == "extrinsic":
         return {
-            "sigmoid_scale": 2 * EXTRINSIC_REWARD_BOUND * horizon,
-            "sigmoid_offset": -EXTRINSIC_REWARD_BOUND * horizon,
+            "sigmoid_scale": 2 * MAX_EXTRINSIC_REWARD * horizon,
+            "sigmoid_offset": -MAX_EXTRINSIC_REWARD * horizon,
         }
     return {"sigmoid_scale": horizon, "sigmoid_offset": 0.0}
 
@@ -87,19 +90,21 @@ def build_learner(config: TrainConfig, env: SawyerSwitchEnv | RemoteEnv) -> Swit
         joint_high=tuple(float(v) for v in joints.high),
         head_actions=tuple(int(env.action_space(agent).n) for agent in agents),
         sigmoid_heads=tuple(agent == SWITCHER and config.network.switcher_output == "sigmoid" for agent in agents),
-        **switcher_range(config.learner),
+        **switcher_range(config.run_learner),
         image_input=config.image_input,
     )
     try:
         device = resolve_device(config.learner.device)
     except ValueError as error:
         raise ConfigError(str(error)) from error
+    if config.learner.threads:  # the run owns its process's torch threads; the learner never sets them
+        torch.set_num_threads(config.learner.threads)
     return SwitchingDQN(
         layout,
         config.modes,
         switcher_head=switcher,
         network=config.network,
-        learner=config.learner,
+        learner=config.run_learner,
         seed=config.seed,
         device=device,
     )
@@ -110,7 +115,7 @@ def build_policy(
 ) -> Policy:
     """The policy of ``config.variant``: its learner behind the policy interface, or the random policy.
 
-    ``rng`` draws the random policy's actions, or the random-switch kind's cameras (a learner has
+    ``rng`` draws the random policy's actions, or the random-switch variant's cameras (a learner has
     its own generator, seeded by the config, for exploration and replay).
     """
     if not config.variant_spec.learns:
@@ -142,7 +147,7 @@ def train(
     """
     run_dir.mkdir(parents=True, exist_ok=True)
     threading.Thread(target=_import_plotting, name="import-plotting", daemon=True).start()
-    system: SystemView | EnvWorker = EnvWorker(config.env) if env_worker else SystemView(build_env(config))
+    system: SystemView | EnvWorker = EnvWorker(config.run_env) if env_worker else SystemView(build_env(config))
     try:
         return _train(config, run_dir, system, resume, init_from, progress, timer or LoopTimer(), on_checkpoint)
     finally:
@@ -187,7 +192,7 @@ def _train(
         if not config.variant_spec.learns:
             raise ConfigError(f"--init-from needs a learning variant, not {config.variant!r}")
         policy.load_weights(load_checkpoint(init_from)["policy"])
-    atomic_write_text(files.config, config_io.save_json(config))
+    atomic_write_text(files.config, json.dumps(config.record(), indent=2, sort_keys=True) + "\n")
 
     log = MetricsLog(files.metrics, rows, files.tensorboard if config.tensorboard else None)
     writer = CheckpointWriter()
@@ -281,7 +286,7 @@ class Evaluation:
     mean_tracking_error: float
     success_rate: float
     rows: list[dict[str, Any]]
-    """One row per episode: EpisodeMetrics' fields, plus closed_loop.EPISODE_COLUMNS when checked."""
+    """One row per episode: EpisodeMetrics' fields, plus closed_loop.CLOSED_LOOP_COLUMNS when checked."""
     closed_loop: ClosedLoopFigures | None = None
     """The closed-loop check over these episodes and their twins (None when not run)."""
 

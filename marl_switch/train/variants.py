@@ -22,21 +22,21 @@ class VariantSpec:
 
     name: Variant
     cameras: CameraSetup
-    """The env's camera setup for this kind."""
+    """The env's camera setup for this variant."""
     network_modes: dict[str, str]
     """Learner mode (one Q-network, target and replay buffer) of each camera the env reports
     (``info["camera"]``: ``head``, ``hand`` or ``both``), in the learner's mode order; empty for
-    a kind that does not learn."""
+    a variant that does not learn."""
     image_input: bool
-    """Whether its networks read the image (all learning kinds but ``blind``)."""
+    """Whether its networks read the image (all learning variants but ``blind``)."""
     camera_choice: CameraChoice = "learned"
-    """Who picks the camera of a switching kind: ``learned``, the switcher head's (epsilon-)greedy
+    """Who picks the camera of a switching variant: ``learned``, the switcher head's (epsilon-)greedy
     choice; ``random``, uniform at random every step from the policy's own seeded generator (the
     switcher head is still trained, on the random switches, so that the shared trunk gets the
     same gradients as in ``switching``, but its choice is never used)."""
     switcher_reward: SwitcherReward = "intrinsic"
     """What the switcher head learns from (``LearnerConfig.switcher_reward``, which a run of this
-    kind holds)."""
+    variant holds)."""
     label: str
     """Name in figures and tables."""
     color: str
@@ -126,4 +126,4 @@ VARIANT_SPECS: dict[Variant, VariantSpec] = {
 """Every variant, in display order."""
 
 VARIANTS: tuple[Variant, ...] = tuple(VARIANT_SPECS)
-"""The kinds in display order (a test checks it is ``Variant``'s)."""
+"""The variants in display order (a test checks it is ``Variant``'s)."""

@@ -63,24 +63,46 @@ def test_bad_json_names_the_field(data, message):
         config_io.from_dict(TrainConfig, data)
 
 
-def test_train_config_refuses_conflicting_env_settings():
-    with pytest.raises(ValueError, match=r"env.cameras='hand' conflicts with variant='head'"):
+def test_train_config_refuses_the_fields_a_run_sets_itself():
+    with pytest.raises(ValueError, match=r"env.cameras='hand': a run sets this field itself \(it follows the variant"):
         config_io.apply_overrides(TrainConfig(variant="head"), {"env.cameras": "hand"})
-    with pytest.raises(ValueError, match=r"env.obs_layout='flat': the learner reads the 'dict' format"):
+    with pytest.raises(
+        ValueError, match=r"env.obs_layout='flat': a run sets this field itself \(it follows the learner"
+    ):
         config_io.apply_overrides(TrainConfig(), {"env.obs_layout": "flat"})
+    with pytest.raises(ValueError, match=r"env.missing_actions='noop': .*the learner acts for every agent"):
+        config_io.apply_overrides(TrainConfig(), {"env.missing_actions": "noop"})
     with pytest.raises(ValueError, match="seed must be an integer in"):
         TrainConfig(seed=2_000_000)
 
 
-def test_the_config_holds_the_env_that_runs_and_refuses_what_the_trainer_cannot_honour():
-    assert TrainConfig(variant="head").env.cameras == "head"
-    assert TrainConfig(variant="random").env.cameras == "switch"
-    saved = json.loads(config_io.save_json(TrainConfig(variant="both")))
-    assert saved["env"]["cameras"] == "both" and saved["env"]["switcher_actions"] == "binary"
-    assert not saved["env"]["agent_id"]
-    for field, value in (("switcher_actions", "ternary"), ("agent_id", True)):
-        with pytest.raises(ValueError, match=rf"env.{field}={value!r}: the learner reads"):
-            config_io.apply_overrides(TrainConfig(), {f"env.{field}": value})
+def test_the_config_holds_the_choices_and_computes_the_env_that_runs():
+    assert TrainConfig(variant="head").env == TrainConfig().env  # the variant changes no choice
+    assert TrainConfig(variant="head").run_env.cameras == "head"
+    assert TrainConfig(variant="random").run_env.cameras == "switch"
+    run_env = TrainConfig(variant="both").run_env
+    assert run_env.cameras == "both" and run_env.switcher_actions == "binary" and not run_env.agent_id
+    recorded = TrainConfig(variant="both").record()
+    assert recorded["env"]["cameras"] == "switch" and recorded["env"]["switcher_actions"] == "ternary"  # choices
+    assert recorded["run"]["env"]["cameras"] == "both" and recorded["run"]["env"]["switcher_actions"] == "binary"
+    assert recorded["run"]["learner"]["switcher_reward"] == "intrinsic"
+    assert TrainConfig(variant="extrinsic-switch").record()["run"]["learner"]["switcher_reward"] == "extrinsic"
+    assert config_io.from_dict(TrainConfig, recorded) == TrainConfig(variant="both")  # "run" is derived
+
+
+def test_config_files_that_recorded_the_run_env_as_the_env_still_load():
+    """Before ``run``, config.json's env was the env that ran (the variant's cameras, the learner's format)."""
+    old = {
+        "variant": "head",
+        "env": {"cameras": "head", "switcher_actions": "binary", "agent_id": False, "max_cycles": 9},
+    }
+    assert config_io.from_dict(TrainConfig, old) == config_io.apply_overrides(
+        TrainConfig(variant="head"), {"env.max_cycles": 9}
+    )
+    extrinsic = {"variant": "extrinsic-switch", "learner": {"switcher_reward": "extrinsic"}}
+    assert config_io.from_dict(TrainConfig, extrinsic) == TrainConfig(variant="extrinsic-switch")
+    with pytest.raises(ValueError, match=r"env\.cameras='hand': a run sets this field itself"):
+        config_io.from_dict(TrainConfig, {"variant": "head", "env": {"cameras": "hand"}})  # not what ran: refused
 
 
 def test_a_partial_config_file_changes_only_the_fields_it_names():

@@ -13,7 +13,7 @@ from tests.train.helpers import FAST
 
 def test_a_worker_env_steps_exactly_as_the_env_in_process_and_reports_child_errors():
     local = SystemView(build_env(FAST))
-    worker = EnvWorker(FAST.env)
+    worker = EnvWorker(FAST.run_env)
     try:
         assert worker.agents == local.agents and worker.action_sizes == local.action_sizes
         assert worker.env.observation_space(worker.agents[0]) == local.env.observation_space(local.agents[0])

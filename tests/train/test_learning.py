@@ -25,7 +25,7 @@ import pytest
 from marl_switch.agents.config import LearnerConfig, NetworkConfig
 from marl_switch.envs.presets import task_preset
 from marl_switch.train import TrainConfig, evaluate, train
-from marl_switch.train.config import LEARNER_ENV_FORMAT, Variant
+from marl_switch.train.config import Variant
 from marl_switch.train.trainer import CHECKPOINT, Evaluation
 
 SIMPLE = TrainConfig(
@@ -35,7 +35,6 @@ SIMPLE = TrainConfig(
     checkpoint_every=1000,
     env=task_preset(
         "v0",
-        **LEARNER_ENV_FORMAT,
         image_size=(40, 40),
         cube=dataclasses.replace(task_preset("v0").cube, model="static"),
         sim=dataclasses.replace(task_preset("v0").sim, control="kinematic"),

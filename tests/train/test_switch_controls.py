@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -14,16 +16,16 @@ from marl_switch.train.trainer import evaluate, train
 from tests.train.helpers import FAST, fast
 
 
-def test_the_variants_record_the_learner_they_run():
-    assert fast(variant="extrinsic-switch").learner.switcher_reward == "extrinsic"
-    assert fast(variant="switching").learner.switcher_reward == "intrinsic"
-    assert fast(variant="random-switch").learner.switcher_reward == "intrinsic"
-    with pytest.raises(ValueError, match="switcher_reward='extrinsic' conflicts with variant='switching'"):
+def test_the_variants_set_the_learner_they_run():
+    assert fast(variant="extrinsic-switch").run_learner.switcher_reward == "extrinsic"
+    assert fast(variant="switching").run_learner.switcher_reward == "intrinsic"
+    assert fast(variant="random-switch").run_learner.switcher_reward == "intrinsic"
+    with pytest.raises(ValueError, match=r"learner.switcher_reward='extrinsic': a run sets this field itself"):
         TrainConfig(variant="switching", learner=FAST.learner.__class__(switcher_reward="extrinsic"))
-    # for_variant moves a config between kinds in both directions
-    back = fast(variant="extrinsic-switch").for_variant("switching")
-    assert back.learner.switcher_reward == "intrinsic"
-    saved = config_io.from_dict(TrainConfig, config_io.to_dict(fast(variant="extrinsic-switch")))
+    # the choices hold no variant-derived value, so a config moves between variants by replacing the variant
+    back = dataclasses.replace(fast(variant="extrinsic-switch"), variant="switching")
+    assert back.run_learner.switcher_reward == "intrinsic" and back == fast(variant="switching")
+    saved = config_io.from_dict(TrainConfig, fast(variant="extrinsic-switch").record())
     assert saved == fast(variant="extrinsic-switch")
 
 

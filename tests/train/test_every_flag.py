@@ -1,0 +1,155 @@
+"""Every flag of ``marl-switch train`` either reaches what runs or is refused by name.
+
+Each flag gets a valid non-default value; then the env the trainer builds, the learner it
+builds (its config, its networks' shapes) or the run's recorded config must hold it. The
+fields a run sets itself (``SET_BY_THE_RUN``) are refused, naming who sets them.
+"""
+
+from __future__ import annotations
+
+import typing
+from typing import Any, Literal, get_args, get_origin
+
+import pytest
+
+from marl_switch.cli import build_parser
+from marl_switch.envs.config import SawyerSwitchConfig
+from marl_switch.train import config_io
+from marl_switch.train.config import SET_BY_THE_RUN, TrainConfig
+from marl_switch.train.config_io import ConfigError
+from marl_switch.train.trainer import build_env, build_learner
+
+DEFAULTS = config_io.to_dict(TrainConfig())
+REFUSED_ALONE: dict[str, Any] = {
+    "env.sim.gripper": False,  # the default end point is the gripper tip: it needs the gripper
+    "learner.device": "cuda:7",  # no such GPU here
+}
+"""Flags whose non-default values need another flag too (or a machine this is not): refused, by name."""
+EXPLICIT: dict[str, Any] = {
+    "env.image_size": (64, 48),
+    "env.start_pose": (0.1, -1.18, 0.0, 2.18, 0.0, -1.0008, 3.3161),
+    "env.sim.timestep": 1 / 480,
+    "env.sim.end_effector": "flange",  # with the gripper still on: the flange as the end point
+    "env.sim.head_pan": 0.1,
+    "env.domain.actuation_delay": 1,
+    "network.conv_channels": (8, 16, 4),
+    "network.kernel_sizes": (3, 3, 3),
+    "network.head_hidden": (64, 32),
+    "env.workspace.half_extents": (0.2, 0.3),
+    "env.domain.actuation_noise": 0.01,
+    "learner.rms_eps": 1e-6,
+    "learner.epsilon_start": 0.2,
+    "learner.epsilon_min": 0.02,
+    "learner.buffer_capacity": 4000,
+}
+
+
+def default_at(dotted: str) -> Any:
+    value: Any = DEFAULTS
+    for part in dotted.split("."):
+        value = value[part]
+    return value
+
+
+def other_value(dotted: str, kind: Any) -> Any:
+    """A value of ``kind`` other than the default, valid on its own."""
+    if dotted in EXPLICIT or dotted in REFUSED_ALONE:
+        return {**EXPLICIT, **REFUSED_ALONE}[dotted]
+    default = default_at(dotted)
+    if get_origin(kind) is Literal:
+        return next(choice for choice in get_args(kind) if choice != default)
+    if kind is bool:
+        return not default
+    if kind is int:
+        return default + 1
+    if kind is float:
+        return default * 0.5 if default else 0.1
+    if get_origin(kind) is tuple:
+        values = list(default)
+        values[0] = values[0] + 0.05 if isinstance(values[0], float) else values[0] + 1
+        return tuple(values)
+    raise AssertionError(f"no non-default value for {dotted} ({kind})")
+
+
+def at(config: Any, dotted: str) -> Any:
+    value = config_io.to_dict(config)
+    for part in dotted.split("."):
+        value = value[part]
+    return value
+
+
+def listed(value: Any) -> Any:
+    return list(value) if isinstance(value, tuple) else value
+
+
+FLAGS = [(dotted, kind) for dotted, kind in config_io.flat_fields(TrainConfig) if dotted not in SET_BY_THE_RUN]
+
+
+@pytest.mark.parametrize(("dotted", "kind"), FLAGS, ids=[dotted for dotted, _ in FLAGS])
+def test_the_flag_reaches_the_run_or_is_refused_by_name(dotted, kind):
+    value = other_value(dotted, kind)
+    flag = f"--{dotted.replace('_', '-')}"
+    text = (
+        ",".join(str(v) for v in value)
+        if isinstance(value, tuple)
+        else str(value).lower()
+        if kind is bool
+        else str(value)
+    )
+    args = build_parser().parse_args(["train", flag, text])
+    overrides = args.config_flags.overrides(args)
+    assert overrides == {dotted: value} or overrides[dotted] == pytest.approx(value), (dotted, overrides)
+    if dotted in REFUSED_ALONE:
+        with pytest.raises((ConfigError, ValueError), match=dotted.split(".")[-1].replace("_", ".")):
+            built_learner(config_io.apply_overrides(TrainConfig(), overrides))
+        return
+    config = config_io.apply_overrides(TrainConfig(), overrides)
+    section = dotted.split(".")[0]
+    if section == "env":
+        env = build_env(config)
+        try:
+            assert listed(at(env.config, dotted.removeprefix("env."))) == pytest.approx(listed(value))
+        finally:
+            env.close()
+    elif section == "learner":
+        assert listed(at(built_learner(config).config, dotted.removeprefix("learner."))) == pytest.approx(listed(value))
+    elif section == "network":
+        learner = built_learner(config)
+        if dotted == "network.switcher_output":  # no shape: the switcher head's output squashing
+            assert not any(learner.layout.sigmoid_heads) and any(built_learner(TrainConfig()).layout.sigmoid_heads)
+        else:
+            assert head_shapes(learner) != head_shapes(built_learner(TrainConfig()))
+    else:
+        assert listed(at(config, dotted)) == listed(value)
+        if dotted == "variant":
+            assert config.run_env.cameras == config.variant_spec.cameras
+
+
+def built_learner(config: TrainConfig) -> Any:
+    env = build_env(config)
+    try:
+        return build_learner(config, env)
+    finally:
+        env.close()
+
+
+def head_shapes(learner: Any) -> dict[str, tuple[int, ...]]:
+    return {key: tuple(value.shape) for key, value in learner.online["head"].state_dict().items()}
+
+
+@pytest.mark.parametrize("dotted", sorted(SET_BY_THE_RUN))
+def test_a_field_the_run_sets_is_refused_in_a_config_file_too(dotted):
+    """Unless it holds the value the run sets (what config.json files recorded before ``run``)."""
+    section, name = dotted.split(".")
+    kind = typing.get_type_hints(SawyerSwitchConfig if section == "env" else type(TrainConfig().learner))[name]
+    default = getattr(getattr(TrainConfig(), section), name)
+    ran = getattr(getattr(TrainConfig(variant="head"), f"run_{section}"), name)
+    choices = list(get_args(kind)) if get_origin(kind) is Literal else [True, False]
+    others = [choice for choice in choices if choice not in (default, ran)]
+    for value in others:
+        with pytest.raises(ValueError, match=rf"{dotted}={value!r}: a run sets this field itself"):
+            config_io.from_dict(TrainConfig, {"variant": "head", section: {name: value}})
+    if ran != default:
+        assert config_io.from_dict(TrainConfig, {"variant": "head", section: {name: ran}}) == TrainConfig(
+            variant="head"
+        )
