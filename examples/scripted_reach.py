@@ -23,10 +23,12 @@ from tqdm import tqdm
 from marl_switch.envs import sawyer_switch_v0
 from marl_switch.envs.system import SystemView
 from marl_switch.experiments.controllers import CONTROLLERS, ControllerName, make_controller
-from marl_switch.experiments.diagnose import run_episode
+from marl_switch.experiments.diagnose import controller_row
 from marl_switch.experiments.reaching import ArmModel
-from marl_switch.train.closed_loop import ClosedLoopFigures, pair_figures, play, summarize, twin_options
+from marl_switch.train.closed_loop import ClosedLoopFigures, pair_figures, summarize, twin_options
 from marl_switch.train.config import TWIN_SEED
+from marl_switch.train.episode import play, run_episode
+from marl_switch.train.observers import CameraUse
 
 
 def run(episodes: int, seed: int, controller: ControllerName = "oracle", **overrides: Any) -> list[dict[str, float]]:
@@ -34,7 +36,13 @@ def run(episodes: int, seed: int, controller: ControllerName = "oracle", **overr
     system = SystemView(sawyer_switch_v0.parallel_env(**overrides))
     model = ArmModel(system.env.config)
     policy = make_controller(controller, system.env.config, model)
-    results = [run_episode(system, policy, seed + episode) for episode in tqdm(range(episodes), desc=controller)]
+    results = []
+    for episode in tqdm(range(episodes), desc=controller):
+        use = CameraUse()
+        metrics = run_episode(
+            system, policy, episode=episode, env_seed=seed + episode, epsilon=0.0, learn=False, observers=[use]
+        )
+        results.append(controller_row(metrics, use))
     model.close()
     system.env.close()
     return results

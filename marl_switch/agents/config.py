@@ -123,8 +123,8 @@ class LearnerConfig:
     depends on it in the last bits (reductions split differently), so it is fixed rather than
     read off the machine. One thread is what a small batch of 32 can use: with the env in a
     worker process (``marl-switch train``) or one run per core (``compare``), processes x
-    threads stay within 2 cores, and two threads per process there oversubscribe the cores
-    (OpenMP spin-waits made acting 7x slower on the loaded 2-core reference machine)."""
+    threads stay within the cores, and more threads per process oversubscribe them (OpenMP
+    spin-waits then slow acting several times over; docs/speed.md has the measurement)."""
     device: str = "cpu"
     """Torch device for the networks (``cpu``, ``cuda``, ...)."""
 

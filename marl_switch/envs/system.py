@@ -15,7 +15,7 @@ termination and truncation (the same for every agent).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -42,6 +42,35 @@ class SystemStep:
     """The time limit (``max_cycles``)."""
 
 
+class System(Protocol):
+    """What drives an env as one system: ``SystemView`` here, or an env in a worker process
+    (``train.env_worker.EnvWorker``), which steps between ``start_step`` and ``finish_step``
+    while its caller works."""
+
+    agents: tuple[str, ...]
+    action_sizes: tuple[int, ...]
+
+    @property
+    def env(self) -> Any:
+        """The env (or what of it the caller may read: its config, spaces and ``state()``)."""
+
+    @property
+    def running(self) -> bool: ...
+
+    def reset(
+        self, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[Observation, dict[str, Any]]: ...
+
+    def step(self, actions: NDArray[np.int64]) -> SystemStep: ...
+
+    def start_step(self, actions: NDArray[np.int64]) -> None: ...
+
+    def finish_step(self) -> SystemStep: ...
+
+    def cpu_seconds(self) -> float:
+        """CPU time spent stepping the env outside this process (0 in-process)."""
+
+
 class SystemView:
     """A ``SawyerSwitchEnv`` driven by one system action per step (one integer per agent)."""
 
@@ -50,6 +79,7 @@ class SystemView:
         self.agents: tuple[str, ...] = tuple(env.possible_agents)
         self.action_sizes: tuple[int, ...] = tuple(int(env.action_space(agent).n) for agent in self.agents)
         """Actions of each agent, in agent order (the system action's entries)."""
+        self._pending = np.zeros(len(self.agents), dtype=np.int64)
 
     @property
     def running(self) -> bool:
@@ -61,6 +91,17 @@ class SystemView:
     ) -> tuple[Observation, dict[str, Any]]:
         observations, infos = self.env.reset(seed=seed, options=options)
         return observations[SYSTEM_AGENT], infos[SYSTEM_AGENT]
+
+    def start_step(self, actions: NDArray[np.int64]) -> None:
+        """Take ``actions`` for the next ``finish_step`` (in-process, the step happens there)."""
+        self._pending = actions
+
+    def finish_step(self) -> SystemStep:
+        return self.step(self._pending)
+
+    def cpu_seconds(self) -> float:
+        """No other process steps this env."""
+        return 0.0
 
     def step(self, actions: NDArray[np.int64]) -> SystemStep:
         """Send ``actions[i]`` to agent ``agents[i]``; the system's view of the result."""

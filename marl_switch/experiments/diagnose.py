@@ -34,7 +34,9 @@ from marl_switch.experiments.controllers import CONTROLLERS, ControllerName, mak
 from marl_switch.experiments.reaching import ArmModel
 from marl_switch.experiments.stats import Comparison, Interval, mean_ci, welch
 from marl_switch.results import atomic_write_bytes, atomic_write_text, csv_text, records_csv
-from marl_switch.train.policy import Policy
+from marl_switch.train.episode import run_episode
+from marl_switch.train.metrics import EpisodeMetrics
+from marl_switch.train.observers import CameraUse, StepLog
 from marl_switch.train.video import EpisodeRecorder
 
 METRICS: tuple[str, ...] = ("success", "reward", "tracking_error", "final_distance")
@@ -83,49 +85,18 @@ VISIBILITY_COLUMNS = ("band", "steps", "head", "hand", "either", "neither")
 VISIBILITY_FILE = "visibility.csv"
 
 
-def run_episode(
-    system: SystemView,
-    controller: Policy,
-    seed: int,
-    step_log: list[dict[str, Any]] | None = None,
-    video: EpisodeRecorder | None = None,
-) -> dict[str, float]:
-    """One episode of ``controller``; its reward, success, tracking error, final distance.
-
-    ``step_log`` gets, for every observation acted on, the camera, distance and visibility (the
-    columns of the learned runs' evaluation steps, without the episode index)."""
-    observation, info = system.reset(seed=seed)
-    if video is not None:
-        video.record(info)
-    total = 0.0
-    seen = hand = steps = 0
-    while system.running:
-        if step_log is not None:
-            step_log.append(
-                {
-                    "step": steps,
-                    "camera": info["camera"],
-                    "distance": info["distance"],
-                    "head_visible": int(info["cube_visible"]["head"]),
-                    "hand_visible": int(info["cube_visible"]["hand"]),
-                }
-            )
-        step = system.step(controller.act(observation, info, 0.0))
-        observation, info = step.observation, step.info
-        if video is not None:
-            video.record(info)
-        total += step.reward
-        steps += 1
-        seen += bool(info["cube_visible"][info["camera"]]) if info["camera"] != "both" else 0
-        hand += info["camera"] == "hand"
+def controller_row(metrics: EpisodeMetrics, use: CameraUse) -> dict[str, float]:
+    """An episode of a reference controller as diagnose reports it: reward, success, tracking
+    error and final distance, and of the observations its steps led to, the share that came from
+    the hand camera and the share that saw the cube through their camera."""
     return {
-        "success": float(info["is_success"]),
-        "reward": total,
-        "tracking_error": float(info["tracking_error"]),
-        "final_distance": float(info["distance"]),
-        "steps": float(steps),
-        "seen_fraction": seen / steps,
-        "hand_fraction": hand / steps,
+        "success": float(metrics.success),
+        "reward": metrics.return_ext,
+        "tracking_error": float(metrics.tracking_error),
+        "final_distance": float(metrics.final_distance),
+        "steps": float(metrics.steps),
+        "seen_fraction": use.seen / use.steps,
+        "hand_fraction": use.hand / use.steps,
     }
 
 
@@ -170,15 +141,18 @@ def run_diagnosis(
     try:
         for name, controller in zip(controllers, built, strict=True):
             bar.set_postfix_str(name)
+            log = [StepLog(step_logs[name])] if step_logs is not None and name in step_logs else []
+            video = (videos or {}).get(name)
             for episode, env_seed in enumerate(seeds):
-                log: list[dict[str, Any]] | None = [] if step_logs is not None and name in step_logs else None
-                video = (videos or {}).get(name)
+                use = CameraUse()
+                filmed = [video] if video is not None and episode == video_episode else []
                 if video is not None:
-                    video.start(f"{LABELS.get(name, name)}, episode {episode}" if episode == video_episode else None)
-                result = run_episode(system, controller, env_seed, log, video)
-                rows.append({"controller": name, "episode": episode, "seed": env_seed, **result})
-                if step_logs is not None and log is not None:
-                    step_logs[name] += [{"episode": episode, **step} for step in log]
+                    video.start(f"{LABELS.get(name, name)}, episode {episode}" if filmed else None)
+                metrics = run_episode(
+                    system, controller, episode=episode, env_seed=env_seed, epsilon=0.0, learn=False,
+                    observers=[use, *log, *filmed],
+                )  # fmt: skip
+                rows.append({"controller": name, "episode": episode, "seed": env_seed, **controller_row(metrics, use)})
                 bar.update()
     finally:
         bar.close()

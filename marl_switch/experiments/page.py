@@ -1,5 +1,5 @@
 """The results page's sections beyond the tables: budget and wall time, the power calculation,
-and the verdict on issue 12's four questions, each computed from the CSVs (``verdicts.py``)."""
+and the verdict on the experiment's four questions, each computed from the CSVs (``verdicts.py``)."""
 
 from __future__ import annotations
 
@@ -116,7 +116,8 @@ def power_section(groups: dict[str, Any], reference: dict[str, list[dict[str, fl
 
 
 def verdict_section(groups: dict[str, Any], transfer: dict[str, Any], sources: Sequence[float], margin: float) -> str:
-    """Issue 12's four questions, each answered by ``verdicts`` from the Welch tests."""
+    """The four questions (learned vs blind, switching vs single cameras, switching vs its controls,
+    transfer), each answered by ``verdicts`` from the Welch tests."""
 
     def test(first: str, second: str) -> Comparison | None:
         return _test(seed_scores(groups, first), seed_scores(groups, second))

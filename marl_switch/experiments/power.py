@@ -10,7 +10,7 @@ each, T is noncentral t with noncentrality delta / sqrt((s_a^2 + s_b^2) / n) and
 Welch-Satterthwaite degrees of freedom (treating the standard deviations as known, the
 usual planning approximation), and both tails count.
 
-The difference to detect (issue 12) is max(0.05 m, half the switching headroom), the
+The difference to detect is max(0.05 m, half the switching headroom), the
 headroom being the reward the reference controllers of ``marl-switch diagnose`` leave
 between the best single camera and the oracle (``switching_headroom``).
 """
@@ -27,7 +27,7 @@ from scipy import stats as scipy_stats
 from marl_switch.experiments.stats import ALPHA
 
 MIN_DIFFERENCE = 0.05
-"""Smallest reward difference (m) worth detecting, whatever the headroom (issue 12)."""
+"""Smallest reward difference (m) worth detecting, whatever the headroom."""
 POWER = 0.8
 MAX_SEEDS = 10_000
 """Search limit of ``seeds_needed`` (a larger answer means: not feasible by seeds)."""

@@ -56,8 +56,8 @@ PROFILES: dict[str, Profile] = {
     "tiny": Profile(name="tiny", episodes=2, seeds=2, evaluation_episodes=2, transfer_episodes=2, checkpoint_every=1),
 }
 """``medium``: one call (2 seeds of every variant, the transfer of those seeds, the reference rows)
-sized to about 2 hours on 2 cores at the speed measured before the speed work of issue 11 (seconds
-per training episode, one worker, loaded machine: 0.5-1.4 per learning variant); later calls with
-``--seeds`` add seeds to the same folder until ``target_seeds``. Evaluation on 100 held-out
-episodes (each with its twin). ``paper``: 18000 simulated episodes as the paper (section 4) and
-6000 of fine-tuning, as its real-robot phase; ``tiny``: the smallest end-to-end run, for tests."""
+sized to fit a working session on a 2-core machine (results/medium/timing.md has the measured
+time per episode); later calls with ``--seeds`` add seeds to the same folder until
+``target_seeds``. Evaluation on 100 held-out episodes (each with its twin). ``paper``: 18000
+simulated episodes as the paper (section 4) and 6000 of fine-tuning, as its real-robot phase;
+``tiny``: the smallest end-to-end run, for tests."""

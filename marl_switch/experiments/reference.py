@@ -16,10 +16,10 @@ from typing import Any
 from marl_switch.envs.config import SawyerSwitchConfig
 from marl_switch.experiments.controllers import CONTROLLERS
 from marl_switch.experiments.diagnose import CONTROLLER_EPISODE_COLUMNS, run_diagnosis
-from marl_switch.experiments.runs import STEP_COLUMNS
 from marl_switch.results import ResultsDir, atomic_write_text, count_rows, records_csv
 from marl_switch.train.config import EVALUATION_SEED
 from marl_switch.train.episode import episode_seed
+from marl_switch.train.observers import STEP_COLUMNS
 
 STEP_CONTROLLERS: tuple[str, ...] = ("switching",)
 """Controllers whose every step is kept (the camera-use figure's switching-perception)."""

@@ -26,14 +26,12 @@ from marl_switch.train.allocator import keep_freed_memory
 from marl_switch.train.checkpoint import load_checkpoint
 from marl_switch.train.config import TrainConfig
 from marl_switch.train.metrics import EVALUATION_COLUMNS
+from marl_switch.train.observers import STEP_COLUMNS
 from marl_switch.train.trainer import evaluate, train
 
 
 class RunError(RuntimeError):
     """A run folder that cannot be continued as asked (its message says why)."""
-
-
-STEP_COLUMNS = ("episode", "step", "camera", "distance", "head_visible", "hand_visible")
 
 
 @dataclass(frozen=True, kw_only=True)

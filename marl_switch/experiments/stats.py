@@ -74,12 +74,15 @@ def welch(a: Sequence[float], b: Sequence[float], confidence: float = 0.95) -> C
             low=difference,
             high=difference,
         )
-    dof = (var_x + var_y) ** 2 / (var_x**2 / (x.size - 1) + var_y**2 / (y.size - 1))
-    t = difference / standard_error
-    from scipy import stats
+    from scipy import stats  # on first use: the CLI's parser needs no scipy
 
-    p = float(2 * stats.t.sf(abs(t), dof))
-    half = float(stats.t.ppf(0.5 + confidence / 2, dof) * standard_error)
+    result = stats.ttest_ind(x, y, equal_var=False)
+    interval = result.confidence_interval(confidence_level=confidence)
     return Comparison(
-        difference=difference, t=float(t), dof=float(dof), p_value=p, low=difference - half, high=difference + half
+        difference=difference,
+        t=float(result.statistic),
+        dof=float(result.df),
+        p_value=float(result.pvalue),
+        low=float(interval.low),
+        high=float(interval.high),
     )

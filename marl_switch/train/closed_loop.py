@@ -41,8 +41,7 @@ from marl_switch.envs.actions import JOINT_AGENTS
 from marl_switch.sim.cameras import CAMERA_NAMES
 
 if TYPE_CHECKING:
-    from marl_switch.envs.system import SystemView
-    from marl_switch.train.policy import Policy
+    pass
 
 CLOSED_LOOP, REACTIVE, OPEN_LOOP = "closed-loop", "reactive", "open-loop"
 VERDICTS: tuple[str, ...] = (CLOSED_LOOP, REACTIVE, OPEN_LOOP)
@@ -99,6 +98,16 @@ class EpisodeTrace:
     """Cube visible to (head, hand) at each observation acted on."""
     final_flange: NDArray[np.float64] = field(default_factory=lambda: np.full(3, math.nan))
     final_cube: NDArray[np.float64] = field(default_factory=lambda: np.full(3, math.nan))
+    joint_rows: tuple[int, ...] = ()
+    """Where the joint agents' actions sit in the system action (set at reset)."""
+
+    def on_reset(self, system: Any, episode: int, observation: Any, info: dict[str, Any]) -> None:
+        """As an observer of the episode loop: the start state, and where the joints' actions sit."""
+        self.joint_rows = tuple(system.agents.index(agent) for agent in JOINT_AGENTS)
+        self.start(system.env.state())
+
+    def on_step(self, actions: NDArray[np.int64], info: dict[str, Any], step: Any) -> None:
+        self.record(actions[list(self.joint_rows)].tolist(), info, step.info)
 
     def start(self, state: NDArray[np.floating]) -> None:
         """At reset: the env's ``state()``, whose first entries are the joint angles."""
@@ -238,25 +247,6 @@ def summarize(rows: Sequence[Mapping[str, float]], criteria: ClosedLoopCriteria 
         camera_on_cube=float(np.mean(on_cube)) if on_cube else math.nan,
         verdict=verdict(action_divergence, follow, criteria),
     )
-
-
-def play(system: SystemView, policy: Policy, *, seed: int, options: Mapping[str, Any] | None = None) -> EpisodeTrace:
-    """Run one greedy episode of ``policy`` (any controller: the policy interface) and record its trace.
-
-    For drivers outside the trainer (scripted controllers, fixed sequences). ``options``
-    are reset options; ``twin_options`` gives an episode's twin its start state.
-    """
-    observation, info = system.reset(seed=seed, options=dict(options or {}))
-    joint_rows = [system.agents.index(agent) for agent in JOINT_AGENTS]
-    trace = EpisodeTrace()
-    trace.start(system.env.state())
-    while system.running:
-        actions = policy.act(observation, info, 0.0)
-        step = system.step(actions)
-        trace.record(actions[joint_rows].tolist(), info, step.info)
-        policy.observe(step, learn=False)
-        observation, info = step.observation, step.info
-    return trace
 
 
 def twin_options(trace: EpisodeTrace) -> dict[str, Any]:

@@ -5,6 +5,14 @@ everything a flag needs: the type gives the parser and the choices (``Literal``)
 field's docstring gives the help, the default instance gives the default. Values are
 checked against the field's type here and against its allowed range by the dataclass
 itself; either failure is a ``ConfigError`` whose message names the dotted field.
+
+Why not tyro (CleanRL's choice), measured with tyro 1.0.17 on ``TrainConfig``: its import and
+parse are quick (about 45 ms and 60-85 ms), but it refuses the comma-separated values users
+type and the docs show (``--network.head-hidden 512,100``; tyro wants ``512 100``), and what
+this module does beyond flags would stay anyway: reading config.json files of older versions
+(renamed fields, fields added since, ``TrainConfig.upgrade``), ``--config`` files as a base,
+the resume check that names each changed field, and refusing the fields a run sets with who
+sets them. Declaring the flags is the small part (``add_config_flags``); it stays here.
 """
 
 from __future__ import annotations

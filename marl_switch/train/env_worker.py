@@ -1,4 +1,4 @@
-"""The env in a child process, so that it steps while the learner updates (issue 11).
+"""The env in a child process, so that it steps while the learner updates.
 
 ``EnvWorker`` is a ``SystemView`` (``envs.system``) whose env lives in a child process: the
 same calls, plus ``start_step`` / ``finish_step``, between which the parent works (an update
@@ -30,7 +30,7 @@ from numpy.typing import NDArray
 
 from marl_switch.envs.config import SawyerSwitchConfig
 from marl_switch.envs.observations import Observation
-from marl_switch.envs.system import SystemStep, SystemView
+from marl_switch.envs.system import System, SystemStep, SystemView
 from marl_switch.sim import render_watch
 from marl_switch.sim.render_watch import RenderRecord
 
@@ -252,17 +252,13 @@ class EnvWorker:
             self._connection.close()
 
 
-def step_while(
-    system: SystemView | EnvWorker, actions: NDArray[np.int64], work: Callable[[], T]
-) -> tuple[SystemStep, T]:
-    """Step ``system`` with ``actions`` and run ``work()`` meanwhile (in turn in-process).
+def step_while(system: System, actions: NDArray[np.int64], work: Callable[[], T]) -> tuple[SystemStep, T]:
+    """Step ``system`` with ``actions`` and run ``work()`` meanwhile (in a worker process at the
+    same time; in-process ``work`` first, then the step).
 
     ``work`` must not depend on the step: the two are independent, so the order does not
     change any result.
     """
-    if isinstance(system, EnvWorker):
-        system.start_step(actions)
-        done = work()
-        return system.finish_step(), done
+    system.start_step(actions)
     done = work()
-    return system.step(actions), done
+    return system.finish_step(), done

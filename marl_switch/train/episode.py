@@ -8,21 +8,21 @@ The same function trains, evaluates greedily and runs the random baseline (or an
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
 
-from marl_switch.envs.actions import JOINT_AGENTS
-from marl_switch.envs.system import SystemView
+from marl_switch.envs.system import System, SystemView
 from marl_switch.train.closed_loop import EpisodeTrace
 from marl_switch.train.config import EVALUATION_SEED
-from marl_switch.train.env_worker import EnvWorker, step_while
+from marl_switch.train.env_worker import step_while
 from marl_switch.train.metrics import EpisodeMetrics
+from marl_switch.train.observers import EpisodeObserver
 from marl_switch.train.policy import Policy
 from marl_switch.train.timing import LoopTimer
-from marl_switch.train.video import EpisodeRecorder
 
-__all__ = ["EVALUATION_SEED", "LoopTimer", "episode_seed", "run_episode"]
+__all__ = ["EVALUATION_SEED", "LoopTimer", "episode_seed", "play", "run_episode"]
 
 
 def episode_seed(run_seed: int, episode: int) -> int:
@@ -31,35 +31,28 @@ def episode_seed(run_seed: int, episode: int) -> int:
 
 
 def run_episode(
-    system: SystemView | EnvWorker,
+    system: System,
     policy: Policy,
     *,
     episode: int,
     env_seed: int,
     epsilon: float,
     learn: bool,
-    total_steps: int,
+    total_steps: int = 0,
     timer: LoopTimer | None = None,
-    step_log: list[dict[str, Any]] | None = None,
-    trace: EpisodeTrace | None = None,
     reset_options: dict[str, Any] | None = None,
-    video: EpisodeRecorder | None = None,
+    observers: Sequence[EpisodeObserver] = (),
 ) -> EpisodeMetrics:
-    """Play one episode of ``policy`` (learning from it when ``learn``).
+    """Play one episode of ``policy`` (learning from it when ``learn``); its metrics.
 
-    ``step_log`` collects, for every observation acted on, the camera, the distance and
-    the cube's visibility in each camera (for camera-usage analysis); ``trace`` records
-    what the closed-loop check needs; ``reset_options`` go to the env's reset; ``video``
-    records a frame after the reset and after every step.
+    ``reset_options`` go to the env's reset; ``observers`` are told of the reset and of every
+    step (a step log, a closed-loop trace, a video: ``observers.py``).
     """
     timer = timer or LoopTimer()
-    joint_rows = [system.agents.index(agent) for agent in JOINT_AGENTS]
     timer.restart()
     observation, info = system.reset(seed=env_seed, options=reset_options)
-    if trace is not None:
-        trace.start(system.env.state())
-    if video is not None:
-        video.record(info)
+    for observer in observers:
+        observer.on_reset(system, episode, observation, info)
     timer.lap("env")
 
     return_ext = return_int = 0.0
@@ -68,17 +61,6 @@ def run_episode(
     losses: list[float] = []
     distances = [info["distance"]]
     while system.running:
-        if step_log is not None:
-            step_log.append(
-                {
-                    "episode": episode,
-                    "step": steps,
-                    "camera": info["camera"],
-                    "distance": info["distance"],
-                    "head_visible": int(info["cube_visible"]["head"]),
-                    "hand_visible": int(info["cube_visible"]["hand"]),
-                }
-            )
         hand_steps += info["camera"] == "hand"
         head_seen += info["cube_visible"]["head"]
         hand_seen += info["cube_visible"]["hand"]
@@ -93,10 +75,8 @@ def run_episode(
         if loss is not None:
             losses.append(loss)
         switches += step.info["camera"] != info["camera"]
-        if trace is not None:
-            trace.record(actions[joint_rows].tolist(), info, step.info)
-        if video is not None:
-            video.record(step.info)
+        for observer in observers:
+            observer.on_step(actions, info, step)
         feedback = policy.observe(step, learn=learn)  # a learning policy laps its own act / store time
         if feedback.intrinsic is not None:
             return_int += feedback.intrinsic
@@ -131,3 +111,17 @@ def run_episode(
         epsilon=epsilon,
         total_steps=total_steps + steps,
     )
+
+
+def play(system: SystemView, policy: Policy, *, seed: int, options: Mapping[str, Any] | None = None) -> EpisodeTrace:
+    """One greedy episode of ``policy`` (any controller: the policy interface), and its closed-loop trace.
+
+    For drivers outside the trainer (scripted controllers, fixed sequences). ``options``
+    are reset options; ``closed_loop.twin_options`` gives an episode's twin its start state.
+    """
+    trace = EpisodeTrace()
+    options = dict(options or {})
+    run_episode(
+        system, policy, episode=0, env_seed=seed, epsilon=0.0, learn=False, reset_options=options, observers=[trace]
+    )
+    return trace

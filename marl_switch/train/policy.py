@@ -131,12 +131,8 @@ class LearnedPolicy:
         network_modes: Mapping[str, str],
         *,
         timer: LoopTimer | None = None,
-        camera_rng: np.random.Generator | None = None,
     ) -> None:
         self.learner = learner
-        self.camera_rng = camera_rng
-        """With a generator, the switcher's action (the camera of the next observation) is drawn
-        uniformly from it every step instead of the learner's choice (the random-switch control)."""
         self.network_modes = dict(network_modes)
         self.timer = timer or LoopTimer()
         self._mode = ""
@@ -154,10 +150,7 @@ class LearnedPolicy:
             self._q = self._q_values(self._mode, observation)
         self._observation = observation
         actions = self.learner.act(self._q, epsilon)
-        switcher = self.learner.switcher_head
-        if self.camera_rng is not None and switcher is not None:  # stored as executed: the buffer sees this camera
-            actions[switcher] = self.camera_rng.integers(self.learner.layout.head_actions[switcher])
-        self._actions = actions
+        self._actions = actions  # stored as executed: a wrapper changing an entry (RandomCameras) changes it here
         return actions
 
     def observe(self, step: SystemStep, *, learn: bool) -> Feedback:
@@ -196,15 +189,51 @@ class LearnedPolicy:
 
     def state_dict(self) -> dict[str, Any]:
         """A snapshot (copied: later learning does not change it)."""
-        state = copy.deepcopy(self.learner.state_dict())
-        if self.camera_rng is not None:
-            state["camera_rng"] = copy.deepcopy(self.camera_rng.bit_generator.state)
-        return state
+        return copy.deepcopy(self.learner.state_dict())
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         self.learner.load_state_dict(state)
-        if self.camera_rng is not None:
-            self.camera_rng.bit_generator.state = state["camera_rng"]
 
     def load_weights(self, state: dict[str, Any]) -> None:
         self.learner.load_weights(state)
+
+
+class RandomCameras:
+    """The random-switch control: a ``LearnedPolicy`` whose switcher action (the camera of the
+    next observation) is drawn uniformly from ``rng`` every step instead of the learner's choice.
+
+    The draw replaces the entry in the array the learned policy returned, which is the array it
+    stores, so the replay buffer holds the camera that was used and the switcher head is trained
+    on the random switches.
+    """
+
+    def __init__(self, policy: LearnedPolicy, rng: np.random.Generator) -> None:
+        switcher = policy.learner.switcher_head
+        if switcher is None:
+            raise ValueError("random cameras need a learner with a switcher head (a switching variant)")
+        self.policy = policy
+        self.learner = policy.learner
+        self.rng = rng
+        self._switcher = switcher
+        self._cameras = policy.learner.layout.head_actions[switcher]
+
+    def act(self, observation: Observation, info: Mapping[str, Any], epsilon: float) -> NDArray[np.int64]:
+        actions = self.policy.act(observation, info, epsilon)
+        actions[self._switcher] = self.rng.integers(self._cameras)
+        return actions
+
+    def observe(self, step: SystemStep, *, learn: bool) -> Feedback:
+        return self.policy.observe(step, learn=learn)
+
+    def update(self) -> float | None:
+        return self.policy.update()
+
+    def state_dict(self) -> dict[str, Any]:
+        return {**self.policy.state_dict(), "camera_rng": copy.deepcopy(self.rng.bit_generator.state)}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.policy.load_state_dict(state)
+        self.rng.bit_generator.state = state["camera_rng"]
+
+    def load_weights(self, state: dict[str, Any]) -> None:
+        self.policy.load_weights(state)

@@ -32,7 +32,7 @@ from marl_switch.envs import sawyer_switch_v0
 from marl_switch.envs.actions import SWITCHER
 from marl_switch.envs.config import MAX_EXTRINSIC_REWARD
 from marl_switch.envs.sawyer_switch import SawyerSwitchEnv
-from marl_switch.envs.system import SystemView
+from marl_switch.envs.system import System, SystemView
 from marl_switch.results import CHECKPOINT, RunDir, atomic_write_text
 from marl_switch.train import config_io
 from marl_switch.train.checkpoint import CheckpointError, CheckpointWriter, load_checkpoint
@@ -41,11 +41,12 @@ from marl_switch.train.config import TWIN_SEED, TrainConfig
 from marl_switch.train.config_io import ConfigError
 from marl_switch.train.env_worker import EnvWorker, RemoteEnv
 from marl_switch.train.episode import EVALUATION_SEED, episode_seed, run_episode
+from marl_switch.train.observers import EpisodeObserver, StepLog
 from marl_switch.train.video import EpisodeRecorder
 
 __all__ = ["CHECKPOINT", "RunResult", "build_env", "build_learner", "build_policy", "evaluate", "run_episode", "train"]
 from marl_switch.train.metrics import MetricsLog
-from marl_switch.train.policy import LearnedPolicy, Policy, RandomPolicy
+from marl_switch.train.policy import LearnedPolicy, Policy, RandomCameras, RandomPolicy
 from marl_switch.train.timing import LoopTimer
 
 
@@ -111,7 +112,7 @@ def build_learner(config: TrainConfig, env: SawyerSwitchEnv | RemoteEnv) -> Swit
 
 
 def build_policy(
-    config: TrainConfig, system: SystemView | EnvWorker, rng: np.random.Generator, timer: LoopTimer | None = None
+    config: TrainConfig, system: System, rng: np.random.Generator, timer: LoopTimer | None = None
 ) -> Policy:
     """The policy of ``config.variant``: its learner behind the policy interface, or the random policy.
 
@@ -120,11 +121,10 @@ def build_policy(
     """
     if not config.variant_spec.learns:
         return RandomPolicy(system.action_sizes, rng)
-    # a stream of its own: the learner's generator is seeded with the same run seed
-    camera_rng = rng.spawn(1)[0] if config.variant_spec.camera_choice == "random" else None
-    return LearnedPolicy(
-        build_learner(config, system.env), config.variant_spec.network_modes, timer=timer, camera_rng=camera_rng
-    )
+    policy = LearnedPolicy(build_learner(config, system.env), config.variant_spec.network_modes, timer=timer)
+    if config.variant_spec.camera_choice == "random":  # a stream of its own: the learner's is seeded with the run seed
+        return RandomCameras(policy, rng.spawn(1)[0])
+    return policy
 
 
 def train(
@@ -147,7 +147,7 @@ def train(
     """
     run_dir.mkdir(parents=True, exist_ok=True)
     threading.Thread(target=_import_plotting, name="import-plotting", daemon=True).start()
-    system: SystemView | EnvWorker = EnvWorker(config.run_env) if env_worker else SystemView(build_env(config))
+    system: System = EnvWorker(config.run_env) if env_worker else SystemView(build_env(config))
     try:
         return _train(config, run_dir, system, resume, init_from, progress, timer or LoopTimer(), on_checkpoint)
     finally:
@@ -167,7 +167,7 @@ def _import_plotting() -> None:
 def _train(
     config: TrainConfig,
     run_dir: Path,
-    system: SystemView | EnvWorker,
+    system: System,
     resume: bool,
     init_from: Path | None,
     progress: bool,
@@ -204,7 +204,7 @@ def _train(
         unit="ep",
         disable=not progress,
     )
-    worker_cpu = system.cpu_seconds() if isinstance(system, EnvWorker) else 0.0
+    worker_cpu = system.cpu_seconds()
     started_wall, started_cpu = time.perf_counter(), time.process_time()
     try:
         for episode in bar:
@@ -249,7 +249,7 @@ def _train(
     writer.wait()  # the last checkpoint is on disk (or its error raised) before train returns
     timer.lap("checkpoint")
     timer.loop_wall_s, timer.loop_cpu_s = time.perf_counter() - started_wall, time.process_time() - started_cpu
-    timer.worker_cpu_s = system.cpu_seconds() - worker_cpu if isinstance(system, EnvWorker) else 0.0
+    timer.worker_cpu_s = system.cpu_seconds() - worker_cpu
     timer.checkpoint_write_s = writer.seconds
     from marl_switch.train.plots import plot_training  # matplotlib, only once a run has rows to plot
 
@@ -319,20 +319,21 @@ def evaluate(
     policy = build_policy(config, system, np.random.default_rng(EVALUATION_SEED + config.seed))
     policy.load_weights(payload["policy"])
     rows = []
+    log = [StepLog(step_log)] if step_log is not None else []
     for index in tqdm(range(episodes), desc="evaluate", unit="ep", disable=not progress):
-        greedy = partial(run_episode, system, policy, episode=index, epsilon=0.0, learn=False, total_steps=0)
+        greedy = partial(run_episode, system, policy, episode=index, epsilon=0.0, learn=False)
         at_start = policy.state_dict() if closed_loop else {}  # the twin starts from the same policy state
         trace = EpisodeTrace() if closed_loop else None
+        filmed = video is not None and index in video_episodes
         if video is not None:
-            video.start(f"{config.variant}, evaluation episode {index}" if index in video_episodes else None)
-        row = asdict(greedy(env_seed=episode_seed(EVALUATION_SEED, index), step_log=step_log, trace=trace, video=video))
-        if video is not None:
-            video.start(None)  # not the twin
+            video.start(f"{config.variant}, evaluation episode {index}" if filmed else None)
+        observers: list[EpisodeObserver] = [*log, *([trace] if trace else []), *([video] if filmed and video else [])]
+        row = asdict(greedy(env_seed=episode_seed(EVALUATION_SEED, index), observers=observers))
         if trace is not None:
             after = policy.state_dict()
             policy.load_state_dict(at_start)
             twin = EpisodeTrace()
-            greedy(env_seed=episode_seed(TWIN_SEED, index), trace=twin, reset_options=twin_options(trace))
+            greedy(env_seed=episode_seed(TWIN_SEED, index), observers=[twin], reset_options=twin_options(trace))
             policy.load_state_dict(after)  # the next episode goes on from this one, not from its twin
             row.update(pair_figures(trace, twin))
         rows.append(row)

@@ -59,6 +59,14 @@ class EpisodeRecorder:
         """Record the next episode under ``label`` (e.g. "episode 3"), or, with None, do not."""
         self._label = label
 
+    def on_reset(self, system: Any, episode: int, observation: Any, info: dict[str, Any]) -> None:
+        """As an observer of the episode loop: the frame after the reset."""
+        self.record(info)
+
+    def on_step(self, actions: Any, info: dict[str, Any], step: Any) -> None:
+        """The frame after a step."""
+        self.record(step.info)
+
     def record(self, info: dict[str, Any]) -> None:
         """The frame of the state ``info`` describes (after a reset or a step), if recording."""
         if self._label is None:

@@ -20,12 +20,12 @@ from marl_switch.train.closed_loop import (
     EpisodeTrace,
     camera_on_cube,
     pair_figures,
-    play,
     spread,
     summarize,
     twin_options,
 )
 from marl_switch.train.config import TWIN_SEED
+from marl_switch.train.episode import play
 from marl_switch.train.policy import Controller
 from marl_switch.train.trainer import CHECKPOINT
 from tests.train.helpers import fast
