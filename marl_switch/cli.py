@@ -249,6 +249,11 @@ def _compare(args: argparse.Namespace) -> int:
         progress=not args.no_progress,
         submit=_submitter(args),
     )
+    return _printed(report)
+
+
+def _printed(report: Any) -> int:
+    """Print an experiment's report and the files it wrote; the command's exit code."""
     print(report.text())
     print("\n".join(f"wrote {path}" for path in report.written))
     return 0
@@ -268,9 +273,7 @@ def _transfer(args: argparse.Namespace) -> int:
         progress=not args.no_progress,
         submit=_submitter(args),
     )
-    print(report.text())
-    print("\n".join(f"wrote {path}" for path in report.written))
-    return 0
+    return _printed(report)
 
 
 def _plot(args: argparse.Namespace) -> int:
@@ -328,6 +331,8 @@ def _diagnose(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """Every subcommand and its flags. Over 60 lines on purpose: the whole command line reads
+    in one place, in the order ``--help`` lists it; the config flags come from ``config_io``."""
     parser = argparse.ArgumentParser(
         prog="marl-switch", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )

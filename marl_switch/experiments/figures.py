@@ -344,7 +344,8 @@ def summary(
     """The summary table as Markdown and CSV: greedy held-out scores, 95 % CIs over seeds, the
     reference controllers on the same episodes (intervals over episodes), and Welch tests of
     switching against each single-camera variant and each switching control, and of every
-    camera-using variant against the blind baseline."""
+    camera-using variant against the blind baseline. One table, one function (over 60 lines):
+    the rows and their CSV twins are built side by side."""
     metrics = (("return_ext", "reward (m)", 3), ("tracking_error", "tracking error", 4), ("success", "success rate", 2))
     lines = [
         "| variant | seeds | episodes | " + " | ".join(label for _, label, _ in metrics) + " |",

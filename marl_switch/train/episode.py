@@ -45,6 +45,9 @@ def run_episode(
 ) -> EpisodeMetrics:
     """Play one episode of ``policy`` (learning from it when ``learn``); its metrics.
 
+    The one episode loop of the package; over 60 lines on purpose, so that it reads top to
+    bottom (reset, then act, step, observe, learn) with the step's bookkeeping beside it.
+
     ``reset_options`` go to the env's reset; ``observers`` are told of the reset and of every
     step (a step log, a closed-loop trace, a video: ``observers.py``).
     """

@@ -174,6 +174,9 @@ def _train(
     timer: LoopTimer,
     on_checkpoint: Callable[[Path], None] | None,
 ) -> RunResult:
+    """The training run on an open ``system``: resume or start, then the episodes, checkpoints,
+    metrics rows and the end-of-run files. One function over 60 lines on purpose: it is the
+    run read top to bottom, as CleanRL's scripts are, and each part is a call to a helper."""
     files = RunDir(run_dir)
     checkpoint_path = files.checkpoint
     policy = build_policy(config, system, np.random.default_rng(config.seed), timer)
