@@ -249,7 +249,7 @@ def target_checks(rows: Sequence[dict[str, Any]], targets: Targets | None = None
 
 
 def _evidence(comparison: Comparison) -> str:
-    return f"diff {comparison.difference:+.4g} [{comparison.low:+.4g}, {comparison.high:+.4g}], p = {_p(comparison)}"
+    return f"diff {comparison.text('+.4g')}, p = {_p(comparison)}"
 
 
 def _p(comparison: Comparison) -> str:
@@ -258,7 +258,7 @@ def _p(comparison: Comparison) -> str:
 
 def _fmt(interval: Interval) -> str:
     digits = 3 if abs(interval.mean) >= 0.01 or interval.mean == 0 else 5
-    return f"{interval.mean:.{digits}f} [{interval.low:.{digits}f}, {interval.high:.{digits}f}]"
+    return interval.text(f".{digits}f")
 
 
 def _band_names() -> list[str]:
@@ -343,9 +343,7 @@ def summary_markdown(rows: Sequence[dict[str, Any]], command: str | None = None)
     out.append("| a - b | " + " | ".join(METRIC_LABELS[m] for m in METRICS) + " |")
     out.append("|---|" + "---|" * len(METRICS))
     for (a, b), tests in comparisons(rows).items():
-        cells = [
-            f"{tests[m].difference:+.4g} [{tests[m].low:+.4g}, {tests[m].high:+.4g}], p {_p(tests[m])}" for m in METRICS
-        ]
+        cells = [f"{tests[m].text('+.4g')}, p {_p(tests[m])}" for m in METRICS]
         out.append(f"| {a} - {b} | " + " | ".join(cells) + " |")
     checks = target_checks(rows)
     if checks:

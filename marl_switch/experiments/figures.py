@@ -300,7 +300,7 @@ def _seed_scores(runs: Sequence[Run], column: str) -> list[float]:
 
 
 def _fmt(interval: Interval, digits: int) -> str:
-    return f"{interval.mean:.{digits}f} [{interval.low:.{digits}f}, {interval.high:.{digits}f}]"
+    return interval.text(f".{digits}f")
 
 
 SWITCH_CONTROLS = tuple(name for name in CAMERA_USERS if name != "switching")
@@ -389,8 +389,7 @@ def summary(
             result = welch(a, b)
             verdict = "yes" if result.clear() else "no"
             tests.append(
-                f"| {first} - {other} | {label} | {result.difference:+.{digits}f} "
-                f"[{result.low:+.{digits}f}, {result.high:+.{digits}f}] | {result.p_value:.3f} | {verdict} |"
+                f"| {first} - {other} | {label} | {result.text(f'+.{digits}f')} | {result.p_value:.3f} | {verdict} |"
             )
             rows.append((f"{first}-{other}", column, result.difference, result.low, result.high, result.p_value))
     text = "\n".join(lines)

@@ -15,10 +15,21 @@ import numpy as np
 
 @dataclass(frozen=True, kw_only=True)
 class Interval:
+    """A mean and its confidence interval over ``n`` values."""
+
     mean: float
     low: float
     high: float
     n: int
+
+    def text(self, spec: str) -> str:
+        """'mean [low, high]', each number in the format ``spec`` (e.g. ``.3f``): the one way
+        an interval is written in tables and pages."""
+        return bracketed(self.mean, self.low, self.high, spec)
+
+
+def bracketed(value: float, low: float, high: float, spec: str) -> str:
+    return f"{value:{spec}} [{low:{spec}}, {high:{spec}}]"
 
 
 def mean_ci(values: Sequence[float], confidence: float = 0.95) -> Interval:
@@ -54,6 +65,10 @@ class Comparison:
 
     def clear(self, alpha: float = ALPHA) -> bool:
         return self.p_value < alpha
+
+    def text(self, spec: str) -> str:
+        """'difference [low, high]' in the format ``spec`` (e.g. ``+.3f``), as ``Interval.text``."""
+        return bracketed(self.difference, self.low, self.high, spec)
 
 
 def welch(a: Sequence[float], b: Sequence[float], confidence: float = 0.95) -> Comparison:

@@ -74,7 +74,7 @@ def switcher_range(learner: LearnerConfig) -> dict[str, float]:
 
 
 def build_learner(config: TrainConfig, env: SawyerSwitchEnv | RemoteEnv) -> SwitchingDQN:
-    """The learner for ``config.variant`` (a learning kind) with heads and shapes read off the env's spaces."""
+    """The learner for ``config.variant`` (a learning variant) with heads and shapes read off the env's spaces."""
     if not config.variant_spec.learns:
         raise ConfigError(f"variant {config.variant!r} does not learn: it has no networks")
     agents = env.possible_agents
