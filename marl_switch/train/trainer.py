@@ -262,7 +262,7 @@ def _train(
 
 def check_same_run(payload: dict[str, Any], config: TrainConfig, path: Path) -> None:
     """Refuse to resume a checkpoint written for a different config (episodes may grow)."""
-    saved = dict(payload["config"])
+    saved = config_io.to_dict(config_io.from_dict(TrainConfig, payload["config"]))  # older formats as they ran
     current = config_io.to_dict(config)
     saved.pop("episodes", None)
     current.pop("episodes", None)

@@ -137,3 +137,20 @@ def test_a_whole_config_json_from_before_the_wrist_camera_mount_loads_as_it_ran(
     partial = tmp_path / "partial.json"
     partial.write_text(json.dumps({"env": {"sim": {"scene": "shelf"}}}))
     assert config_io.load_json(TrainConfig, partial).env.sim.hand_camera_mount == "eye_in_hand"
+
+
+def test_resume_reads_an_older_checkpoints_config_as_it_ran(tmp_path):
+    """A checkpoint's config in the older format (the run env in ``env``, no wrist camera mount)
+    is the same run as today's config of it, and not the same as today's default mount."""
+    from marl_switch.train.checkpoint import CheckpointError
+    from marl_switch.train.trainer import check_same_run
+
+    published = config_io.apply_overrides(TrainConfig(variant="head"), {"env.sim.hand_camera_mount": "published"})
+    old = config_io.to_dict(published)
+    old["env"].update(cameras="head", switcher_actions="binary", agent_id=False)  # as older files recorded it
+    del old["env"]["sim"]["hand_camera_mount"]  # before the field existed
+    check_same_run({"config": old, "episode": 3}, published, tmp_path / "last.pt")
+    with pytest.raises(
+        CheckpointError, match=r"env.sim.hand_camera_mount: checkpoint 'published' vs now 'eye_in_hand'"
+    ):
+        check_same_run({"config": old, "episode": 3}, TrainConfig(variant="head"), tmp_path / "last.pt")
