@@ -146,8 +146,8 @@ def run_diagnosis(
             for episode, env_seed in enumerate(seeds):
                 use = CameraUse()
                 filmed = [video] if video is not None and episode == video_episode else []
-                if video is not None:
-                    video.start(f"{LABELS.get(name, name)}, episode {episode}" if filmed else None)
+                for recorder in filmed:
+                    recorder.start(f"{LABELS.get(name, name)}, episode {episode}")
                 metrics = run_episode(
                     system, controller, episode=episode, env_seed=env_seed, epsilon=0.0, learn=False,
                     observers=[use, *log, *filmed],

@@ -327,10 +327,10 @@ def evaluate(
         greedy = partial(run_episode, system, policy, episode=index, epsilon=0.0, learn=False)
         at_start = policy.state_dict() if closed_loop else {}  # the twin starts from the same policy state
         trace = EpisodeTrace() if closed_loop else None
-        filmed = video is not None and index in video_episodes
-        if video is not None:
-            video.start(f"{config.variant}, evaluation episode {index}" if filmed else None)
-        observers: list[EpisodeObserver] = [*log, *([trace] if trace else []), *([video] if filmed and video else [])]
+        filmed = [video] if video is not None and index in video_episodes else []
+        for recorder in filmed:
+            recorder.start(f"{config.variant}, evaluation episode {index}")
+        observers: list[EpisodeObserver] = [*log, *([trace] if trace else []), *filmed]
         row = asdict(greedy(env_seed=episode_seed(EVALUATION_SEED, index), observers=observers))
         if trace is not None:
             after = policy.state_dict()

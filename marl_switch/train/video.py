@@ -30,7 +30,7 @@ TEXT_BAND = 34
 
 
 class EpisodeRecorder:
-    """Frames of the episodes it is switched on for (``start``), annotated (see the module docs).
+    """Frames of the episodes it observes (the loop's observers), annotated (see the module docs).
 
     Whoever builds the env ``bind``s its ``render`` (an env built with ``render_mode="rgb_array"``);
     ``scale`` shrinks each frame (0.5: half the width and height) to keep files small.
@@ -44,7 +44,7 @@ class EpisodeRecorder:
         self.fps = 10.0
         """Frames per second of the video: the env's control rate once bound."""
         self.frames: list[NDArray[np.uint8]] = []
-        self._label: str | None = None
+        self._label = ""
 
     def bind(self, render: Callable[[], NDArray[np.uint8] | None], fps: float) -> None:
         """Take frames from ``render`` (the env's), played back at ``fps`` (its control rate: real time)."""
@@ -55,8 +55,8 @@ class EpisodeRecorder:
         """Write the recorded frames to ``path`` (see ``write_video``)."""
         return write_video(self.frames, path, fps=self.fps, progress=progress)
 
-    def start(self, label: str | None) -> None:
-        """Record the next episode under ``label`` (e.g. "episode 3"), or, with None, do not."""
+    def start(self, label: str) -> None:
+        """Write ``label`` (e.g. "episode 3") on the frames of the next episode it observes."""
         self._label = label
 
     def on_reset(self, system: Any, episode: int, observation: Any, info: dict[str, Any]) -> None:
@@ -68,9 +68,7 @@ class EpisodeRecorder:
         self.record(step.info)
 
     def record(self, info: dict[str, Any]) -> None:
-        """The frame of the state ``info`` describes (after a reset or a step), if recording."""
-        if self._label is None:
-            return
+        """The frame of the state ``info`` describes (after a reset or a step)."""
         if self._render is None:
             raise RuntimeError("bind() the env's render before recording")
         frame = self._render()
