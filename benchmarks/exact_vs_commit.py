@@ -9,6 +9,8 @@ checkpoints off the hot path) were checked this way against the commit before th
 last bits depend on the machine's cores).
 
     python benchmarks/exact_vs_commit.py --commit c73c28b -- --variant switching --episodes 8 --checkpoint-every 3
+
+Issue 21's many-envs loop was checked with ``--this "--envs 1"`` against c6c674a, the commit before it.
 """
 
 from __future__ import annotations
@@ -38,6 +40,11 @@ def run(code: Path | None, run_dir: Path, flags: list[str]) -> bytes:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--commit", required=True, help="the commit to compare with (e.g. the one before a change)")
+    parser.add_argument(
+        "--this",
+        default="",
+        help="flags for this checkout's run only, one string (e.g. '--envs 1' for an option the old commit lacks)",
+    )
     parser.add_argument("flags", nargs="*", help="marl-switch train flags for both runs (after --)")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as folder:
@@ -46,8 +53,11 @@ def main() -> None:
         with tarfile.open(fileobj=io.BytesIO(archive.stdout)) as tar:
             tar.extractall(old_code, filter="data")
         before = run(old_code, Path(folder) / "before", ["--learner.threads", "1", *args.flags])
-        after = run(None, Path(folder) / "after", ["--learner.threads", "1", *args.flags])
-    print(f"flags: {' '.join(args.flags)} --learner.threads 1")
+        after = run(None, Path(folder) / "after", ["--learner.threads", "1", *args.flags, *args.this.split()])
+    print(
+        f"flags: {' '.join(args.flags)} --learner.threads 1"
+        + (f"; this checkout also {args.this}" if args.this else "")
+    )
     print(f"{args.commit}: metrics.csv {len(before)} bytes, sha256 {hashlib.sha256(before).hexdigest()}")
     print(f"this checkout: metrics.csv {len(after)} bytes, sha256 {hashlib.sha256(after).hexdigest()}")
     print("bit-exact: the files are equal" if before == after else "NOT bit-exact: the files differ")

@@ -51,7 +51,7 @@ def record(
     step = 0
     while env.agents:
         if reach is not None:
-            chosen = reach.act(observations["joint_0"], infos["joint_0"], 0.0)
+            chosen = reach.decide(observations["joint_0"], infos["joint_0"])
             actions = {agent: int(chosen[index]) for index, agent in enumerate(JOINT_AGENTS)}
         else:
             actions = {agent: int(rng.integers(3)) for agent in JOINT_AGENTS}

@@ -129,17 +129,23 @@ class SwitchingDQN:
         self._valid = layout.valid_actions
         self.updates = 0
         self._pending = dict.fromkeys(self.modes, 0)
-        self._due: str | None = None
-        """The mode whose update a deferred ``store`` made due (None when none is)."""
+        self._due: list[str] = []
+        """The modes whose updates deferred ``store`` calls made due, in the order they were made due."""
 
     # -- acting ------------------------------------------------------------------------------
-    @torch.inference_mode()
     def q_values(self, mode: str, image: NDArray[np.uint8], joints: NDArray[np.floating]) -> NDArray[np.float32]:
         """Q-values of one observation under ``mode``'s network: (heads, max_actions), -inf padded."""
-        # Copies of a few kB: env observations are read-only, torch tensors want writable memory.
-        images = torch.from_numpy(np.array(image, dtype=np.uint8)[None]).to(self.device)
-        joint_tensor = torch.from_numpy(np.array(joints, dtype=np.float32)[None]).to(self.device)
-        q: NDArray[np.float32] = self.online[mode](images, joint_tensor)[0].cpu().numpy()
+        q: NDArray[np.float32] = self.q_values_batch(mode, np.asarray(image)[None], np.asarray(joints)[None])[0]
+        return q
+
+    @torch.inference_mode()
+    def q_values_batch(self, mode: str, images: NDArray[np.uint8], joints: NDArray[np.floating]) -> NDArray[np.float32]:
+        """Q-values of a batch of observations under ``mode``'s network, one forward pass:
+        (B, heads, max_actions). The trainer acts for all its envs in one mode this way."""
+        # Copies of a few kB each: env observations are read-only, torch tensors want writable memory.
+        image_tensor = torch.from_numpy(np.array(images, dtype=np.uint8)).to(self.device)
+        joint_tensor = torch.from_numpy(np.array(joints, dtype=np.float32)).to(self.device)
+        q: NDArray[np.float32] = self.online[mode](image_tensor, joint_tensor).cpu().numpy()
         return q
 
     def act(self, q_values: NDArray[np.float32], epsilon: float) -> NDArray[np.int64]:
@@ -161,25 +167,32 @@ class SwitchingDQN:
         """Keep the transition in ``mode``'s buffer; update that mode after every D new ones.
 
         Returns the update's loss, or None when no update ran. ``defer`` only marks the update
-        due, for ``learn_due`` to run later: the trainer sends the next action to the env first,
-        so that the update runs while the env steps. The result is the same bit for bit, as the
-        next action is chosen from Q-values computed before this update either way.
+        due, for ``learn_due`` to run later: the trainer sends the next actions to the envs
+        first, so that the update runs while they step. With one env the result is the same
+        bit for bit, as the next action is chosen from Q-values computed before this update
+        either way; with several, each store of a round may make an update due, and all run
+        in ``learn_due`` in that order.
         """
-        assert self._due is None, "the previous store's update is still due: call learn_due() first"
         self.buffers[mode].add(transition)
         self._pending[mode] += 1
         if self._pending[mode] < self.config.batch_size:
             return None
         self._pending[mode] -= self.config.batch_size
-        self._due = mode
-        return None if defer else self.learn_due()
-
-    def learn_due(self) -> float | None:
-        """Run the update a deferred ``store`` made due (its loss), or None when none is due."""
-        mode, self._due = self._due, None
-        if mode is None:
+        self._due.append(mode)
+        if defer:
             return None
-        return self.update(mode, self.buffers[mode].sample(self.config.batch_size))
+        (loss,) = self.learn_due()
+        return loss
+
+    @property
+    def updates_due(self) -> int:
+        """How many updates deferred stores have made due (``learn_due`` runs them)."""
+        return len(self._due)
+
+    def learn_due(self) -> list[float]:
+        """Run the updates deferred ``store`` calls made due, in order; their losses (empty when none is due)."""
+        due, self._due = self._due, []
+        return [self.update(mode, self.buffers[mode].sample(self.config.batch_size)) for mode in due]
 
     def update(self, mode: str, batch: Batch) -> float:
         """One gradient step of ``mode``'s network on ``batch``, then its soft target update."""
@@ -227,7 +240,7 @@ class SwitchingDQN:
 
     # -- checkpointing ------------------------------------------------------------------------
     def state_dict(self) -> dict[str, Any]:
-        assert self._due is None, "a checkpoint is taken between steps, with no update due"
+        assert not self._due, "a checkpoint is taken between steps, with no update due"
         return {
             "modes": list(self.modes),
             "online": {mode: net.state_dict() for mode, net in self.online.items()},
@@ -245,7 +258,7 @@ class SwitchingDQN:
             self.optimizers[mode].load_state_dict(state["optimizers"][mode])
             self.buffers[mode].load_state_dict(state["buffers"][mode])
         self.rng.bit_generator.state = state["rng"]
-        self._due = None
+        self._due = []
         self.updates = int(state["updates"])
         self._pending = {mode: int(state["pending"][mode]) for mode in self.modes}
 

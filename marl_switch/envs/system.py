@@ -44,8 +44,9 @@ class SystemStep:
 
 class System(Protocol):
     """What drives an env as one system: ``SystemView`` here, or an env in a worker process
-    (``train.env_worker.EnvWorker``), which steps between ``start_step`` and ``finish_step``
-    while its caller works."""
+    (``train.env_worker.EnvWorker``), which resets between ``start_reset`` and ``finish_reset``
+    and steps between ``start_step`` and ``finish_step`` while its caller works (or starts
+    other workers' steps)."""
 
     agents: tuple[str, ...]
     action_sizes: tuple[int, ...]
@@ -62,6 +63,10 @@ class System(Protocol):
     ) -> tuple[Observation, dict[str, Any]]: ...
 
     def step(self, actions: NDArray[np.int64]) -> SystemStep: ...
+
+    def start_reset(self, seed: int | None = None, options: dict[str, Any] | None = None) -> None: ...
+
+    def finish_reset(self) -> tuple[Observation, dict[str, Any]]: ...
 
     def start_step(self, actions: NDArray[np.int64]) -> None: ...
 
@@ -80,6 +85,7 @@ class SystemView:
         self.action_sizes: tuple[int, ...] = tuple(int(env.action_space(agent).n) for agent in self.agents)
         """Actions of each agent, in agent order (the system action's entries)."""
         self._pending = np.zeros(len(self.agents), dtype=np.int64)
+        self._pending_reset: dict[str, Any] = {}
 
     @property
     def running(self) -> bool:
@@ -91,6 +97,13 @@ class SystemView:
     ) -> tuple[Observation, dict[str, Any]]:
         observations, infos = self.env.reset(seed=seed, options=options)
         return observations[SYSTEM_AGENT], infos[SYSTEM_AGENT]
+
+    def start_reset(self, seed: int | None = None, options: dict[str, Any] | None = None) -> None:
+        """Take the reset's arguments for the next ``finish_reset`` (in-process, the reset happens there)."""
+        self._pending_reset = {"seed": seed, "options": options}
+
+    def finish_reset(self) -> tuple[Observation, dict[str, Any]]:
+        return self.reset(**self._pending_reset)
 
     def start_step(self, actions: NDArray[np.int64]) -> None:
         """Take ``actions`` for the next ``finish_step`` (in-process, the step happens there)."""

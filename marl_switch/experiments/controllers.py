@@ -1,9 +1,8 @@
 """Reference controllers that bound what each camera is worth, behind one small interface.
 
-Every controller has ``reset(observations, infos)`` at the start of an episode and
-``act(observations, infos) -> {agent: action}`` each step, taking the env's own dicts
-(keyed by agent) and returning one action per live agent, so any controller runs on any
-episode exactly as a learned policy would.
+Every controller is a policy (``train.policy.Controller``): it decides one system action
+for the system's observation and info each step (``decide(observation, info)``), so any
+controller runs on any episode through the same loop, exactly as a learned policy would.
 
 - ``oracle`` knows the cube's true position (``infos["cube"]``) and reaches for it greedily.
 - ``blind`` ignores the cube and reaches for the centre of the cube's start distribution:
@@ -178,7 +177,7 @@ class ReferenceController(Controller):
 
     A controller of the whole system through the policy interface (``train.policy``): it
     reads the system's observation and info, and starts a new estimate at each episode's
-    first step (``info["step"] == 0``). It never explores: ``epsilon`` is ignored.
+    first step (``info["step"] == 0``), so it drives one env. It never explores.
     """
 
     def __init__(
@@ -199,7 +198,7 @@ class ReferenceController(Controller):
         self._camera_rule = camera_rule
         self._reacher = GreedyReacher(model, config.joint_step)
 
-    def act(self, observation: Observation, info: Mapping[str, Any], epsilon: float) -> NDArray[np.int64]:
+    def decide(self, observation: Observation, info: Mapping[str, Any]) -> NDArray[np.int64]:
         joints = _joints(observation)
         if info["step"] == 0:  # a new episode: forget the last one's estimate
             self.source.reset(joints, info)

@@ -23,6 +23,14 @@ TWIN_SEED = 2_000_000
 """Run seed of the twins of the evaluation episodes (same start pose, another cube) that the
 closed-loop check plays."""
 
+DEFAULT_ENVS = 4
+"""``TrainConfig.envs`` by default: on this project's 2-core machine, 4 envs per learner run the
+default ``train`` fastest of 1, 2, 4 and 8 (docs/speed.md, ``benchmarks/envs_scaling.py``)."""
+
+MAX_ENVS = 256
+"""The most envs one learner takes in any config; a run also refuses more than
+``train.trainer.max_envs()`` for the machine it runs on."""
+
 LEARNER_ENV_FORMAT: dict[str, object] = {
     "obs_layout": "dict",
     "channels_first": False,
@@ -53,6 +61,8 @@ class TrainConfig:
     ``config.json`` holds both (``record``)."""
 
     RENAMED_FIELDS: ClassVar[dict[str, str]] = {"agent": "variant"}
+    ADDED_FIELDS: ClassVar[dict[str, Any]] = {"envs": 1}
+    """Fields added since 0.1 (field -> the value runs had before): older ``config.json`` files load as they ran."""
     """Fields renamed since 0.1 (old name -> new), so older ``config.json`` files and checkpoints load."""
     FIELDS_SET_BY_THE_RUN: ClassVar[dict[str, str]] = SET_BY_THE_RUN
     """Dotted fields no flag sets (``config_io.add_config_flags`` refuses them, naming who sets them)."""
@@ -68,6 +78,12 @@ class TrainConfig:
     """Training episodes, of at most ``env.max_cycles`` steps each."""
     seed: int = 0
     """Seeds the networks, exploration, replay sampling and each episode's env reset."""
+    envs: int = DEFAULT_ENVS
+    """Envs stepping in parallel for the one learner (``--envs``), each playing its own episodes
+    (episode k's seed and epsilon follow from k, whichever env plays it); the learner acts for
+    all envs in one camera mode with one forward pass. 1 reproduces the runs made before this
+    option existed; the default is the fastest measured on 2 cores (docs/speed.md). Each env
+    runs in a process of its own unless the run steps them in-process (``--inline-env``)."""
     env: SawyerSwitchConfig = field(default_factory=SawyerSwitchConfig)
     """The task. Its camera setup follows ``variant`` and its observation format is the
     learner's (``SET_BY_THE_RUN``); ``run_env`` is the env that runs."""
@@ -82,6 +98,10 @@ class TrainConfig:
 
     def __post_init__(self) -> None:
         check_choice("TrainConfig.variant", self.variant, Variant)
+        if not (isinstance(self.envs, int) and 1 <= self.envs <= MAX_ENVS):
+            raise ValueError(
+                f"TrainConfig.envs (--envs) must be an integer in [1, {MAX_ENVS}] (envs per learner), got {self.envs!r}"
+            )
         for name in ("episodes", "checkpoint_every"):
             value = getattr(self, name)
             if not (isinstance(value, int) and value >= 1):

@@ -4,8 +4,8 @@
 same calls, plus ``start_step`` / ``finish_step``, between which the parent works (an update
 of the learner) while the child renders and simulates. The child runs the same env code on
 the same config, so every trajectory is the same bit for bit as in-process (tested); only
-the time changes. ``step_while`` runs a piece of work during a step, with a worker or with
-an in-process ``SystemView`` (then one after the other).
+the time changes. A trainer with several envs starts one worker each (``EnvWorker.many``)
+and steps them all at once: ``start_step`` on each, then ``finish_step`` on each.
 
 The child imports the env alone (no torch), and is started with ``spawn`` (no fork of a
 process that holds torch's thread pools). Errors in the child come back as a
@@ -17,10 +17,10 @@ so is a render that never returns (``RenderTimeoutError``, naming the camera and
 from __future__ import annotations
 
 import multiprocessing
+import os
 import signal
 import time
 import traceback
-from collections.abc import Callable
 from multiprocessing.connection import Connection
 from typing import Any, TypeVar
 
@@ -30,11 +30,11 @@ from numpy.typing import NDArray
 
 from marl_switch.envs.config import SawyerSwitchConfig
 from marl_switch.envs.observations import Observation
-from marl_switch.envs.system import System, SystemStep, SystemView
+from marl_switch.envs.system import SystemStep, SystemView
 from marl_switch.sim import render_watch
 from marl_switch.sim.render_watch import RenderRecord
 
-__all__ = ["EnvWorker", "EnvWorkerError", "RenderTimeoutError", "step_while"]
+__all__ = ["EnvWorker", "EnvWorkerError", "RenderTimeoutError"]
 
 T = TypeVar("T")
 
@@ -51,6 +51,13 @@ milliseconds (80 x 80: about 1-3 ms; the rgb_array frame: tens); one that runs f
 TinyRenderer's endless loop (``marl_switch.sim.render_watch``), not a busy machine."""
 
 
+WORKER_NICENESS = 10
+"""How much lower than its parent's the child's scheduling priority is. The parent (the learner:
+acting, storing, updating) is the serial part of a run; with more envs than free cores a fair
+share would slow it as much as the envs, so the children take the cores it leaves
+(benchmarks/envs_scaling.py measures both)."""
+
+
 class EnvWorkerError(RuntimeError):
     """The env's child process failed (its traceback is in the message) or died."""
 
@@ -62,6 +69,7 @@ class RenderTimeoutError(EnvWorkerError):
 def _serve(connection: Connection, config: SawyerSwitchConfig, record: RenderRecord) -> None:
     """The child: build the env, then answer (command, argument) requests until ``close``."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle: it closes the child
+    os.nice(WORKER_NICENESS)
     from marl_switch.envs import sawyer_switch_v0
 
     render_watch.arm(record)  # every render writes what it draws where the parent can read it
@@ -139,10 +147,35 @@ class EnvWorker:
     """A ``SystemView`` of an env that runs in a child process (see the module docstring)."""
 
     def __init__(self, config: SawyerSwitchConfig, *, render_timeout_s: float = RENDER_TIMEOUT_S) -> None:
+        self._start(config, render_timeout_s)
+        self._connect()
+
+    @classmethod
+    def many(
+        cls, config: SawyerSwitchConfig, count: int, *, render_timeout_s: float = RENDER_TIMEOUT_S
+    ) -> list[EnvWorker]:
+        """``count`` workers of ``config``, started together (their imports and scene loading
+        overlap), each its own process; all are closed if one fails to start."""
+        workers = [cls.__new__(cls) for _ in range(count)]
+        started: list[EnvWorker] = []
+        try:
+            for worker in workers:
+                worker._start(config, render_timeout_s)
+                started.append(worker)
+            for worker in workers:
+                worker._connect()
+        except BaseException:
+            for worker in started:
+                worker.close()
+            raise
+        return workers
+
+    def _start(self, config: SawyerSwitchConfig, render_timeout_s: float) -> None:
         if not render_timeout_s > 0:
             raise ValueError(f"render_timeout_s must be a positive number of seconds, got {render_timeout_s!r}")
         context = multiprocessing.get_context("spawn")
         self._connection, child = context.Pipe()
+        self._config = config
         self._render_timeout_s = render_timeout_s
         self._record = RenderRecord(context)
         self._process = context.Process(
@@ -153,7 +186,10 @@ class EnvWorker:
         self._stepping = False
         self._running = False
         self._closed = False
-        self.env = RemoteEnv(self, config, self._receive(timeout=START_TIMEOUT_S))
+
+    def _connect(self) -> None:
+        """Wait for the child to build its env, and read its agents and spaces."""
+        self.env = RemoteEnv(self, self._config, self._receive(timeout=START_TIMEOUT_S))
         self.agents: tuple[str, ...] = tuple(self.env.possible_agents)
         self.action_sizes: tuple[int, ...] = tuple(int(self.env.action_space(agent).n) for agent in self.agents)
 
@@ -165,15 +201,28 @@ class EnvWorker:
     def reset(
         self, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[Observation, dict[str, Any]]:
-        observation, info = self.call("reset", {"seed": seed, "options": options})
-        self._running = True
-        return observation, info
+        self.start_reset(seed, options)
+        return self.finish_reset()
 
     def step(self, actions: NDArray[np.int64]) -> SystemStep:
         self.start_step(actions)
         return self.finish_step()
 
     # -- overlapping ---------------------------------------------------------------------------
+    def start_reset(self, seed: int | None = None, options: dict[str, Any] | None = None) -> None:
+        """Send the reset; the child resets while the caller works (or resets other workers)."""
+        assert not self._stepping, "finish the step or reset in progress first"
+        self._connection.send(("reset", {"seed": seed, "options": options}))
+        self._stepping = True
+
+    def finish_reset(self) -> tuple[Observation, dict[str, Any]]:
+        """Wait for the reset ``start_reset`` began; the first observation and info."""
+        assert self._stepping, "start_reset() first"
+        self._stepping = False
+        observation, info = self._receive()
+        self._running = True
+        return observation, info
+
     def start_step(self, actions: NDArray[np.int64]) -> None:
         """Send the system action; the child steps while the caller works."""
         assert not self._stepping, "finish_step() the step in progress first"
@@ -250,15 +299,3 @@ class EnvWorker:
                 self._process.terminate()
                 self._process.join()
             self._connection.close()
-
-
-def step_while(system: System, actions: NDArray[np.int64], work: Callable[[], T]) -> tuple[SystemStep, T]:
-    """Step ``system`` with ``actions`` and run ``work()`` meanwhile (in a worker process at the
-    same time; in-process ``work`` first, then the step).
-
-    ``work`` must not depend on the step: the two are independent, so the order does not
-    change any result.
-    """
-    system.start_step(actions)
-    done = work()
-    return system.finish_step(), done

@@ -1,33 +1,222 @@
-"""One episode of acting (and, when training, storing and learning), as a plain function.
+"""Episodes of acting (and, when training, storing and learning), as one plain loop.
 
-The same function trains, evaluates greedily and runs the random baseline (or any other
-``Policy``), so all are measured identically. It sees the env as one system
-(``envs.system.SystemView``): one observation, reward and end per step.
+The same loop trains, evaluates greedily and runs the random baseline (or any other
+``Policy``), so all are measured identically. It sees each env as one system
+(``envs.system.SystemView``, or an ``EnvWorker`` in a child process): one observation,
+reward and end per step. It drives a list of envs in lockstep, each playing its own
+episodes: every round the policy acts for all running envs at once (one forward pass per
+camera mode), the envs step in parallel while the updates made due run, and an env whose
+episode ended starts the next planned one. With one env this is exactly the one-episode
+loop it grew from, bit for bit.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
-from marl_switch.envs.system import System, SystemView
+from marl_switch.envs.observations import Observation
+from marl_switch.envs.system import System, SystemStep, SystemView
 from marl_switch.train.closed_loop import EpisodeTrace
 from marl_switch.train.config import EVALUATION_SEED
-from marl_switch.train.env_worker import step_while
 from marl_switch.train.metrics import EpisodeMetrics
 from marl_switch.train.observers import EpisodeObserver
 from marl_switch.train.policy import Policy
 from marl_switch.train.timing import LoopTimer
 
-__all__ = ["EVALUATION_SEED", "LoopTimer", "episode_seed", "play", "run_episode"]
+__all__ = ["EVALUATION_SEED", "EpisodePlan", "LoopTimer", "episode_seed", "play", "run_episode", "run_episodes"]
 
 
 def episode_seed(run_seed: int, episode: int) -> int:
     """The env seed of an episode: independent streams per (run seed, episode index)."""
     return int(np.random.SeedSequence([run_seed, episode]).generate_state(1)[0])
+
+
+@dataclass(frozen=True, kw_only=True)
+class EpisodePlan:
+    """One episode to play: its number, env seed, exploration, reset options and observers."""
+
+    episode: int
+    env_seed: int
+    epsilon: float
+    reset_options: dict[str, Any] | None = None
+    observers: Sequence[EpisodeObserver] = ()
+    """Told of the reset and of every step (a step log, a closed-loop trace, a video: ``observers.py``)."""
+
+
+@dataclass(kw_only=True)
+class _Tally:
+    """What one episode did so far: its plan, the env that plays it, and the running sums of its metrics."""
+
+    plan: EpisodePlan
+    env: int
+    observation: Observation
+    info: dict[str, Any]
+    return_ext: float = 0.0
+    return_int: float = 0.0
+    intrinsic_steps: int = 0
+    steps: int = 0
+    switches: int = 0
+    hand_steps: int = 0
+    head_seen: int = 0
+    hand_seen: int = 0
+    losses: list[float] = field(default_factory=list)
+    distances: list[float] = field(default_factory=list)
+
+    def acted(self) -> None:
+        """Count the observation about to be acted on."""
+        self.hand_steps += self.info["camera"] == "hand"
+        self.head_seen += self.info["cube_visible"]["head"]
+        self.hand_seen += self.info["cube_visible"]["hand"]
+
+    def stepped(self, step: SystemStep, intrinsic: float | None) -> None:
+        """Count what the step led to, and move on to its observation."""
+        self.switches += step.info["camera"] != self.info["camera"]
+        if intrinsic is not None:
+            self.return_int += intrinsic
+            self.intrinsic_steps += 1
+        self.return_ext += step.reward
+        self.steps += 1
+        self.distances.append(step.info["distance"])
+        self.observation, self.info = step.observation, step.info
+
+    def metrics(self, *, total_steps: int, both_cameras: bool) -> EpisodeMetrics:
+        info, steps, losses = self.info, self.steps, self.losses
+        return EpisodeMetrics(
+            episode=self.plan.episode,
+            env=self.env,
+            env_seed=self.plan.env_seed,
+            steps=steps,
+            return_ext=self.return_ext,
+            return_int=self.return_int if self.intrinsic_steps else math.nan,
+            tracking_error=info["tracking_error"],
+            success=int(info["is_success"]),
+            final_distance=info["distance"],
+            min_distance=min(self.distances[1:]),
+            switches=self.switches,
+            hand_fraction=self.hand_steps / steps if not both_cameras else math.nan,
+            head_visible=self.head_seen / steps,
+            hand_visible=self.hand_seen / steps,
+            loss=float(np.mean(losses)) if losses else math.nan,
+            updates=len(losses),
+            epsilon=self.plan.epsilon,
+            total_steps=total_steps,
+        )
+
+
+def _start(systems: Sequence[System], envs: Sequence[int], plans: Iterator[EpisodePlan]) -> dict[int, _Tally]:
+    """Reset each of ``envs`` for the next plan (all resets in flight at once), while plans last."""
+    planned = {env: plan for env, plan in zip(envs, plans, strict=False)}
+    for env, plan in planned.items():
+        systems[env].start_reset(seed=plan.env_seed, options=plan.reset_options)
+    tallies = {}
+    for env, plan in planned.items():
+        observation, info = systems[env].finish_reset()
+        for observer in plan.observers:
+            observer.on_reset(systems[env], plan.episode, observation, info)
+        tallies[env] = _Tally(plan=plan, env=env, observation=observation, info=info, distances=[info["distance"]])
+    return tallies
+
+
+def groups_of(envs: int) -> list[range]:
+    """The loop's env groups: one with one env, else two halves that take turns, so that the
+    learner acts for one half while the other steps (``run_episodes``)."""
+    if envs == 1:
+        return [range(1)]
+    half = (envs + 1) // 2
+    return [range(half), range(half, envs)]
+
+
+def run_episodes(
+    systems: Sequence[System],
+    policy: Policy,
+    plans: Iterable[EpisodePlan],
+    *,
+    learn: bool,
+    total_steps: int = 0,
+    timer: LoopTimer | None = None,
+) -> Iterator[EpisodeMetrics]:
+    """Play ``plans`` on ``systems`` (learning from them when ``learn``); each episode's metrics
+    as it ends, in the order episodes end (an env's index breaks ties).
+
+    The one episode loop of the package; over 60 lines on purpose, so that it reads top to
+    bottom (reset, then act, step, observe, learn) with the turn's bookkeeping beside it.
+    Each env plays the next plan when its episode ends; the loop returns when every plan
+    has been played. ``total_steps`` counts env steps over all envs before the first plan
+    (an episode's ``total_steps`` is the count when it ended).
+
+    The envs form groups (``groups_of``) that take turns in a fixed order: a group's turn
+    finishes its step, observes it, and acts for its next step, while the other group (and
+    the learner's due updates) work. The order of every call is fixed, never a matter of
+    which env answers first, so a seeded run is the same bit for bit on any machine.
+    """
+    timer = timer or LoopTimer()
+    timer.restart()
+    plans = iter(plans)
+    both_cameras = [system.env.config.cameras == "both" for system in systems]
+    running = _start(systems, range(len(systems)), plans)
+    actions: dict[int, NDArray[np.int64]] = {}
+    timer.lap("env")
+    groups = groups_of(len(systems))
+    for group in groups:
+        actions.update(_act(systems, policy, {env: running[env] for env in group if env in running}))
+        timer.lap("act")
+    while running:
+        for group in groups:
+            stepping = {env: running[env] for env in group if env in running}
+            if not stepping:
+                continue
+            # The updates made due before run while the envs take their steps (in worker processes,
+            # at the same time): they read the replay buffers only, and the actions in flight were
+            # chosen before them, so the order changes no result.
+            credit(running, policy.update())  # a learning policy laps its update time
+            steps = {env: systems[env].finish_step() for env in stepping}
+            timer.lap("env")
+            total_steps += len(steps)
+            for env, step in steps.items():
+                for observer in stepping[env].plan.observers:
+                    observer.on_step(actions[env], stepping[env].info, step)
+            feedback = policy.observe(steps, learn=learn)  # a learning policy laps its own act / store time
+            for env, step in steps.items():
+                stepping[env].stepped(step, feedback[env].intrinsic)
+            ended = [env for env, step in steps.items() if step.terminated or step.truncated]
+            timer.lap("other")
+            if ended:
+                credit(running, policy.update())  # due updates run before an ended env's next episode acts
+                for env in ended:
+                    yield running.pop(env).metrics(total_steps=total_steps, both_cameras=both_cameras[env])
+                timer.lap("other")
+                running.update(_start(systems, ended, plans))
+                timer.lap("env")
+            actions.update(_act(systems, policy, {env: running[env] for env in group if env in running}))
+            timer.lap("act")
+
+
+def _act(systems: Sequence[System], policy: Policy, tallies: Mapping[int, _Tally]) -> dict[int, NDArray[np.int64]]:
+    """Choose the next actions of ``tallies``' envs (one policy call) and start their steps."""
+    if not tallies:
+        return {}
+    for tally in tallies.values():
+        tally.acted()
+    actions = policy.act(
+        {env: t.observation for env, t in tallies.items()},
+        {env: t.info for env, t in tallies.items()},
+        {env: t.plan.epsilon for env, t in tallies.items()},
+    )
+    for env in tallies:
+        systems[env].start_step(actions[env])
+    return actions
+
+
+def credit(running: Mapping[int, _Tally], losses: Iterable[tuple[int, float]]) -> None:
+    """Count each update's loss in the episode whose transition made it due."""
+    for env, loss in losses:
+        running[env].losses.append(loss)
 
 
 def run_episode(
@@ -43,77 +232,12 @@ def run_episode(
     reset_options: dict[str, Any] | None = None,
     observers: Sequence[EpisodeObserver] = (),
 ) -> EpisodeMetrics:
-    """Play one episode of ``policy`` (learning from it when ``learn``); its metrics.
-
-    The one episode loop of the package; over 60 lines on purpose, so that it reads top to
-    bottom (reset, then act, step, observe, learn) with the step's bookkeeping beside it.
-
-    ``reset_options`` go to the env's reset; ``observers`` are told of the reset and of every
-    step (a step log, a closed-loop trace, a video: ``observers.py``).
-    """
-    timer = timer or LoopTimer()
-    timer.restart()
-    observation, info = system.reset(seed=env_seed, options=reset_options)
-    for observer in observers:
-        observer.on_reset(system, episode, observation, info)
-    timer.lap("env")
-
-    return_ext = return_int = 0.0
-    intrinsic_steps = 0
-    steps = switches = hand_steps = head_seen = hand_seen = 0
-    losses: list[float] = []
-    distances = [info["distance"]]
-    while system.running:
-        hand_steps += info["camera"] == "hand"
-        head_seen += info["cube_visible"]["head"]
-        hand_seen += info["cube_visible"]["hand"]
-        actions = policy.act(observation, info, epsilon)
-        timer.lap("act")
-
-        # The update the previous step made due runs while the env takes this step (in a worker
-        # process, at the same time): it reads the replay buffers only, and this step's action
-        # was chosen before it, so the order changes no result.
-        step, loss = step_while(system, actions, policy.update)  # a learning policy laps its update time
-        timer.lap("env")
-        if loss is not None:
-            losses.append(loss)
-        switches += step.info["camera"] != info["camera"]
-        for observer in observers:
-            observer.on_step(actions, info, step)
-        feedback = policy.observe(step, learn=learn)  # a learning policy laps its own act / store time
-        if feedback.intrinsic is not None:
-            return_int += feedback.intrinsic
-            intrinsic_steps += 1
-
-        return_ext += step.reward
-        steps += 1
-        distances.append(step.info["distance"])
-        observation, info = step.observation, step.info
-        timer.lap("other")
-    last = policy.update()  # the last step's update, before the episode's row and the next reset
-    if last is not None:
-        losses.append(last)
-    timer.lap("other")
-
-    return EpisodeMetrics(
-        episode=episode,
-        env_seed=env_seed,
-        steps=steps,
-        return_ext=return_ext,
-        return_int=return_int if intrinsic_steps else math.nan,
-        tracking_error=info["tracking_error"],
-        success=int(info["is_success"]),
-        final_distance=info["distance"],
-        min_distance=min(distances[1:]),
-        switches=switches,
-        hand_fraction=hand_steps / steps if system.env.config.cameras != "both" else math.nan,
-        head_visible=head_seen / steps,
-        hand_visible=hand_seen / steps,
-        loss=float(np.mean(losses)) if losses else math.nan,
-        updates=len(losses),
-        epsilon=epsilon,
-        total_steps=total_steps + steps,
+    """Play one episode of ``policy`` on one env (``run_episodes`` with one plan); its metrics."""
+    plan = EpisodePlan(
+        episode=episode, env_seed=env_seed, epsilon=epsilon, reset_options=reset_options, observers=observers
     )
+    (metrics,) = run_episodes([system], policy, [plan], learn=learn, total_steps=total_steps, timer=timer)
+    return metrics
 
 
 def play(system: SystemView, policy: Policy, *, seed: int, options: Mapping[str, Any] | None = None) -> EpisodeTrace:

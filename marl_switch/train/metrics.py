@@ -20,6 +20,8 @@ class EpisodeMetrics:
     """What one episode did."""
 
     episode: int
+    env: int
+    """Which of the run's envs played it (0 with one env; ``metrics_columns`` omits it then)."""
     env_seed: int
     steps: int
     return_ext: float
@@ -45,7 +47,15 @@ class EpisodeMetrics:
     total_steps: int
 
 
-COLUMNS: tuple[str, ...] = tuple(field.name for field in fields(EpisodeMetrics))
+VECTOR_COLUMNS: tuple[str, ...] = tuple(field.name for field in fields(EpisodeMetrics))
+"""The columns of a run with several envs: every episode's row says which env played it."""
+COLUMNS: tuple[str, ...] = tuple(name for name in VECTOR_COLUMNS if name != "env")
+"""The columns of a run with one env (the files written before runs had several envs, unchanged)."""
+
+
+def metrics_columns(envs: int) -> tuple[str, ...]:
+    """The metrics file's columns of a run with ``envs`` envs."""
+    return COLUMNS if envs == 1 else VECTOR_COLUMNS
 
 
 EVALUATION_COLUMNS: tuple[str, ...] = COLUMNS + CLOSED_LOOP_COLUMNS
@@ -55,10 +65,17 @@ EVALUATION_COLUMNS: tuple[str, ...] = COLUMNS + CLOSED_LOOP_COLUMNS
 class MetricsLog:
     """Appends rows to a run's metrics file (flushed each episode) and to TensorBoard."""
 
-    def __init__(self, path: Path, rows: Sequence[dict[str, Any]], tensorboard_dir: Path | None) -> None:
+    def __init__(
+        self,
+        path: Path,
+        rows: Sequence[dict[str, Any]],
+        tensorboard_dir: Path | None,
+        columns: Sequence[str] = COLUMNS,
+    ) -> None:
         self.path = path
+        self.columns = tuple(columns)
         self.rows: list[dict[str, Any]] = list(rows)
-        atomic_write_text(path, records_csv(COLUMNS, self.rows))  # a resumed run drops rows after its checkpoint
+        atomic_write_text(path, records_csv(self.columns, self.rows))  # a resumed run drops rows after its checkpoint
         self._file = open(path, "a", newline="")  # noqa: SIM115 (kept open for the run)
         self._board: Any = None
         if tensorboard_dir is not None:
@@ -69,10 +86,10 @@ class MetricsLog:
     def append(self, metrics: EpisodeMetrics, extra_scalars: dict[str, float] | None = None) -> None:
         row = asdict(metrics)
         self.rows.append(row)
-        self._file.write(csv_line(row[name] for name in COLUMNS))
+        self._file.write(csv_line(row[name] for name in self.columns))
         self._file.flush()
         if self._board is not None:
-            for name in COLUMNS[2:]:
+            for name in COLUMNS[2:]:  # not the episode's number or seed (nor its env)
                 self._board.add_scalar(f"episode/{name}", row[name], metrics.episode)
             for name, value in (extra_scalars or {}).items():
                 self._board.add_scalar(f"speed/{name}", value, metrics.episode)

@@ -2,11 +2,15 @@
 
 The learned agent (the state switching DQN and its single-camera baselines), the random
 policy and any scripted or reference controller are driven by the same loop
-(``episode.run_episode``) through this interface, so they are measured identically and
+(``episode.run_episodes``) through this interface, so they are measured identically and
 any of them can be compared with any other on the same episodes.
 
 A policy sees the system (``envs.system``): one observation and info per step, and
-answers with one system action, an integer per env agent in agent order.
+answers with one system action, an integer per env agent in agent order. It acts for a
+batch of envs at once, each its own stream (its own episode, camera mode and state), keyed
+by the env's index in the loop: the learner then chooses the actions of all its envs that
+are in one camera mode with one forward pass, as SB3, RLlib and TorchRL collectors do. With
+one env every batch has one entry, key 0.
 """
 
 from __future__ import annotations
@@ -14,7 +18,7 @@ from __future__ import annotations
 import copy
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 import numpy as np
@@ -26,6 +30,9 @@ from marl_switch.envs.observations import Observation
 from marl_switch.envs.system import SystemStep
 from marl_switch.train.timing import LoopTimer
 
+Actions = NDArray[np.int64]
+"""A system action: an integer per env agent, in agent order."""
+
 
 @dataclass(frozen=True, kw_only=True)
 class Feedback:
@@ -36,26 +43,34 @@ class Feedback:
 
 
 class Policy(Protocol):
-    """Anything that acts on the system."""
+    """Anything that acts on the system, for a batch of envs (keys: the envs' indices, ascending)."""
 
-    def act(self, observation: Observation, info: Mapping[str, Any], epsilon: float) -> NDArray[np.int64]:
-        """The system action for this observation (exploring with probability ``epsilon``, if it explores)."""
+    def act(
+        self,
+        observations: Mapping[int, Observation],
+        infos: Mapping[int, Mapping[str, Any]],
+        epsilon: Mapping[int, float],
+    ) -> dict[int, Actions]:
+        """The system action of each env for its observation (exploring with probability
+        ``epsilon[env]``, if it explores). An env whose previous step ended its episode (or that
+        was never seen) starts a new one."""
         ...
 
-    def observe(self, step: SystemStep, *, learn: bool) -> Feedback:
-        """What the last action led to; a learning policy stores it when ``learn`` (an update it
-        makes due runs in ``update``)."""
+    def observe(self, steps: Mapping[int, SystemStep], *, learn: bool) -> dict[int, Feedback]:
+        """What each env's last action led to; a learning policy stores it when ``learn`` (the
+        updates that makes due run in ``update``)."""
         ...
 
-    def update(self) -> float | None:
-        """Run the update the last ``observe`` made due and return its loss (None when none is due).
+    def update(self) -> list[tuple[int, float]]:
+        """Run the updates the last ``observe`` made due: (env whose transition made it due, loss) each.
 
-        The loop calls it while the env takes the next step: the next action was chosen before,
-        from Q-values computed before this update, exactly as if it had run inside ``observe``."""
+        The loop calls it while the envs take the next step: the next actions were chosen before,
+        from Q-values computed before these updates, exactly as if they had run inside ``observe``."""
         ...
 
     def state_dict(self) -> dict[str, Any]:
-        """Everything needed to continue exactly (networks, buffers, RNG states), for checkpoints."""
+        """Everything needed to continue exactly (networks, buffers, RNG states), for checkpoints;
+        taken between episodes."""
         ...
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
@@ -68,23 +83,36 @@ class Policy(Protocol):
 
 
 class Controller(ABC):
-    """Base of fixed controllers (scripted, reference): they only ``act``; nothing is learned or kept."""
+    """Base of fixed controllers (scripted, reference): they only decide; nothing is learned.
+
+    A controller decides for one observation at a time (``decide``); ``act`` asks it for each
+    env of the batch in turn. One that keeps an estimate over an episode (the reference
+    controllers) is driven with one env.
+    """
 
     @abstractmethod
-    def act(self, observation: Observation, info: Mapping[str, Any], epsilon: float) -> NDArray[np.int64]:
-        """The system action for this observation (a controller decides; it does not explore)."""
+    def decide(self, observation: Observation, info: Mapping[str, Any]) -> Actions:
+        """The system action for this observation (a controller does not explore)."""
 
-    def observe(self, step: SystemStep, *, learn: bool) -> Feedback:
-        return Feedback()
+    def act(
+        self,
+        observations: Mapping[int, Observation],
+        infos: Mapping[int, Mapping[str, Any]],
+        epsilon: Mapping[int, float],
+    ) -> dict[int, Actions]:
+        return {env: self.decide(observation, infos[env]) for env, observation in observations.items()}
 
-    def update(self) -> float | None:
-        return None
+    def observe(self, steps: Mapping[int, SystemStep], *, learn: bool) -> dict[int, Feedback]:
+        return dict.fromkeys(steps, Feedback())
+
+    def update(self) -> list[tuple[int, float]]:
+        return []
 
     def state_dict(self) -> dict[str, Any]:
         return {}
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
-        """Nothing to restore: a controller keeps no state."""
+        """Nothing to restore: a controller keeps no state between episodes."""
         return None
 
     def load_weights(self, state: dict[str, Any]) -> None:
@@ -99,14 +127,19 @@ class RandomPolicy:
         self.action_sizes = action_sizes
         self.rng = rng
 
-    def act(self, observation: Observation, info: Mapping[str, Any], epsilon: float) -> NDArray[np.int64]:
-        return np.array([self.rng.integers(size) for size in self.action_sizes])
+    def act(
+        self,
+        observations: Mapping[int, Observation],
+        infos: Mapping[int, Mapping[str, Any]],
+        epsilon: Mapping[int, float],
+    ) -> dict[int, Actions]:
+        return {env: np.array([self.rng.integers(size) for size in self.action_sizes]) for env in observations}
 
-    def observe(self, step: SystemStep, *, learn: bool) -> Feedback:
-        return Feedback()
+    def observe(self, steps: Mapping[int, SystemStep], *, learn: bool) -> dict[int, Feedback]:
+        return dict.fromkeys(steps, Feedback())
 
-    def update(self) -> float | None:
-        return None
+    def update(self) -> list[tuple[int, float]]:
+        return []
 
     def state_dict(self) -> dict[str, Any]:
         return {"rng": self.rng.bit_generator.state}
@@ -118,11 +151,24 @@ class RandomPolicy:
         """Nothing to load: the random policy has no parameters."""
 
 
+@dataclass(kw_only=True)
+class _Stream:
+    """One env's place in its episode, as the learned policy tracks it between act and observe."""
+
+    mode: str = ""
+    observation: Observation = None
+    actions: Actions = field(default_factory=lambda: np.zeros(0, np.int64))
+    q: NDArray[np.float32] | None = None
+    """Q-values of the observation acted on next (computed when it arrived), None at an episode's start."""
+
+
 class LearnedPolicy:
     """The state switching DQN acting and learning through the policy interface.
 
     ``network_modes`` maps each camera the env can report (``info["camera"]``: ``head``,
     ``hand`` or ``both``) to the learner mode, one Q-network and buffer, that acts on it.
+    Q-values are computed when an observation arrives (``observe``: the intrinsic reward needs
+    them) and reused to act on it, one forward pass per mode over the batch's envs in that mode.
     """
 
     def __init__(
@@ -135,57 +181,81 @@ class LearnedPolicy:
         self.learner = learner
         self.network_modes = dict(network_modes)
         self.timer = timer or LoopTimer()
-        self._mode = ""
-        self._observation: Observation = None
-        self._actions: NDArray[np.int64] = np.zeros(0, np.int64)
-        self._q: NDArray[np.float32] | None = None
-        """Q-values of the observation acted on next (computed when it arrived), None at an episode's start."""
+        self._streams: dict[int, _Stream] = {}
+        self._due: list[int] = []
+        """The env whose stored transition made each due update due, in the learner's order."""
 
-    def _q_values(self, mode: str, observation: Observation) -> NDArray[np.float32]:
-        return self.learner.q_values(mode, observation["image"], observation["joints"])
+    def _q_values(
+        self, modes: Mapping[int, str], observations: Mapping[int, Observation]
+    ) -> dict[int, NDArray[np.float32]]:
+        """Q-values of each env's observation under its mode's network: one forward pass per mode."""
+        q: dict[int, NDArray[np.float32]] = {}
+        for mode in dict.fromkeys(modes.values()):  # modes in order of first appearance
+            envs = [env for env, env_mode in modes.items() if env_mode == mode]
+            images = np.stack([observations[env]["image"] for env in envs])
+            joints = np.stack([observations[env]["joints"] for env in envs])
+            q.update(zip(envs, self.learner.q_values_batch(mode, images, joints), strict=True))
+        return q
 
-    def act(self, observation: Observation, info: Mapping[str, Any], epsilon: float) -> NDArray[np.int64]:
-        if self._q is None:  # the first observation of an episode
-            self._mode = self.network_modes[info["camera"]]
-            self._q = self._q_values(self._mode, observation)
-        self._observation = observation
-        actions = self.learner.act(self._q, epsilon)
-        self._actions = actions  # stored as executed: a wrapper changing an entry (RandomCameras) changes it here
+    def act(
+        self,
+        observations: Mapping[int, Observation],
+        infos: Mapping[int, Mapping[str, Any]],
+        epsilon: Mapping[int, float],
+    ) -> dict[int, Actions]:
+        streams = {env: self._streams.setdefault(env, _Stream()) for env in observations}
+        starting = {
+            env: self.network_modes[infos[env]["camera"]] for env, stream in streams.items() if stream.q is None
+        }
+        for env, q in self._q_values(starting, observations).items():  # the first observations of episodes
+            streams[env].mode, streams[env].q = starting[env], q
+        actions = {}
+        for env, stream in streams.items():
+            assert stream.q is not None
+            stream.observation = observations[env]
+            # stored as executed: a wrapper changing an entry (RandomCameras) changes it here
+            stream.actions = actions[env] = self.learner.act(stream.q, epsilon[env])
         return actions
 
-    def observe(self, step: SystemStep, *, learn: bool) -> Feedback:
-        learner, q = self.learner, self._q
-        assert q is not None, "observe() follows act()"
-        next_mode = self.network_modes[step.info["camera"]]
-        next_q = self._q_values(next_mode, step.observation)
-        intrinsic = learner.intrinsic(next_q if learner.config.intrinsic_state == "next" else q)
+    def observe(self, steps: Mapping[int, SystemStep], *, learn: bool) -> dict[int, Feedback]:
+        learner = self.learner
+        next_modes = {env: self.network_modes[step.info["camera"]] for env, step in steps.items()}
+        next_q = self._q_values(next_modes, {env: step.observation for env, step in steps.items()})
+        feedback = {}
+        for env, step in steps.items():
+            stream = self._streams[env]
+            assert stream.q is not None, "observe() follows act()"
+            intrinsic = learner.intrinsic(next_q[env] if learner.config.intrinsic_state == "next" else stream.q)
+            feedback[env] = Feedback(intrinsic=intrinsic)
+            if learn:
+                due = learner.updates_due
+                learner.store(
+                    stream.mode,
+                    Transition(
+                        image=stream.observation["image"],
+                        joints=stream.observation["joints"],
+                        actions=stream.actions,
+                        reward=step.reward,
+                        intrinsic=intrinsic,
+                        next_image=step.observation["image"],
+                        next_joints=step.observation["joints"],
+                        terminated=step.terminated,
+                        next_mode=learner.modes.index(next_modes[env]),
+                    ),
+                    defer=True,
+                )
+                self._due += [env] * (learner.updates_due - due)
+            ended = step.terminated or step.truncated
+            stream.mode, stream.q = next_modes[env], None if ended else next_q[env]
         self.timer.lap("act")
-        if learn:
-            learner.store(
-                self._mode,
-                Transition(
-                    image=self._observation["image"],
-                    joints=self._observation["joints"],
-                    actions=self._actions,
-                    reward=step.reward,
-                    intrinsic=intrinsic,
-                    next_image=step.observation["image"],
-                    next_joints=step.observation["joints"],
-                    terminated=step.terminated,
-                    next_mode=learner.modes.index(next_mode),
-                ),
-                defer=True,
-            )
-            self.timer.lap("store")
-        ended = step.terminated or step.truncated
-        self._mode, self._q = next_mode, None if ended else next_q
-        return Feedback(intrinsic=intrinsic)
+        return feedback
 
-    def update(self) -> float | None:
-        loss = self.learner.learn_due()
-        if loss is not None:
+    def update(self) -> list[tuple[int, float]]:
+        losses = self.learner.learn_due()
+        due, self._due = self._due, []
+        if losses:
             self.timer.lap("update")
-        return loss
+        return list(zip(due, losses, strict=True))
 
     def state_dict(self) -> dict[str, Any]:
         """A snapshot (copied: later learning does not change it)."""
@@ -193,6 +263,7 @@ class LearnedPolicy:
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         self.learner.load_state_dict(state)
+        self._streams.clear()
 
     def load_weights(self, state: dict[str, Any]) -> None:
         self.learner.load_weights(state)
@@ -217,15 +288,21 @@ class RandomCameras:
         self._switcher = switcher
         self._cameras = policy.learner.layout.head_actions[switcher]
 
-    def act(self, observation: Observation, info: Mapping[str, Any], epsilon: float) -> NDArray[np.int64]:
-        actions = self.policy.act(observation, info, epsilon)
-        actions[self._switcher] = self.rng.integers(self._cameras)
+    def act(
+        self,
+        observations: Mapping[int, Observation],
+        infos: Mapping[int, Mapping[str, Any]],
+        epsilon: Mapping[int, float],
+    ) -> dict[int, Actions]:
+        actions = self.policy.act(observations, infos, epsilon)
+        for env_actions in actions.values():
+            env_actions[self._switcher] = self.rng.integers(self._cameras)
         return actions
 
-    def observe(self, step: SystemStep, *, learn: bool) -> Feedback:
-        return self.policy.observe(step, learn=learn)
+    def observe(self, steps: Mapping[int, SystemStep], *, learn: bool) -> dict[int, Feedback]:
+        return self.policy.observe(steps, learn=learn)
 
-    def update(self) -> float | None:
+    def update(self) -> list[tuple[int, float]]:
         return self.policy.update()
 
     def state_dict(self) -> dict[str, Any]:

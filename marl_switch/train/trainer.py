@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import os
 import statistics
 import threading
 import time
@@ -40,12 +41,22 @@ from marl_switch.train.closed_loop import ClosedLoopFigures, EpisodeTrace, pair_
 from marl_switch.train.config import TWIN_SEED, TrainConfig
 from marl_switch.train.config_io import ConfigError
 from marl_switch.train.env_worker import EnvWorker, RemoteEnv
-from marl_switch.train.episode import EVALUATION_SEED, episode_seed, run_episode
+from marl_switch.train.episode import EVALUATION_SEED, EpisodePlan, episode_seed, run_episode, run_episodes
 from marl_switch.train.observers import EpisodeObserver, StepLog
 from marl_switch.train.video import EpisodeRecorder
 
-__all__ = ["CHECKPOINT", "RunResult", "build_env", "build_learner", "build_policy", "evaluate", "run_episode", "train"]
-from marl_switch.train.metrics import MetricsLog
+__all__ = [
+    "CHECKPOINT",
+    "RunResult",
+    "build_env",
+    "build_learner",
+    "build_policy",
+    "evaluate",
+    "run_episode",
+    "run_episodes",
+    "train",
+]
+from marl_switch.train.metrics import MetricsLog, metrics_columns
 from marl_switch.train.policy import LearnedPolicy, Policy, RandomCameras, RandomPolicy
 from marl_switch.train.timing import LoopTimer
 
@@ -141,17 +152,39 @@ def train(
     """Train (or continue training) ``config`` in ``run_dir``; returns the metric rows.
 
     ``on_checkpoint(run_dir)`` runs after every checkpoint is written: the Ray backend
-    copies the run folder off a node that may be lost there. ``env_worker`` steps the env in
-    a child process while the learner updates (``env_worker.EnvWorker``): the same results
-    bit for bit, in less wall time when a second core is free.
+    copies the run folder off a node that may be lost there. ``env_worker`` steps each of the
+    ``config.envs`` envs in a child process of its own while the learner updates
+    (``env_worker.EnvWorker``): the same results bit for bit as in-process, in less wall time
+    when cores are free.
     """
     run_dir.mkdir(parents=True, exist_ok=True)
+    check_envs_here(config.envs)
     threading.Thread(target=_import_plotting, name="import-plotting", daemon=True).start()
-    system: System = EnvWorker(config.run_env) if env_worker else SystemView(build_env(config))
+    systems: list[System] = (
+        list(EnvWorker.many(config.run_env, config.envs))
+        if env_worker
+        else [SystemView(build_env(config)) for _ in range(config.envs)]
+    )
     try:
-        return _train(config, run_dir, system, resume, init_from, progress, timer or LoopTimer(), on_checkpoint)
+        return _train(config, run_dir, systems, resume, init_from, progress, timer or LoopTimer(), on_checkpoint)
     finally:
-        system.env.close()
+        for system in systems:
+            system.env.close()
+
+
+def max_envs(cores: int | None = None) -> int:
+    """The most envs per learner a run takes on a machine with ``cores`` cores (default: this one's):
+    4 per core, at least 8. Beyond that the envs only queue for the cores (docs/speed.md)."""
+    return max(8, 4 * (cores or os.cpu_count() or 1))
+
+
+def check_envs_here(envs: int) -> None:
+    """Refuse more envs than ``max_envs()`` for this machine, naming the flag."""
+    if envs > max_envs():
+        raise ConfigError(
+            f"--envs {envs} is more than this machine's {os.cpu_count()} cores can step "
+            f"(at most {max_envs()} envs per learner here: 4 per core, at least 8)"
+        )
 
 
 def _import_plotting() -> None:
@@ -164,22 +197,29 @@ def _import_plotting() -> None:
         import marl_switch.train.plots  # noqa: F401
 
 
+def checkpoint_parts(start: int, episodes: int, every: int) -> list[range]:
+    """The episodes from ``start`` on, in parts that end where a checkpoint is due: after every
+    ``every``-th episode and after the last."""
+    stops = [*range((start // every + 1) * every, episodes, every), episodes]
+    return [range(begin, stop) for begin, stop in zip([start, *stops], stops, strict=False) if stop > begin]
+
+
 def _train(
     config: TrainConfig,
     run_dir: Path,
-    system: System,
+    systems: list[System],
     resume: bool,
     init_from: Path | None,
     progress: bool,
     timer: LoopTimer,
     on_checkpoint: Callable[[Path], None] | None,
 ) -> RunResult:
-    """The training run on an open ``system``: resume or start, then the episodes, checkpoints,
+    """The training run on open ``systems`` (one per env): resume or start, then the episodes, checkpoints,
     metrics rows and the end-of-run files. One function over 60 lines on purpose: it is the
     run read top to bottom, as CleanRL's scripts are, and each part is a call to a helper."""
     files = RunDir(run_dir)
     checkpoint_path = files.checkpoint
-    policy = build_policy(config, system, np.random.default_rng(config.seed), timer)
+    policy = build_policy(config, systems[0], np.random.default_rng(config.seed), timer)
     start, total_steps, rows = 0, 0, []
 
     if resume:
@@ -197,52 +237,55 @@ def _train(
         policy.load_weights(load_checkpoint(init_from)["policy"])
     atomic_write_text(files.config, json.dumps(config.record(), indent=2, sort_keys=True) + "\n")
 
-    log = MetricsLog(files.metrics, rows, files.tensorboard if config.tensorboard else None)
+    log = MetricsLog(
+        files.metrics, rows, files.tensorboard if config.tensorboard else None, metrics_columns(config.envs)
+    )
     writer = CheckpointWriter()
     bar = tqdm(
-        range(start, config.episodes),
         initial=start,
         total=config.episodes,
-        desc=f"train {config.variant}",
+        desc=f"train {config.variant} ({config.envs} env{'s' if config.envs > 1 else ''})",
         unit="ep",
         disable=not progress,
     )
-    worker_cpu = system.cpu_seconds()
-    started_wall, started_cpu = time.perf_counter(), time.process_time()
+    worker_cpu = sum(system.cpu_seconds() for system in systems)
+    started_wall, started_cpu, started_steps = time.perf_counter(), time.process_time(), total_steps
     try:
-        for episode in bar:
-            metrics = run_episode(
-                system,
-                policy,
-                episode=episode,
-                env_seed=episode_seed(config.seed, episode),
-                epsilon=epsilon_schedule(config.learner, episode, config.episodes),
-                learn=True,
-                total_steps=total_steps,
-                timer=timer,
+        # Episodes run in parts that end at a checkpoint: every env finishes its episode before the
+        # checkpoint, so it holds no episode in progress and a resumed run goes on exactly.
+        for part in checkpoint_parts(start, config.episodes, config.checkpoint_every):
+            plans = (
+                EpisodePlan(
+                    episode=episode,
+                    env_seed=episode_seed(config.seed, episode),
+                    epsilon=epsilon_schedule(config.learner, episode, config.episodes),
+                )
+                for episode in part
             )
-            total_steps = metrics.total_steps
-            log.append(metrics, {"env_steps_per_second": total_steps / max(sum(timer.totals.values()), 1e-9)})
-            recent = log.rows[-10:]
-            bar.set_postfix(
-                reward=f"{statistics.fmean(r['return_ext'] for r in recent):+.3f}",
-                success=f"{statistics.fmean(r['success'] for r in recent):.2f}",
-            )
-            timer.lap("log")
-            if (episode + 1) % config.checkpoint_every == 0 or episode + 1 == config.episodes:
-                snapshot = {  # a copy: the loop goes on while the writer thread saves it
-                    "config": config_io.to_dict(config),
-                    "package_version": marl_switch.__version__,
-                    "episode": episode + 1,
-                    "total_steps": total_steps,
-                    "rows": list(log.rows),
-                    "policy": policy.state_dict(),
-                }
-                writer.submit(checkpoint_path, snapshot)
-                if on_checkpoint is not None:
-                    writer.wait()  # the callback copies the written folder
-                    on_checkpoint(run_dir)
-                timer.lap("checkpoint")
+            for metrics in run_episodes(systems, policy, plans, learn=True, total_steps=total_steps, timer=timer):
+                total_steps = metrics.total_steps
+                log.append(metrics, {"env_steps_per_second": total_steps / max(sum(timer.totals.values()), 1e-9)})
+                recent = log.rows[-10:]
+                bar.update()
+                bar.set_postfix(
+                    reward=f"{statistics.fmean(r['return_ext'] for r in recent):+.3f}",
+                    success=f"{statistics.fmean(r['success'] for r in recent):.2f}",
+                    steps_per_s=f"{(total_steps - started_steps) / (time.perf_counter() - started_wall):.0f}",
+                )
+                timer.lap("log")
+            snapshot = {  # a copy: the loop goes on while the writer thread saves it
+                "config": config_io.to_dict(config),
+                "package_version": marl_switch.__version__,
+                "episode": part.stop,
+                "total_steps": total_steps,
+                "rows": list(log.rows),
+                "policy": policy.state_dict(),
+            }
+            writer.submit(checkpoint_path, snapshot)
+            if on_checkpoint is not None:
+                writer.wait()  # the callback copies the written folder
+                on_checkpoint(run_dir)
+            timer.lap("checkpoint")
     except BaseException:
         writer.wait(raise_error=False)  # the last checkpoint is on disk; the first error is the one raised
         raise
@@ -252,7 +295,7 @@ def _train(
     writer.wait()  # the last checkpoint is on disk (or its error raised) before train returns
     timer.lap("checkpoint")
     timer.loop_wall_s, timer.loop_cpu_s = time.perf_counter() - started_wall, time.process_time() - started_cpu
-    timer.worker_cpu_s = system.cpu_seconds() - worker_cpu
+    timer.worker_cpu_s = sum(system.cpu_seconds() for system in systems) - worker_cpu
     timer.checkpoint_write_s = writer.seconds
     from marl_switch.train.plots import plot_training  # matplotlib, only once a run has rows to plot
 

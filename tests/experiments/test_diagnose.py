@@ -52,11 +52,11 @@ def test_perception_uses_only_the_observed_camera_centroid():
     assert isinstance(source, CameraEstimate)
     observation = {"joints": np.array(config.start_pose)}
     info = {"camera": "head", "cube_centroid": {"head": (40.0, 40.0)}, "step": 0}
-    controller.act(observation, info, 0.0)
+    controller.decide(observation, info)
     np.testing.assert_allclose(source.estimate, source.prior)  # a head sighting is not the hand's
     assert source.sightings == 0
     hand_info = {"camera": "hand", "cube_centroid": {"hand": (40.0, 40.0)}, "step": 1}
-    controller.act(observation, hand_info, 0.0)
+    controller.decide(observation, hand_info)
     assert source.sightings == 1 and source.estimate[0] != source.prior[0]  # its own camera's is
     model.close()
 

@@ -98,7 +98,7 @@ class FixedSequence(Controller):
     def __init__(self, system: SystemView) -> None:
         self.switcher = SWITCHER in system.agents
 
-    def act(self, observation: Any, info: Mapping[str, Any], epsilon: float) -> NDArray[np.int64]:
+    def decide(self, observation: Any, info: Mapping[str, Any]) -> NDArray[np.int64]:
         step = int(info["step"])
         actions = list(SEQUENCE[step % len(SEQUENCE)])
         if self.switcher:

@@ -6,14 +6,14 @@ import numpy as np
 import pytest
 
 from marl_switch.envs.system import SystemView
-from marl_switch.train.env_worker import EnvWorker, EnvWorkerError, step_while
+from marl_switch.train.env_worker import EnvWorker, EnvWorkerError
 from marl_switch.train.trainer import build_env
 from tests.train.helpers import FAST
 
 
 def test_a_worker_env_steps_exactly_as_the_env_in_process_and_reports_child_errors():
     local = SystemView(build_env(FAST))
-    worker = EnvWorker(FAST.run_env)
+    worker, other = EnvWorker.many(FAST.run_env, 2)  # started together; the second resets while the first steps
     try:
         assert worker.agents == local.agents and worker.action_sizes == local.action_sizes
         assert worker.env.observation_space(worker.agents[0]) == local.env.observation_space(local.agents[0])
@@ -24,8 +24,10 @@ def test_a_worker_env_steps_exactly_as_the_env_in_process_and_reports_child_erro
             while local.running:
                 actions = np.array([rng.integers(n) for n in local.action_sizes])
                 mine = local.step(actions)
-                theirs, work = step_while(worker, actions, lambda: "done while the child stepped")
-                assert work == "done while the child stepped"
+                worker.start_step(actions)
+                other.start_reset(seed=seed)  # in flight at the same time as the step
+                theirs = worker.finish_step()
+                assert other.finish_reset()[1]["distance"] == a_info["distance"]
                 assert np.array_equal(mine.observation["image"], theirs.observation["image"])
                 assert np.array_equal(mine.observation["joints"], theirs.observation["joints"])
                 ends = (theirs.reward, theirs.terminated, theirs.truncated)
@@ -38,5 +40,6 @@ def test_a_worker_env_steps_exactly_as_the_env_in_process_and_reports_child_erro
         worker.reset(seed=5)  # the child goes on after an error in a request
     finally:
         worker.close()
+        other.close()
         local.env.close()
     worker.close()  # closing twice is harmless

@@ -52,7 +52,7 @@ def test_random_switch_looks_through_the_cameras_its_own_generator_draws(tmp_pat
 def test_the_controls_resume_exactly_and_evaluate(tmp_path, agent):
     config = fast(variant=agent, episodes=4, checkpoint_every=2)
     train(config, tmp_path / "whole", progress=False)
-    train(fast(variant=agent, episodes=3, checkpoint_every=2), tmp_path / "split", progress=False)
+    train(fast(variant=agent, episodes=2, checkpoint_every=2), tmp_path / "split", progress=False)
     train(config, tmp_path / "split", resume=True, progress=False)
     assert (tmp_path / "whole" / "metrics.csv").read_bytes() == (tmp_path / "split" / "metrics.csv").read_bytes()
     first = evaluate(tmp_path / "whole" / CHECKPOINT, episodes=2, progress=False)

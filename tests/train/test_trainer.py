@@ -15,7 +15,7 @@ from marl_switch.train import config_io, evaluate, train
 from marl_switch.train import trainer as trainer_module
 from marl_switch.train.checkpoint import CheckpointError, CheckpointWriter, load_checkpoint, save_checkpoint
 from marl_switch.train.closed_loop import VERDICTS
-from marl_switch.train.metrics import COLUMNS
+from marl_switch.train.metrics import metrics_columns
 from marl_switch.train.trainer import CHECKPOINT
 from tests.train.helpers import FAST, fast
 
@@ -24,7 +24,7 @@ def test_a_run_writes_config_metrics_checkpoint_and_plot(tmp_path):
     result = train(FAST, tmp_path, progress=False)
     assert json.loads((tmp_path / "config.json").read_text())["seed"] == FAST.seed
     rows = read_csv(tmp_path / "metrics.csv")
-    assert len(rows) == FAST.episodes and list(rows[0]) == list(COLUMNS)
+    assert len(rows) == FAST.episodes and list(rows[0]) == list(metrics_columns(FAST.envs))
     assert [row["episode"] for row in rows] == [0, 1, 2, 3]
     assert all(row["steps"] == FAST.env.max_cycles or row["success"] for row in rows)
     buffers = load_checkpoint(tmp_path / CHECKPOINT)["policy"]["buffers"]
@@ -44,34 +44,43 @@ def test_same_seed_and_config_give_the_same_metrics_file(tmp_path):
     assert other.rows != read_csv(tmp_path / "a" / "metrics.csv")
 
 
-@pytest.mark.parametrize("agent", ["switching", "head", "both", "blind", "random"])
-def test_resume_continues_exactly_where_it_stopped(tmp_path, agent):
-    config = fast(variant=agent, episodes=6, checkpoint_every=2)
+@pytest.mark.parametrize(
+    ("agent", "envs", "first_part"),
+    [
+        *[(agent, 1, 3) for agent in ("switching", "head", "both", "blind", "random")],
+        *[("switching", 3, 4), ("random", 3, 4), ("head", 2, 2)],
+    ],
+)
+def test_resume_continues_exactly_where_it_stopped(tmp_path, agent, envs, first_part):
+    """With one env a run stopped anywhere continues exactly; with several, where it stopped at a
+    checkpoint of the longer run (a multiple of checkpoint_every): its envs had no episode in flight."""
+    config = fast(variant=agent, episodes=6, checkpoint_every=2, envs=envs)
     train(config, tmp_path / "whole", progress=False)
-    train(
-        fast(variant=agent, episodes=3, checkpoint_every=2), tmp_path / "split", progress=False
-    )  # checkpoint at 2 and 3
+    first = fast(variant=agent, episodes=first_part, checkpoint_every=2, envs=envs)
+    train(first, tmp_path / "split", progress=False)
     train(config, tmp_path / "split", resume=True, progress=False)
     assert (tmp_path / "whole" / "metrics.csv").read_bytes() == (tmp_path / "split" / "metrics.csv").read_bytes()
 
 
-def test_an_interrupted_run_resumes_from_its_last_checkpoint(tmp_path, monkeypatch):
-    config = fast(episodes=5, checkpoint_every=2)
+@pytest.mark.parametrize("envs", [1, 3])
+def test_an_interrupted_run_resumes_from_its_last_checkpoint(tmp_path, monkeypatch, envs):
+    config = fast(episodes=5, checkpoint_every=2, envs=envs)
     train(config, tmp_path / "whole", progress=False)
-    real = trainer_module.run_episode
-    calls = {"n": 0}
+    real = trainer_module.run_episodes
+    ended = {"n": 0}
 
     def crash_in_episode_four(*args, **kwargs):
-        calls["n"] += 1
-        if calls["n"] == 4:
-            raise KeyboardInterrupt
-        return real(*args, **kwargs)
+        for metrics in real(*args, **kwargs):
+            ended["n"] += 1
+            if ended["n"] == 4:
+                raise KeyboardInterrupt
+            yield metrics
 
-    monkeypatch.setattr(trainer_module, "run_episode", crash_in_episode_four)
+    monkeypatch.setattr(trainer_module, "run_episodes", crash_in_episode_four)
     with pytest.raises(KeyboardInterrupt):
         train(config, tmp_path / "split", progress=False)
     assert len(read_csv(tmp_path / "split" / "metrics.csv")) == 3  # rows are flushed as they come
-    monkeypatch.setattr(trainer_module, "run_episode", real)
+    monkeypatch.setattr(trainer_module, "run_episodes", real)
     train(config, tmp_path / "split", resume=True, progress=False)  # back to the checkpoint at episode 2
     assert (tmp_path / "whole" / "metrics.csv").read_bytes() == (tmp_path / "split" / "metrics.csv").read_bytes()
 
@@ -194,7 +203,7 @@ def _fast_config_file(folder: Path) -> Path:
 
 
 def test_the_env_worker_gives_the_same_run_bit_for_bit_and_resumes_exactly(tmp_path):
-    """The env in a child process, stepping while the learner updates, changes no byte of the
+    """The envs in child processes, stepping while the learner updates, change no byte of the
     run; a resumed worker run continues exactly as an uninterrupted in-process one."""
     config = fast(episodes=5, checkpoint_every=2)
     train(config, tmp_path / "inline", progress=False)
@@ -205,7 +214,7 @@ def test_the_env_worker_gives_the_same_run_bit_for_bit_and_resumes_exactly(tmp_p
     worker_state = load_checkpoint(tmp_path / "worker" / CHECKPOINT)["policy"]
     for mode in ("head", "hand"):
         assert all(torch.equal(inline_state["online"][mode][k], v) for k, v in worker_state["online"][mode].items())
-    train(fast(episodes=3, checkpoint_every=2), tmp_path / "split", progress=False, env_worker=True)
+    train(fast(episodes=4, checkpoint_every=2), tmp_path / "split", progress=False, env_worker=True)
     train(config, tmp_path / "split", resume=True, progress=False, env_worker=True)
     assert (tmp_path / "split" / "metrics.csv").read_bytes() == expected
 
