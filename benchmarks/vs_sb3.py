@@ -3,15 +3,17 @@
 Each pair runs, one after the other (the order alternating between pairs, so machine noise
 hits both alike), two fresh processes:
 
-* ``marl-switch train --episodes N`` with the default config (the state switching agent;
-  the env in a worker process on 2+ cores, one learner thread, its checkpoints, metrics,
-  TensorBoard scalars and end-of-run plot);
+* ``marl-switch train --episodes N`` with the default config (the state switching agent,
+  ``TrainConfig.envs`` envs, each in a worker process on 2+ cores, one learner thread, its
+  checkpoints, metrics, TensorBoard scalars and end-of-run plot);
 * SB3 ``DQN("MultiInputPolicy")`` on the same default env through SuperSuit
   (``pettingzoo_env_to_vec_env_v1``: 1 env = one vector slot per agent, 8 slots, as
-  ``marl_switch.integrations.sb3``), for the same number of env steps, at the same update
-  ratio: one gradient step on a minibatch of 32 every 32 env steps (``train_freq`` 32
-  vector steps), a 2000-transition buffer per stream (SB3's ``buffer_size`` counts all 8
-  slots together, so 8 x 2000), ``learning_starts`` 0, one torch thread unless told.
+  ``marl_switch.integrations.sb3``) with the same number of envs (``concat_vec_envs_v1``
+  with that many copies and ``num_cpus`` as many, one process each, as ours), for the same
+  number of env steps, at the same update ratio: one gradient step on a minibatch of 32
+  every 32 env steps (``train_freq`` 32 / envs vector steps), a 2000-transition buffer per
+  stream (SB3's ``buffer_size`` counts all slots together, so 8 x envs x 2000),
+  ``learning_starts`` 0, one torch thread unless told.
 
 Both times include the interpreter start and imports. Prints every pair, the medians, the
 ratio SB3 / marl-switch per env step (issue 11's goal: >= 1.5) and the settings. Needs the
@@ -19,7 +21,7 @@ ratio SB3 / marl-switch per env step (issue 11's goal: >= 1.5) and the settings.
 train`` with the code of commit REV (``git archive`` into a temporary folder, on
 ``PYTHONPATH``), and prints this checkout's speed-up over it; the order rotates over the three.
 
-    python benchmarks/vs_sb3.py [--episodes 40] [--pairs 3] [--sb3-threads 1] [--base REV]
+    python benchmarks/vs_sb3.py [--episodes 40] [--pairs 3] [--sb3-threads 1] [--base REV] [--envs 4]
 """
 
 from __future__ import annotations
@@ -44,8 +46,8 @@ MAX_CYCLES = 50
 """Steps per episode of the default env."""
 
 
-def sb3_child(env_steps: int, threads: int) -> None:
-    """The SB3 process: DQN on the SuperSuit vector env for ``env_steps`` env steps."""
+def sb3_child(env_steps: int, threads: int, envs: int) -> None:
+    """The SB3 process: DQN on the SuperSuit vector env of ``envs`` envs for ``env_steps`` env steps."""
     import torch
 
     torch.set_num_threads(threads)
@@ -57,14 +59,16 @@ def sb3_child(env_steps: int, threads: int) -> None:
 
     env = sawyer_switch_v0.parallel_env(max_cycles=MAX_CYCLES)
     slots = len(env.possible_agents)
-    vector = ss.concat_vec_envs_v1(ss.pettingzoo_env_to_vec_env_v1(env), 1, num_cpus=1, base_class="stable_baselines3")
+    vector = ss.concat_vec_envs_v1(
+        ss.pettingzoo_env_to_vec_env_v1(env), envs, num_cpus=envs, base_class="stable_baselines3"
+    )
     set_random_seed(0)
     model = DQN(
         "MultiInputPolicy",
         vector,
-        buffer_size=BUFFER * slots,
+        buffer_size=BUFFER * slots * envs,
         batch_size=BATCH,
-        train_freq=(BATCH, "step"),
+        train_freq=(max(1, BATCH // envs), "step"),
         gradient_steps=1,
         learning_starts=0,
         verbose=0,
@@ -105,19 +109,26 @@ def main() -> None:
     parser.add_argument("--pairs", type=int, default=3, help="paired, interleaved runs")
     parser.add_argument("--sb3-threads", type=int, default=1, help="torch threads of the SB3 process")
     parser.add_argument("--base", help="also time marl-switch with this commit's code (e.g. the one before a change)")
+    parser.add_argument("--envs", type=int, help="envs of both (default: marl-switch's default TrainConfig.envs)")
     parser.add_argument("--sb3-child", type=int, help=argparse.SUPPRESS)
     args = parser.parse_args()
+    if args.envs is None:
+        from marl_switch.train.config import TrainConfig
+
+        args.envs = TrainConfig().envs
     if args.sb3_child is not None:
-        sb3_child(args.sb3_child, args.sb3_threads)
+        sb3_child(args.sb3_child, args.sb3_threads, args.envs)
         return
     env_steps = args.episodes * MAX_CYCLES
     marl_switch = str(Path(sys.executable).with_name("marl-switch"))
     sb3 = [sys.executable, __file__, "--sb3-child", str(env_steps), "--sb3-threads", str(args.sb3_threads)]
+    sb3 += ["--envs", str(args.envs)]
     print(
-        f"settings: marl-switch train --episodes {args.episodes} (default config, switching agent, batch {BATCH}, "
-        f"buffer {BUFFER} per mode, one update per {BATCH} env steps per mode) vs SB3 DQN MultiInputPolicy, "
-        f"SuperSuit 1 env x 8 slots, {env_steps} env steps, train_freq {BATCH}, batch {BATCH}, buffer "
-        f"{BUFFER} x 8, {args.sb3_threads} torch thread(s); {args.pairs} pairs, order rotating"
+        f"settings: marl-switch train --episodes {args.episodes} --envs {args.envs} (default config, switching agent, "
+        f"batch {BATCH}, buffer {BUFFER} per mode, one update per {BATCH} env steps per mode) vs SB3 DQN "
+        f"MultiInputPolicy, SuperSuit {args.envs} env(s) x 8 slots in {args.envs} process(es), {env_steps} env "
+        f"steps, train_freq {max(1, BATCH // args.envs)}, batch {BATCH}, buffer {BUFFER} x 8 x {args.envs}, "
+        f"{args.sb3_threads} torch thread(s); {args.pairs} pairs, order rotating"
     )
     with tempfile.TemporaryDirectory() as code_folder:
         base_code = extract(args.base, Path(code_folder)) if args.base else None
@@ -131,7 +142,7 @@ def pairs(args: argparse.Namespace, marl_switch: str, sb3: list[str], env_steps:
             run_dir, base_dir = Path(folder) / "run", Path(folder) / "base"
             flags = ["train", "--episodes", str(args.episodes), "--no-progress", "--run-dir"]
             jobs: dict[str, tuple[list[str], Path | None]] = {
-                "ours": ([marl_switch, *flags, str(run_dir)], None),
+                "ours": ([marl_switch, "train", "--envs", str(args.envs), *flags[1:], str(run_dir)], None),
                 "sb3": (sb3, None),
             }
             if base_code is not None:

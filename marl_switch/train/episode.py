@@ -3,11 +3,11 @@
 The same loop trains, evaluates greedily and runs the random baseline (or any other
 ``Policy``), so all are measured identically. It sees each env as one system
 (``envs.system.SystemView``, or an ``EnvWorker`` in a child process): one observation,
-reward and end per step. It drives a list of envs in lockstep, each playing its own
-episodes: every round the policy acts for all running envs at once (one forward pass per
-camera mode), the envs step in parallel while the updates made due run, and an env whose
-episode ended starts the next planned one. With one env this is exactly the one-episode
-loop it grew from, bit for bit.
+reward and end per step. It drives a list of envs, each playing its own episodes, in two
+groups that take turns: the policy acts for a group's envs at once (one forward pass per
+camera mode), and while they step the learner observes and acts for the other group and
+runs the updates made due; an env whose episode ended starts the next planned one. With
+one env this is exactly the one-episode loop it grew from, bit for bit.
 """
 
 from __future__ import annotations
