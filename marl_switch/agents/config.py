@@ -11,7 +11,7 @@ documented on the field.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, ClassVar, Literal
 
 from marl_switch.choices import check_choice
 
@@ -66,6 +66,9 @@ class NetworkConfig:
 @dataclass(frozen=True, kw_only=True)
 class LearnerConfig:
     """Constants of Algorithm 1."""
+
+    ADDED_FIELDS: ClassVar[dict[str, Any]] = {"background_updates": False}
+    """Fields added since 0.1 (field -> the value runs had before): older ``config.json`` files load as they ran."""
 
     gamma: float = 0.9
     """Discount factor (paper: 0.9)."""
@@ -127,6 +130,13 @@ class LearnerConfig:
     spin-waits then slow acting several times over; docs/speed.md has the measurement)."""
     device: str = "cpu"
     """Torch device for the networks (``cpu``, ``cuda``, ...)."""
+    background_updates: bool = False
+    """Run the updates in a background thread while the envs step and the learner acts, with
+    acting (and the intrinsic reward) on a copy of the weights taken when the previous update
+    finished: at most one update old. An update made due waits for the one before it, and an
+    ended episode waits for all (so each loss is counted in the episode that made it due); the
+    order is fixed by the loop, so a seeded run is still the same bytes every time. Off, every
+    update runs before the next action is chosen from its weights, as Algorithm 1 reads."""
 
     def __post_init__(self) -> None:
         checks = (
@@ -161,3 +171,5 @@ class LearnerConfig:
         check_choice("LearnerConfig.switcher_reward", self.switcher_reward, SwitcherReward)
         if not (isinstance(self.threads, int) and self.threads >= 0):
             raise ValueError(f"LearnerConfig.threads must be an integer >= 0, got {self.threads!r}")
+        if not isinstance(self.background_updates, bool):
+            raise ValueError(f"LearnerConfig.background_updates must be True or False, got {self.background_updates!r}")

@@ -19,6 +19,7 @@ The learner sees numpy arrays and mode names only; it knows nothing of PyBullet.
 from __future__ import annotations
 
 import copy
+import threading
 from collections.abc import Sequence
 from typing import Any
 
@@ -100,6 +101,14 @@ class SwitchingDQN:
             torch.manual_seed(seed)
             self.online = {mode: QNetwork(layout, network).to(self.device) for mode in self.modes}
         self.target = {mode: copy.deepcopy(net).requires_grad_(False) for mode, net in self.online.items()}
+        self.acting = (
+            {mode: copy.deepcopy(net).requires_grad_(False) for mode, net in self.online.items()}
+            if learner.background_updates
+            else self.online
+        )
+        """The networks that act and give the intrinsic reward: the online ones, or with
+        ``background_updates`` copies of them as the last finished update left them."""
+        self._background: _BackgroundUpdates | None = None
         self.optimizers = {
             mode: RMSprop(net.parameters(), lr=learner.learning_rate, alpha=learner.rms_rho, eps=learner.rms_eps)
             for mode, net in self.online.items()
@@ -145,7 +154,7 @@ class SwitchingDQN:
         # Copies of a few kB each: env observations are read-only, torch tensors want writable memory.
         image_tensor = torch.from_numpy(np.array(images, dtype=np.uint8)).to(self.device)
         joint_tensor = torch.from_numpy(np.array(joints, dtype=np.float32)).to(self.device)
-        q: NDArray[np.float32] = self.online[mode](image_tensor, joint_tensor).cpu().numpy()
+        q: NDArray[np.float32] = self.acting[mode](image_tensor, joint_tensor).cpu().numpy()
         return q
 
     def act(self, q_values: NDArray[np.float32], epsilon: float) -> NDArray[np.int64]:
@@ -189,10 +198,40 @@ class SwitchingDQN:
         """How many updates deferred stores have made due (``learn_due`` runs them)."""
         return len(self._due)
 
-    def learn_due(self) -> list[float]:
-        """Run the updates deferred ``store`` calls made due, in order; their losses (empty when none is due)."""
+    def learn_due(self, *, wait: bool = True) -> list[float]:
+        """Run the updates deferred ``store`` calls made due, in order; the losses of the updates
+        that finished (empty when none did).
+
+        With ``background_updates``, the due updates start in a background thread after the
+        one still running has finished and its weights have been copied to the acting networks;
+        their losses come with a later call. ``wait`` finishes every update first (the thread's
+        and the due ones) and copies the weights: the loop asks for that when an episode ends.
+        """
         due, self._due = self._due, []
-        return [self.update(mode, self.buffers[mode].sample(self.config.batch_size)) for mode in due]
+        if not self.config.background_updates:
+            return [self.update(mode, self.buffers[mode].sample(self.config.batch_size)) for mode in due]
+        losses = []
+        if self._background is not None and (due or wait):
+            losses += self._background.join()
+            self._background = None
+            self._publish()
+        if not due:
+            return losses
+        # sampled here, in the loop's thread, so the replay RNG is drawn in a fixed order
+        batches = [(mode, self.buffers[mode].sample(self.config.batch_size)) for mode in due]
+        if wait:
+            losses += [self.update(mode, batch) for mode, batch in batches]
+            self._publish()
+        else:
+            self._background = _BackgroundUpdates(self, batches)
+        return losses
+
+    def _publish(self) -> None:
+        """Copy the online weights to the acting networks (with ``background_updates``)."""
+        with torch.no_grad():
+            for mode in self.modes:
+                for acting, online in zip(self.acting[mode].parameters(), self.online[mode].parameters(), strict=True):
+                    acting.copy_(online)
 
     def update(self, mode: str, batch: Batch) -> float:
         """One gradient step of ``mode``'s network on ``batch``, then its soft target update."""
@@ -240,7 +279,7 @@ class SwitchingDQN:
 
     # -- checkpointing ------------------------------------------------------------------------
     def state_dict(self) -> dict[str, Any]:
-        assert not self._due, "a checkpoint is taken between steps, with no update due"
+        assert not self._due and self._background is None, "a checkpoint is taken between episodes, no update due"
         return {
             "modes": list(self.modes),
             "online": {mode: net.state_dict() for mode, net in self.online.items()},
@@ -270,3 +309,33 @@ class SwitchingDQN:
         for mode in self.modes:
             self.online[mode].load_state_dict(state["online"][mode])
             self.target[mode].load_state_dict(state["target"][mode])
+        if self.config.background_updates:
+            self._publish()
+
+
+class _BackgroundUpdates:
+    """Updates of a learner running in a thread of their own (``LearnerConfig.background_updates``).
+
+    Torch releases the GIL in its kernels, so the thread's forward and backward passes run
+    while the loop's thread acts on the acting networks, which the thread never touches. The
+    batches were drawn before it started; ``join`` waits for it and returns its losses (or
+    raises its error)."""
+
+    def __init__(self, learner: SwitchingDQN, batches: list[tuple[str, Batch]]) -> None:
+        self._losses: list[float] = []
+        self._error: BaseException | None = None
+        self._thread = threading.Thread(target=self._run, args=(learner, batches), name="marl-switch-update")
+        self._thread.start()
+
+    def _run(self, learner: SwitchingDQN, batches: list[tuple[str, Batch]]) -> None:
+        try:
+            for mode, batch in batches:
+                self._losses.append(learner.update(mode, batch))
+        except BaseException as error:  # raised in the loop's thread by join()
+            self._error = error
+
+    def join(self) -> list[float]:
+        self._thread.join()
+        if self._error is not None:
+            raise self._error
+        return self._losses

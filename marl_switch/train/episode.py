@@ -187,7 +187,7 @@ def run_episodes(
             ended = [env for env, step in steps.items() if step.terminated or step.truncated]
             timer.lap("other")
             if ended:
-                credit(running, policy.update())  # due updates run before an ended env's next episode acts
+                credit(running, policy.update(wait=True))  # every update done before an ended episode's row
                 for env in ended:
                     yield running.pop(env).metrics(total_steps=total_steps, both_cameras=both_cameras[env])
                 timer.lap("other")

@@ -61,11 +61,14 @@ class Policy(Protocol):
         updates that makes due run in ``update``)."""
         ...
 
-    def update(self) -> list[tuple[int, float]]:
-        """Run the updates the last ``observe`` made due: (env whose transition made it due, loss) each.
+    def update(self, *, wait: bool = False) -> list[tuple[int, float]]:
+        """Run the updates the last ``observe`` made due: (env whose transition made it due, loss)
+        of each that finished.
 
         The loop calls it while the envs take the next step: the next actions were chosen before,
-        from Q-values computed before these updates, exactly as if they had run inside ``observe``."""
+        from Q-values computed before these updates, exactly as if they had run inside ``observe``.
+        A policy may leave updates running in the background (``LearnerConfig.background_updates``)
+        and report them in a later call; ``wait`` (when an episode ends) finishes them all."""
         ...
 
     def state_dict(self) -> dict[str, Any]:
@@ -105,7 +108,7 @@ class Controller(ABC):
     def observe(self, steps: Mapping[int, SystemStep], *, learn: bool) -> dict[int, Feedback]:
         return dict.fromkeys(steps, Feedback())
 
-    def update(self) -> list[tuple[int, float]]:
+    def update(self, *, wait: bool = False) -> list[tuple[int, float]]:
         return []
 
     def state_dict(self) -> dict[str, Any]:
@@ -138,7 +141,7 @@ class RandomPolicy:
     def observe(self, steps: Mapping[int, SystemStep], *, learn: bool) -> dict[int, Feedback]:
         return dict.fromkeys(steps, Feedback())
 
-    def update(self) -> list[tuple[int, float]]:
+    def update(self, *, wait: bool = False) -> list[tuple[int, float]]:
         return []
 
     def state_dict(self) -> dict[str, Any]:
@@ -250,12 +253,12 @@ class LearnedPolicy:
         self.timer.lap("act")
         return feedback
 
-    def update(self) -> list[tuple[int, float]]:
-        losses = self.learner.learn_due()
-        due, self._due = self._due, []
+    def update(self, *, wait: bool = False) -> list[tuple[int, float]]:
+        losses = self.learner.learn_due(wait=wait)
+        credited, self._due = self._due[: len(losses)], self._due[len(losses) :]  # first made due, first done
         if losses:
             self.timer.lap("update")
-        return list(zip(due, losses, strict=True))
+        return list(zip(credited, losses, strict=True))
 
     def state_dict(self) -> dict[str, Any]:
         """A snapshot (copied: later learning does not change it)."""
@@ -302,8 +305,8 @@ class RandomCameras:
     def observe(self, steps: Mapping[int, SystemStep], *, learn: bool) -> dict[int, Feedback]:
         return self.policy.observe(steps, learn=learn)
 
-    def update(self) -> list[tuple[int, float]]:
-        return self.policy.update()
+    def update(self, *, wait: bool = False) -> list[tuple[int, float]]:
+        return self.policy.update(wait=wait)
 
     def state_dict(self) -> dict[str, Any]:
         return {**self.policy.state_dict(), "camera_rng": copy.deepcopy(self.rng.bit_generator.state)}
