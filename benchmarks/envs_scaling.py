@@ -15,7 +15,7 @@ between repeats, so machine noise hits all alike). For each it prints:
 
 The limit is the CPU one env step costs in all (env + acting + update) over the cores.
 
-    python benchmarks/envs_scaling.py [--episodes 60] [--repeats 2] [--envs 1,2,4,8]
+    python benchmarks/envs_scaling.py [--episodes 60] [--repeats 2] [--envs 1,2,4,8] [--background]
 """
 
 from __future__ import annotations
@@ -32,13 +32,15 @@ import time
 from pathlib import Path
 
 
-def child(envs: int, episodes: int, worker: bool) -> None:
+def child(envs: int, episodes: int, worker: bool, background: bool) -> None:
     """One measured training run in this process; prints its figures as one JSON line."""
     from marl_switch.train.config import TrainConfig
     from marl_switch.train.timing import LoopTimer
     from marl_switch.train.trainer import train
 
-    config = dataclasses.replace(TrainConfig(), episodes=episodes, envs=envs, tensorboard=False)
+    default = TrainConfig()
+    learner = dataclasses.replace(default.learner, background_updates=background)
+    config = dataclasses.replace(default, episodes=episodes, envs=envs, tensorboard=False, learner=learner)
     timer = LoopTimer()
     with tempfile.TemporaryDirectory() as folder:
         result = train(config, Path(folder), progress=False, timer=timer, env_worker=worker)
@@ -59,10 +61,12 @@ def child(envs: int, episodes: int, worker: bool) -> None:
     )
 
 
-def measure(envs: int, episodes: int, worker: bool) -> dict[str, float]:
+def measure(envs: int, episodes: int, worker: bool, background: bool) -> dict[str, float]:
     command = [sys.executable, __file__, "--child", str(envs), "--episodes", str(episodes)]
     if not worker:
         command.append("--inline")
+    if background:
+        command.append("--background")
     started = time.perf_counter()
     output = subprocess.run(command, check=True, capture_output=True, text=True).stdout
     figures: dict[str, float] = json.loads(output.strip().splitlines()[-1])
@@ -77,13 +81,19 @@ def main() -> None:
     parser.add_argument("--envs", default="1,2,4,8", help="comma-separated numbers of envs")
     parser.add_argument("--child", type=int, help=argparse.SUPPRESS)
     parser.add_argument("--inline", action="store_true", help=argparse.SUPPRESS)
+    parser.add_argument(
+        "--background",
+        action="store_true",
+        help="measure with the updates in a background thread (LearnerConfig.background_updates)",
+    )
     args = parser.parse_args()
     if args.child is not None:
-        child(args.child, args.episodes, worker=not args.inline)
+        child(args.child, args.episodes, worker=not args.inline, background=args.background)
         return
     settings = [(n, worker) for n in (int(v) for v in args.envs.split(",")) for worker in (True, False)]
     print(
-        f"settings: default config, {args.episodes} episodes per measurement, {args.repeats} interleaved repeats, "
+        f"settings: default config{' with background updates' if args.background else ''}, {args.episodes} "
+        f"episodes per measurement, {args.repeats} interleaved repeats, "
         f"{os.cpu_count()} cores; 'workers': one env process per env (train's default here), 'inline': the envs "
         "in the learner's process (compare's, one run per core)"
     )
@@ -91,7 +101,7 @@ def main() -> None:
     for repeat in range(args.repeats):
         order = settings[repeat % len(settings) :] + settings[: repeat % len(settings)]
         for n, worker in order:
-            figures = measure(n, args.episodes, worker)
+            figures = measure(n, args.episodes, worker, args.background)
             results[(n, worker)].append(figures)
             print(
                 f"repeat {repeat}: N={n} {'workers' if worker else 'inline '}: "
@@ -99,10 +109,8 @@ def main() -> None:
                 flush=True,
             )
     print()
-    header = (
-        "| N | envs in | env steps/s (process) | loop steps/s | CPU ms per env step: env | acting | update | rest |"
-    )
-    print(header + " | cores busy |")
+    header = "| N | envs in | env steps/s (process) | loop steps/s | CPU ms per env step: env | acting | update"
+    print(header + " | rest | cores busy |")
     print("|---|---|---|---|---|---|---|---|---|")
     for (n, worker), runs in results.items():
 
