@@ -8,9 +8,10 @@ between repeats, so machine noise hits all alike). For each it prints:
 
 * whole-process env steps/s (interpreter start, imports and env start-up included) and the
   loop's own rate;
-* the CPU per env step, split into the env (the workers' CPU, or the env's share in-process),
-  acting (forward passes, intrinsic reward, storing), the updates and the rest (pipes,
-  logging, checkpoints, the plotting import);
+* the CPU per env step, split into the env (the workers' CPU, or the env's share in-process)
+  and the learner's process (all its threads: acting, updates, pipes, logging, checkpoints,
+  the plotting import), with the loop thread's time acting (forward passes, intrinsic
+  reward, storing) and running or waiting for updates;
 * the cores the loop kept busy (CPU time / wall time).
 
 The limit is the CPU one env step costs in all (env + acting + update) over the cores.
@@ -84,35 +85,43 @@ def main() -> None:
     parser.add_argument(
         "--background",
         action="store_true",
-        help="measure with the updates in a background thread (LearnerConfig.background_updates)",
+        help="also measure every setting with the updates in a background thread (LearnerConfig.background_updates)",
     )
     args = parser.parse_args()
     if args.child is not None:
         child(args.child, args.episodes, worker=not args.inline, background=args.background)
         return
-    settings = [(n, worker) for n in (int(v) for v in args.envs.split(",")) for worker in (True, False)]
+    modes = (False, True) if args.background else (False,)
+    settings = [
+        (n, worker, background)
+        for n in (int(v) for v in args.envs.split(","))
+        for worker in (True, False)
+        for background in modes
+    ]
     print(
-        f"settings: default config{' with background updates' if args.background else ''}, {args.episodes} "
-        f"episodes per measurement, {args.repeats} interleaved repeats, "
+        f"settings: default config, {args.episodes} episodes per measurement, {args.repeats} interleaved repeats, "
         f"{os.cpu_count()} cores; 'workers': one env process per env (train's default here), 'inline': the envs "
-        "in the learner's process (compare's, one run per core)"
+        "in the learner's process (compare's, one run per core); 'background': LearnerConfig.background_updates"
     )
-    results: dict[tuple[int, bool], list[dict[str, float]]] = {setting: [] for setting in settings}
+    results: dict[tuple[int, bool, bool], list[dict[str, float]]] = {setting: [] for setting in settings}
     for repeat in range(args.repeats):
         order = settings[repeat % len(settings) :] + settings[: repeat % len(settings)]
-        for n, worker in order:
-            figures = measure(n, args.episodes, worker, args.background)
-            results[(n, worker)].append(figures)
+        for n, worker, background in order:
+            figures = measure(n, args.episodes, worker, background)
+            results[(n, worker, background)].append(figures)
             print(
-                f"repeat {repeat}: N={n} {'workers' if worker else 'inline '}: "
+                f"repeat {repeat}: N={n} {'workers' if worker else 'inline '} "
+                f"{'background' if background else 'in loop   '}: "
                 f"{figures['steps'] / figures['process_wall']:6.1f} env steps/s whole process",
                 flush=True,
             )
     print()
-    header = "| N | envs in | env steps/s (process) | loop steps/s | CPU ms per env step: env | acting | update"
-    print(header + " | rest | cores busy |")
-    print("|---|---|---|---|---|---|---|---|---|")
-    for (n, worker), runs in results.items():
+    print(
+        "| N | envs in | updates | env steps/s (process) | loop steps/s | CPU ms per env step: env | learner "
+        "(all threads) | of which acting | update in the loop's thread | cores busy |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for (n, worker, background), runs in results.items():
 
         def median(key: str, runs: list[dict[str, float]] = runs) -> float:
             return statistics.median(run[key] for run in runs)
@@ -122,16 +131,14 @@ def main() -> None:
         loop_rate = statistics.median(run["steps"] / run["loop_wall"] for run in runs)
         act, update = 1000 * median("act") / steps, 1000 * median("update") / steps
         main_cpu, worker_cpu = 1000 * median("main_cpu") / steps, 1000 * median("worker_cpu") / steps
-        if worker:
-            env = worker_cpu
-            rest = main_cpu - act - update
-        else:  # in-process the main thread's env time is the env's CPU
-            env = 1000 * median("env_wait") / steps
-            rest = main_cpu - act - update - env
+        # in-process the loop thread's env time is the env's CPU, inside the learner process's
+        env = worker_cpu if worker else 1000 * median("env_wait") / steps
+        learner = main_cpu if worker else main_cpu - env
         busy = statistics.median((run["main_cpu"] + run["worker_cpu"]) / run["loop_wall"] for run in runs)
         print(
-            f"| {n} | {'workers' if worker else 'inline'} | {process_rate:.1f} | {loop_rate:.1f} | {env:.2f} | "
-            f"{act:.2f} | {update:.2f} | {max(rest, 0.0):.2f} | {busy:.2f} |"
+            f"| {n} | {'workers' if worker else 'inline'} | {'background' if background else 'in the loop'} | "
+            f"{process_rate:.1f} | {loop_rate:.1f} | {env:.2f} | {learner:.2f} | {act:.2f} | {update:.2f} | "
+            f"{busy:.2f} |"
         )
 
 
