@@ -113,10 +113,10 @@ def main() -> None:
             for arm in arms:
                 curve = training_curve(folder_of(args.root, arm), variant)
                 axis.plot(WINDOW * (np.arange(len(curve)) + 0.5), curve, label=label(arm))
-            axis.set_title(variant)
+            axis.set_title(f"{variant}: training reward, mean of seeds, {WINDOW}-episode windows", fontsize=9)
             axis.set_xlabel("episode")
             axis.legend()
-        np.atleast_1d(axes)[0].set_ylabel(f"training reward (m), mean of seeds, {WINDOW}-episode windows")
+        np.atleast_1d(axes)[0].set_ylabel("reward (m)")
         figure.tight_layout()
         args.figure.parent.mkdir(parents=True, exist_ok=True)
         figure.savefig(args.figure, dpi=100)

@@ -82,6 +82,11 @@ class Run:
     steps: list[dict[str, str]]
 
 
+def in_episode_order(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Metrics rows by episode number: a run with several envs writes them in the order episodes ended."""
+    return sorted(rows, key=lambda row: row["episode"])
+
+
 def load_runs(folder: ResultsDir) -> dict[str, list[Run]]:
     """Runs under ``folder`` grouped by variant, seeds in order."""
     runs: dict[str, list[Run]] = {}
@@ -91,7 +96,7 @@ def load_runs(folder: ResultsDir) -> dict[str, list[Run]]:
                 variant=variant,
                 seed=seed,
                 path=run,
-                metrics=read_numeric_rows(run.metrics),
+                metrics=in_episode_order(read_numeric_rows(run.metrics)),
                 evaluation=read_numeric_rows(run.evaluation) if run.evaluation.is_file() else [],
                 steps=read_text_rows(run.evaluation_steps) if run.evaluation_steps.is_file() else [],
             )

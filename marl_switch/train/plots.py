@@ -27,6 +27,7 @@ def moving_average(values: Sequence[float], window: int) -> np.ndarray:
 
 def plot_training(rows: Sequence[dict[str, Any]], path: Path, *, title: str, window: int = 10) -> Path:
     """Return, tracking error, success and camera use over episodes; saved as PNG."""
+    rows = sorted(rows, key=lambda row: row["episode"])  # a run with several envs logs them as they end
     episodes = [row["episode"] for row in rows]
     panels = (
         ("return_ext", "cumulative extrinsic reward (m)"),
