@@ -190,8 +190,7 @@ class SwitchingDQN:
         self._due.append(mode)
         if defer:
             return None
-        (loss,) = self.learn_due()
-        return loss
+        return self.learn_due()[-1]  # this store's update runs last (after any still due or running)
 
     @property
     def updates_due(self) -> int:

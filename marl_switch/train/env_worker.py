@@ -22,7 +22,7 @@ import signal
 import time
 import traceback
 from multiprocessing.connection import Connection
-from typing import Any, TypeVar
+from typing import Any
 
 import numpy as np
 from gymnasium import spaces
@@ -35,8 +35,6 @@ from marl_switch.sim import render_watch
 from marl_switch.sim.render_watch import RenderRecord
 
 __all__ = ["EnvWorker", "EnvWorkerError", "RenderTimeoutError"]
-
-T = TypeVar("T")
 
 START_TIMEOUT_S = 900.0
 """How long the parent waits, while the child is alive, for it to build its env. Imports and
