@@ -67,7 +67,13 @@ class NetworkConfig:
 class LearnerConfig:
     """Constants of Algorithm 1."""
 
-    ADDED_FIELDS: ClassVar[dict[str, Any]] = {"background_updates": False}
+    ADDED_FIELDS: ClassVar[dict[str, Any]] = {
+        "background_updates": False,
+        "updates_per_trigger": 1,
+        "n_step": 1,
+        "double_dqn": False,
+        "augment_shift": 0,
+    }
     """Fields added since 0.1 (field -> the value runs had before): older ``config.json`` files load as they ran."""
 
     gamma: float = 0.9
@@ -82,6 +88,23 @@ class LearnerConfig:
     """D: a mode's network is updated on a minibatch of D whenever its buffer grew by D."""
     buffer_capacity: int = 2000
     """Transitions kept per mode's replay buffer (paper: a deque of 2000)."""
+    updates_per_trigger: int = 1
+    """Gradient steps each time a mode's buffer has grown by D, each on a minibatch of its own:
+    the replay ratio (sampled transitions per collected one) is this number. The paper's one step
+    per D new transitions samples about 63 % of the transitions of a run at least once."""
+    n_step: int = 1
+    """Rewards summed before bootstrapping: y = sum_(i<n) gamma^i r_(k+i) + gamma^n max_a'
+    Q_target[m_(k+n)](x_(k+n), a'), from the target network of the mode of x_(k+n) as Algorithm 1
+    bootstraps from the mode switched to; fewer at an episode's end (none after success). The
+    paper's one-step target is 1."""
+    double_dqn: bool = False
+    """Double DQN bootstrap: the action a' is the argmax of the online network of the mode
+    switched to, its value that mode's target network (van Hasselt et al., 2016); off, both come
+    from the target network (Algorithm 1)."""
+    augment_shift: int = 0
+    """Random-shift image augmentation of every sampled minibatch (DrQ, Kostrikov et al., 2021):
+    each image, pad it by this many pixels (repeating the border) and crop it back at a uniform
+    offset; x_k and x_(k+1) shift independently. 0: no augmentation (the paper)."""
     target_update: float = 0.1
     """Soft target update weight: phi_t <- w * phi + (1 - w) * phi_t after each update (paper: 0.1)."""
     switcher_gamma: float = 0.9
@@ -157,10 +180,16 @@ class LearnerConfig:
         for name, ok, allowed in checks:
             if not ok:
                 raise ValueError(f"LearnerConfig.{name} must be in {allowed}, got {getattr(self, name)!r}")
-        for name in ("batch_size", "buffer_capacity"):
+        for name in ("batch_size", "buffer_capacity", "updates_per_trigger", "n_step"):
             value = getattr(self, name)
-            if not (isinstance(value, int) and value >= 1):
+            if not (isinstance(value, int) and not isinstance(value, bool) and value >= 1):
                 raise ValueError(f"LearnerConfig.{name} must be an integer >= 1, got {value!r}")
+        if not (
+            isinstance(self.augment_shift, int) and not isinstance(self.augment_shift, bool) and self.augment_shift >= 0
+        ):
+            raise ValueError(
+                f"LearnerConfig.augment_shift must be an integer >= 0 (pixels), got {self.augment_shift!r}"
+            )
         if self.batch_size > self.buffer_capacity:
             raise ValueError(
                 f"LearnerConfig.batch_size={self.batch_size} exceeds buffer_capacity={self.buffer_capacity}"
@@ -171,5 +200,6 @@ class LearnerConfig:
         check_choice("LearnerConfig.switcher_reward", self.switcher_reward, SwitcherReward)
         if not (isinstance(self.threads, int) and self.threads >= 0):
             raise ValueError(f"LearnerConfig.threads must be an integer >= 0, got {self.threads!r}")
-        if not isinstance(self.background_updates, bool):
-            raise ValueError(f"LearnerConfig.background_updates must be True or False, got {self.background_updates!r}")
+        for name in ("background_updates", "double_dqn"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"LearnerConfig.{name} must be True or False, got {getattr(self, name)!r}")

@@ -33,6 +33,9 @@ class Transition:
     """True only for a real end (success): truncation by the time limit still bootstraps."""
     next_mode: int
     """Index of the mode of x_(k+1): whose target network gives the bootstrap value."""
+    steps: int = 1
+    """Rewards summed in ``reward`` and ``intrinsic`` (an n-step transition: ``nstep``); the
+    bootstrap is discounted by gamma ** steps, and x_(k+1) is then x_(k+steps)."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -48,6 +51,7 @@ class Batch:
     next_joints: NDArray[np.float32]
     terminated: NDArray[np.bool_]
     next_mode: NDArray[np.int64]
+    steps: NDArray[np.int64]
 
 
 FIELDS: tuple[str, ...] = tuple(field.name for field in fields(Transition))
@@ -111,8 +115,9 @@ class ReplayBuffer:
         size = int(state["size"])
         if size > self.capacity:
             raise ValueError(f"saved buffer holds {size} transitions, more than this buffer's capacity {self.capacity}")
+        arrays = {"steps": np.ones(size, np.int64), **state["arrays"]}  # saved before n-step returns: 1-step
         for name in FIELDS:
-            saved = np.asarray(state["arrays"][name])
+            saved = np.asarray(arrays[name])
             expected = (size, *self._arrays[name].shape[1:])
             if saved.shape != expected:
                 raise ValueError(f"saved buffer field {name!r} has shape {saved.shape}, expected {expected}")

@@ -29,6 +29,7 @@ from numpy.typing import NDArray
 from torch import Tensor, nn
 from torch.nn import functional
 
+from marl_switch.agents.augment import augmented
 from marl_switch.agents.config import LearnerConfig, NetworkConfig
 from marl_switch.agents.exploration import epsilon_greedy
 from marl_switch.agents.intrinsic import intrinsic_reward
@@ -96,6 +97,12 @@ class SwitchingDQN:
         self.layout = layout
         self.modes = tuple(modes)
         self.config = learner
+        if learner.n_step > 1 and learner.switcher_reward == "extrinsic" and learner.switcher_gamma != learner.gamma:
+            raise ValueError(
+                f"LearnerConfig.n_step={learner.n_step} with a switcher trained on r_ext needs switcher_gamma == gamma "
+                f"(the n-step sum of r_ext is discounted by gamma), got switcher_gamma={learner.switcher_gamma} "
+                f"and gamma={learner.gamma}"
+            )
         self.device = device or resolve_device(learner.device)
         with torch.random.fork_rng(devices=[]):  # seeded init without touching the caller's torch RNG
             torch.manual_seed(seed)
@@ -124,6 +131,8 @@ class SwitchingDQN:
             for index, mode in enumerate(self.modes)
         }
         self.rng = np.random.default_rng(seed)
+        self._augment_rng = np.random.default_rng([seed, 1])
+        """Draws the image shifts of ``augment_shift`` (its own stream: acting's is unchanged)."""
         self.switcher_head = switcher_head
         intrinsic_rows = [switcher_head == head for head in range(layout.n_heads)]
         self._intrinsic_heads = torch.tensor(intrinsic_rows, device=self.device)
@@ -173,7 +182,8 @@ class SwitchingDQN:
 
     # -- learning ----------------------------------------------------------------------------
     def store(self, mode: str, transition: Transition, *, defer: bool = False) -> float | None:
-        """Keep the transition in ``mode``'s buffer; update that mode after every D new ones.
+        """Keep the transition in ``mode``'s buffer; update that mode after every D new ones
+        (``updates_per_trigger`` times, each on its own minibatch).
 
         Returns the update's loss, or None when no update ran. ``defer`` only marks the update
         due, for ``learn_due`` to run later: the trainer sends the next actions to the envs
@@ -187,7 +197,7 @@ class SwitchingDQN:
         if self._pending[mode] < self.config.batch_size:
             return None
         self._pending[mode] -= self.config.batch_size
-        self._due.append(mode)
+        self._due += [mode] * self.config.updates_per_trigger
         if defer:
             return None
         return self.learn_due()[-1]  # this store's update runs last (after any still due or running)
@@ -208,7 +218,7 @@ class SwitchingDQN:
         """
         due, self._due = self._due, []
         if not self.config.background_updates:
-            return [self.update(mode, self.buffers[mode].sample(self.config.batch_size)) for mode in due]
+            return [self.update(mode, self._sample(mode)) for mode in due]
         losses = []
         if self._background is not None and (due or wait):
             losses += self._background.join()
@@ -217,13 +227,18 @@ class SwitchingDQN:
         if not due:
             return losses
         # sampled here, in the loop's thread, so the replay RNG is drawn in a fixed order
-        batches = [(mode, self.buffers[mode].sample(self.config.batch_size)) for mode in due]
+        batches = [(mode, self._sample(mode)) for mode in due]
         if wait:
             losses += [self.update(mode, batch) for mode, batch in batches]
             self._publish()
         else:
             self._background = _BackgroundUpdates(self, batches)
         return losses
+
+    def _sample(self, mode: str) -> Batch:
+        """A minibatch of D from ``mode``'s buffer, augmented if configured."""
+        batch = self.buffers[mode].sample(self.config.batch_size)
+        return augmented(batch, self.config.augment_shift, self._augment_rng)
 
     def _publish(self) -> None:
         """Copy the online weights to the acting networks (with ``background_updates``)."""
@@ -259,12 +274,16 @@ class SwitchingDQN:
         switcher_rewards = extrinsic if self.config.switcher_reward == "extrinsic" else intrinsic
         rewards = torch.where(self._intrinsic_heads, switcher_rewards, extrinsic)
         terminated = torch.from_numpy(batch.terminated).to(device)
-        return td_target(rewards, self.bootstrap_values(batch), terminated, self._gammas)
+        if self.config.n_step == 1:
+            return td_target(rewards, self.bootstrap_values(batch), terminated, self._gammas)
+        steps = torch.from_numpy(batch.steps).to(device).unsqueeze(1)
+        return td_target(rewards, self.bootstrap_values(batch), terminated, self._gammas**steps)
 
     @torch.no_grad()
     def bootstrap_values(self, batch: Batch) -> Tensor:
         """max_a' Q_target(x', a') per sample and head, each sample under the target network of
-        the mode it switched to: every target network runs once, on its share of the batch."""
+        the mode it switched to: every target network runs once, on its share of the batch.
+        With ``double_dqn``, Q_target(x', argmax_a' Q_online(x', a')) of that mode instead."""
         next_mode = batch.next_mode
         values = torch.empty((len(next_mode), self.layout.n_heads), device=self.device)
         for index, mode in enumerate(self.modes):  # at most two modes, never a loop over agents
@@ -273,7 +292,13 @@ class SwitchingDQN:
                 continue
             images = torch.from_numpy(batch.next_image[rows]).to(self.device)
             joints = torch.from_numpy(batch.next_joints[rows]).to(self.device)
-            values[torch.from_numpy(rows).to(self.device)] = self.target[mode](images, joints).max(dim=2).values
+            target_q = self.target[mode](images, joints)
+            if self.config.double_dqn:
+                chosen = self.online[mode](images, joints).argmax(dim=2, keepdim=True)  # -inf padding never wins
+                best = target_q.gather(2, chosen).squeeze(2)
+            else:
+                best = target_q.max(dim=2).values
+            values[torch.from_numpy(rows).to(self.device)] = best
         return values
 
     # -- checkpointing ------------------------------------------------------------------------
@@ -286,6 +311,7 @@ class SwitchingDQN:
             "optimizers": {mode: opt.state_dict() for mode, opt in self.optimizers.items()},
             "buffers": {mode: buffer.state_dict() for mode, buffer in self.buffers.items()},
             "rng": self.rng.bit_generator.state,
+            "augment_rng": self._augment_rng.bit_generator.state,
             "updates": self.updates,
             "pending": dict(self._pending),
         }
@@ -296,6 +322,8 @@ class SwitchingDQN:
             self.optimizers[mode].load_state_dict(state["optimizers"][mode])
             self.buffers[mode].load_state_dict(state["buffers"][mode])
         self.rng.bit_generator.state = state["rng"]
+        if "augment_rng" in state:  # saved before augmentation existed: its stream had not started
+            self._augment_rng.bit_generator.state = state["augment_rng"]
         self._due = []
         self.updates = int(state["updates"])
         self._pending = {mode: int(state["pending"][mode]) for mode in self.modes}

@@ -24,6 +24,7 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from marl_switch.agents.nstep import NStepWindow
 from marl_switch.agents.replay import Transition
 from marl_switch.agents.switching_dqn import SwitchingDQN
 from marl_switch.envs.observations import Observation
@@ -163,6 +164,10 @@ class _Stream:
     actions: Actions = field(default_factory=lambda: np.zeros(0, np.int64))
     q: NDArray[np.float32] | None = None
     """Q-values of the observation acted on next (computed when it arrived), None at an episode's start."""
+    features: NDArray[np.float32] = field(default_factory=lambda: np.zeros(0, np.float32))
+    """The non-image input of the observation acted on next (``LearnedPolicy.features``)."""
+    window: NStepWindow | None = None
+    """The episode's transitions waiting for their n-th reward (``LearnerConfig.n_step``)."""
 
 
 class LearnedPolicy:
@@ -179,25 +184,39 @@ class LearnedPolicy:
         learner: SwitchingDQN,
         network_modes: Mapping[str, str],
         *,
+        cube_state: bool = False,
         timer: LoopTimer | None = None,
     ) -> None:
         self.learner = learner
         self.network_modes = dict(network_modes)
+        self.cube_state = cube_state
+        """The privileged ``state`` variant: the true cube position (x, y, from the info) is read
+        beside the joint angles."""
         self.timer = timer or LoopTimer()
         self._streams: dict[int, _Stream] = {}
         self._due: list[int] = []
         """The env whose stored transition made each due update due, in the learner's order."""
 
+    def features(self, observation: Observation, info: Mapping[str, Any]) -> NDArray[np.float32]:
+        """The network's non-image input: the joint angles, and with ``cube_state`` the cube's x, y."""
+        joints = np.asarray(observation["joints"], dtype=np.float32)
+        if not self.cube_state:
+            return joints
+        return np.concatenate([joints, np.asarray(info["cube"][:2], dtype=np.float32)])
+
     def _q_values(
-        self, modes: Mapping[int, str], observations: Mapping[int, Observation]
+        self,
+        modes: Mapping[int, str],
+        observations: Mapping[int, Observation],
+        features: Mapping[int, NDArray[np.float32]],
     ) -> dict[int, NDArray[np.float32]]:
         """Q-values of each env's observation under its mode's network: one forward pass per mode."""
         q: dict[int, NDArray[np.float32]] = {}
         for mode in dict.fromkeys(modes.values()):  # modes in order of first appearance
             envs = [env for env, env_mode in modes.items() if env_mode == mode]
             images = np.stack([observations[env]["image"] for env in envs])
-            joints = np.stack([observations[env]["joints"] for env in envs])
-            q.update(zip(envs, self.learner.q_values_batch(mode, images, joints), strict=True))
+            vectors = np.stack([features[env] for env in envs])
+            q.update(zip(envs, self.learner.q_values_batch(mode, images, vectors), strict=True))
         return q
 
     def act(
@@ -210,8 +229,9 @@ class LearnedPolicy:
         starting = {
             env: self.network_modes[infos[env]["camera"]] for env, stream in streams.items() if stream.q is None
         }
-        for env, q in self._q_values(starting, observations).items():  # the first observations of episodes
-            streams[env].mode, streams[env].q = starting[env], q
+        features = {env: self.features(observations[env], infos[env]) for env in starting}
+        for env, q in self._q_values(starting, observations, features).items():  # the first observations of episodes
+            streams[env].mode, streams[env].q, streams[env].features = starting[env], q, features[env]
         actions = {}
         for env, stream in streams.items():
             assert stream.q is not None
@@ -222,34 +242,36 @@ class LearnedPolicy:
 
     def observe(self, steps: Mapping[int, SystemStep], *, learn: bool) -> dict[int, Feedback]:
         learner = self.learner
+        config = learner.config
         next_modes = {env: self.network_modes[step.info["camera"]] for env, step in steps.items()}
-        next_q = self._q_values(next_modes, {env: step.observation for env, step in steps.items()})
+        next_features = {env: self.features(step.observation, step.info) for env, step in steps.items()}
+        next_q = self._q_values(next_modes, {env: step.observation for env, step in steps.items()}, next_features)
         feedback = {}
         for env, step in steps.items():
             stream = self._streams[env]
             assert stream.q is not None, "observe() follows act()"
-            intrinsic = learner.intrinsic(next_q[env] if learner.config.intrinsic_state == "next" else stream.q)
+            intrinsic = learner.intrinsic(next_q[env] if config.intrinsic_state == "next" else stream.q)
             feedback[env] = Feedback(intrinsic=intrinsic)
-            if learn:
-                due = learner.updates_due
-                learner.store(
-                    stream.mode,
-                    Transition(
-                        image=stream.observation["image"],
-                        joints=stream.observation["joints"],
-                        actions=stream.actions,
-                        reward=step.reward,
-                        intrinsic=intrinsic,
-                        next_image=step.observation["image"],
-                        next_joints=step.observation["joints"],
-                        terminated=step.terminated,
-                        next_mode=learner.modes.index(next_modes[env]),
-                    ),
-                    defer=True,
-                )
-                self._due += [env] * (learner.updates_due - due)
             ended = step.terminated or step.truncated
-            stream.mode, stream.q = next_modes[env], None if ended else next_q[env]
+            if learn:
+                if stream.window is None:
+                    stream.window = NStepWindow(config.n_step, config.gamma, config.switcher_gamma)
+                transition = Transition(
+                    image=stream.observation["image"],
+                    joints=stream.features,
+                    actions=stream.actions,
+                    reward=step.reward,
+                    intrinsic=intrinsic,
+                    next_image=step.observation["image"],
+                    next_joints=next_features[env],
+                    terminated=step.terminated,
+                    next_mode=learner.modes.index(next_modes[env]),
+                )
+                for mode, ready in stream.window.push(stream.mode, transition, ended=ended):
+                    due = learner.updates_due
+                    learner.store(mode, ready, defer=True)
+                    self._due += [env] * (learner.updates_due - due)
+            stream.mode, stream.q, stream.features = next_modes[env], None if ended else next_q[env], next_features[env]
         self.timer.lap("act")
         return feedback
 

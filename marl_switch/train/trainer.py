@@ -96,10 +96,14 @@ def build_learner(config: TrainConfig, env: SawyerSwitchEnv | RemoteEnv) -> Swit
     height, width, channels = space["image"].shape or ()
     image_shape = (int(height), int(width), int(channels))
     switcher = agents.index(SWITCHER) if SWITCHER in agents else None
+    low, high = [float(v) for v in joints.low], [float(v) for v in joints.high]
+    if config.variant_spec.cube_state:  # the cube's x, y, scaled by the workspace it stays in
+        low += [float(v) for v in config.env.workspace.low]
+        high += [float(v) for v in config.env.workspace.high]
     layout = HeadLayout(
         image_shape=image_shape,
-        joint_low=tuple(float(v) for v in joints.low),
-        joint_high=tuple(float(v) for v in joints.high),
+        joint_low=tuple(low),
+        joint_high=tuple(high),
         head_actions=tuple(int(env.action_space(agent).n) for agent in agents),
         sigmoid_heads=tuple(agent == SWITCHER and config.network.switcher_output == "sigmoid" for agent in agents),
         **switcher_range(config.run_learner),
@@ -132,7 +136,10 @@ def build_policy(
     """
     if not config.variant_spec.learns:
         return RandomPolicy(system.action_sizes, rng)
-    policy = LearnedPolicy(build_learner(config, system.env), config.variant_spec.network_modes, timer=timer)
+    spec = config.variant_spec
+    policy = LearnedPolicy(
+        build_learner(config, system.env), spec.network_modes, cube_state=spec.cube_state, timer=timer
+    )
     if config.variant_spec.camera_choice == "random":  # a stream of its own: the learner's is seeded with the run seed
         return RandomCameras(policy, rng.spawn(1)[0])
     return policy

@@ -12,7 +12,7 @@ from typing import Literal
 from marl_switch.agents.config import SwitcherReward
 from marl_switch.envs.config import CameraSetup
 
-Variant = Literal["switching", "random-switch", "extrinsic-switch", "head", "hand", "both", "blind", "random"]
+Variant = Literal["switching", "random-switch", "extrinsic-switch", "head", "hand", "both", "blind", "state", "random"]
 CameraChoice = Literal["learned", "random"]
 
 
@@ -28,7 +28,10 @@ class VariantSpec:
     (``info["camera"]``: ``head``, ``hand`` or ``both``), in the learner's mode order; empty for
     a variant that does not learn."""
     image_input: bool
-    """Whether its networks read the image (all learning variants but ``blind``)."""
+    """Whether its networks read the image (all learning variants but ``blind`` and ``state``)."""
+    cube_state: bool = False
+    """Whether its networks read the true cube position (x, y) beside the joint angles: the
+    privileged ``state`` variant, an upper bound for the RL machinery, never a baseline."""
     camera_choice: CameraChoice = "learned"
     """Who picks the camera of a switching variant: ``learned``, the switcher head's (epsilon-)greedy
     choice; ``random``, uniform at random every step from the policy's own seeded generator (the
@@ -112,6 +115,15 @@ VARIANT_SPECS: dict[Variant, VariantSpec] = {
             image_input=False,
             label="blind (joint angles only)",
             color="C5",
+        ),
+        VariantSpec(
+            name="state",
+            cameras="head",  # rendered but never read, as for blind
+            network_modes={"head": "state"},
+            image_input=False,
+            cube_state=True,
+            label="privileged state (cube position)",
+            color="C9",
         ),
         VariantSpec(
             name="random",

@@ -89,4 +89,5 @@ def test_batch_stacks_exactly_the_transition_fields_and_storage_follows_their_ty
         "next_joints": ("float32", (7,)),
         "terminated": ("bool", ()),
         "next_mode": ("int64", ()),
+        "steps": ("int64", ()),
     }
