@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import Any
 
 try:
+    from marl_switch.agents.presets import PRESETS, describe, learner_preset
     from marl_switch.envs.config import SawyerSwitchConfig
     from marl_switch.envs.presets import TASK_PRESETS, task_preset
     from marl_switch.experiments.controllers import CONTROLLERS
@@ -62,6 +63,8 @@ def _config_from(args: argparse.Namespace, base: TrainConfig | None = None) -> T
     """``--config FILE`` (else ``base``, else the defaults) with the config flags given applied."""
     flags: ConfigFlags = args.config_flags
     config = config_io.load_json(TrainConfig, Path(args.config)) if args.config else (base or TrainConfig())
+    if args.learner_preset is not None:  # the preset's learner, then the --learner.* flags on top
+        config = dataclasses.replace(config, learner=learner_preset(args.learner_preset))
     return config_io.apply_overrides(config, flags.overrides(args))
 
 
@@ -105,6 +108,7 @@ def _train(args: argparse.Namespace) -> int:
     else:
         config = _config_from(args)
     run_dir = Path(args.run_dir) if args.run_dir else Path("runs") / run_name(config.variant, config.seed)
+    print(f"{config.variant}: {describe(config.learner)}")
     result = train(
         config,
         run_dir,
@@ -293,7 +297,17 @@ def _plot(args: argparse.Namespace) -> int:
 
 def _add_config_args(parser: argparse.ArgumentParser, config_help: str) -> None:
     parser.add_argument("--config", metavar="FILE", help=config_help)
-    parser.set_defaults(config_flags=config_io.add_config_flags(parser, TrainConfig, title=CONFIG_FLAGS_TITLE))
+    flags = config_io.add_config_flags(parser, TrainConfig, title=CONFIG_FLAGS_TITLE)
+    config_io.add_dashed_flag(
+        parser,
+        "--learner.preset",
+        dest="learner_preset",
+        choices=PRESETS,
+        default=None,
+        help="start the learner from this preset ('paper': the paper's section 4 values), then apply the "
+        f"--learner.* flags (default: the default learner, {describe(TrainConfig().learner)!r}; docs/learning.md)",
+    )
+    parser.set_defaults(config_flags=flags)
 
 
 def _env_config_from(args: argparse.Namespace) -> SawyerSwitchConfig:

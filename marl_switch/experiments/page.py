@@ -48,8 +48,8 @@ def task_section(folder: ResultsDir, groups: dict[str, Any]) -> str:
     were made in today's default task (else: earlier runs)."""
     lines = ["## Budget and task", ""]
     lines.append("| variant | seeds | episodes per run | env steps per run (at most) | paper: steps per run | "
-                 "measured wall time per run (one worker) |")  # fmt: skip
-    lines.append("|---|---|---|---|---|---|")
+                 "gradient updates per run | replay ratio | measured wall time per run (one worker) |")  # fmt: skip
+    lines.append("|---|---|---|---|---|---|---|---|")
     tasks = set()
     for name, runs in groups.items():
         config = config_io.load_json(TrainConfig, runs[0].path.config) if runs[0].path.config.is_file() else None
@@ -59,14 +59,30 @@ def task_section(folder: ResultsDir, groups: dict[str, Any]) -> str:
         seconds = [json.loads(run.path.timing.read_text())["seconds"] for run in runs if run.path.timing.is_file()]
         wall = f"{statistics.fmean(seconds) / 60:.1f} min ({len(seconds)} runs)" if seconds else "not measured"
         steps = config.episodes * config.env.max_cycles
-        lines.append(f"| {name} | {len(runs)} | {config.episodes} | {steps} | {PAPER_STEPS} | {wall} |")
+        updates, ratio = _updates(runs, config.run_learner.batch_size)
+        lines.append(
+            f"| {name} | {len(runs)} | {config.episodes} | {steps} | {PAPER_STEPS} | {updates} | {ratio} | {wall} |"
+        )
     lines += [
         "",
-        f"The paper trained {PAPER_EPISODES} episodes of 50 steps per run and reports no number of seeds.",
+        f"The paper trained {PAPER_EPISODES} episodes of 50 steps per run and reports no number of seeds. "
+        "Gradient updates: the mean over runs of the minibatch updates (of all the run's networks); replay ratio: "
+        "updates x D / env steps taken, the number of times a collected transition is sampled on average.",
         "",
         _task_sentence(tasks),
     ]
     return "\n".join(lines) + "\n"
+
+
+def _updates(runs: Sequence[Any], batch_size: int) -> tuple[str, str]:
+    """Mean gradient updates per run and the replay ratio, from the runs' metrics rows."""
+    counted = [run for run in runs if run.metrics]
+    if not counted:
+        return "-", "-"
+    updates = [sum(row["updates"] for row in run.metrics) for run in counted]
+    steps = [sum(row["steps"] for row in run.metrics) for run in counted]
+    ratio = statistics.fmean(u * batch_size / s for u, s in zip(updates, steps, strict=True) if s > 0)
+    return f"{statistics.fmean(updates):.0f}", f"{ratio:.2f}"
 
 
 def task_of(env: SawyerSwitchConfig) -> str | None:

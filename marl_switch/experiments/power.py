@@ -115,6 +115,12 @@ class PowerPlan:
     seeds: int
     """Seeds per agent at ``alpha`` and ``power`` for ``difference`` with ``pooled_sd`` on both sides."""
     normal_seeds: float
+    pooled_df: int
+    """Degrees of freedom of ``pooled_sd``: the sum over the pooled agents of seeds - 1."""
+    sd_interval: tuple[float, float]
+    """95 % interval of the true seed-level standard deviation given ``pooled_sd`` (chi-square)."""
+    seeds_interval: tuple[int, int]
+    """``seeds`` at the two ends of ``sd_interval``: how uncertain the seed count itself is."""
     alpha: float = ALPHA
     power: float = POWER
     source: str = ""
@@ -146,8 +152,23 @@ class PowerPlan:
             "Welch-Satterthwaite degrees of freedom)",
             f"- **seeds needed per agent: {self.seeds}** (normal approximation "
             f"(z_0.975 + z_0.8)^2 2 s^2 / delta^2 = {self.normal_seeds:.1f})",
+            f"- s itself is uncertain: with {self.pooled_df} degrees of freedom its 95 % interval is "
+            f"[{self.sd_interval[0]:.4f}, {self.sd_interval[1]:.4f}] m (s^2 df / sigma^2 is chi-square), so the "
+            f"seeds needed lie in **[{self.seeds_interval[0]}, {self.seeds_interval[1]}]**",
         ]
         return "\n".join(lines) + "\n"
+
+
+def sd_interval(sd: float, df: int, confidence: float = 0.95) -> tuple[float, float]:
+    """Interval of a normal population's standard deviation from a sample one with ``df`` degrees
+    of freedom: s sqrt(df / chi2_(1 - a/2)) to s sqrt(df / chi2_(a/2))."""
+    if df < 1:
+        raise ValueError(f"the interval needs df >= 1, got {df}")
+    tail = (1 - confidence) / 2
+    return (
+        sd * math.sqrt(df / float(scipy_stats.chi2.ppf(1 - tail, df))),
+        sd * math.sqrt(df / float(scipy_stats.chi2.ppf(tail, df))),
+    )
 
 
 def plan(
@@ -167,6 +188,12 @@ def plan(
         raise ValueError("the power analysis needs at least one pooled agent with 2 or more seeds")
     pooled = math.sqrt(statistics.fmean(statistics.variance(scores[agent]) for agent in pooled_agents))
     difference = difference_to_detect(headroom)
+    df = sum(len(scores[agent]) - 1 for agent in pooled_agents)
+    low, high = sd_interval(pooled, df)
+
+    def needed(sd: float) -> int:
+        return seeds_needed(difference, sd, sd, alpha=alpha, power=power) if sd > 0 else 2
+
     return PowerPlan(
         seed_scores=scores,
         pooled_over=pooled_agents,
@@ -175,6 +202,9 @@ def plan(
         difference=difference,
         seeds=seeds_needed(difference, pooled, pooled, alpha=alpha, power=power),
         normal_seeds=normal_approximation(difference, pooled, pooled, alpha=alpha, power=power),
+        pooled_df=df,
+        sd_interval=(low, high),
+        seeds_interval=(needed(low), needed(high)),
         alpha=alpha,
         power=power,
         source=source,

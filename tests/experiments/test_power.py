@@ -75,3 +75,27 @@ def test_the_verdict_rule():
     assert verdicts.all_of(["yes", "yes"]) == "yes"
     assert verdicts.all_of(["yes", "not decided"]) == "not decided"
     assert verdicts.all_of(["yes", "no"]) == "no"
+
+
+def test_the_sd_interval_is_the_chi_square_one_from_the_tables():
+    """With 4 degrees of freedom chi2_0.975 = 11.143 and chi2_0.025 = 0.4844 (printed tables):
+    sigma lies in [s sqrt(4 / 11.143), s sqrt(4 / 0.4844)] = [0.599 s, 2.874 s]."""
+    low, high = power.sd_interval(1.0, 4)
+    assert low == pytest.approx(0.5991, abs=2e-4) and high == pytest.approx(2.8736, abs=2e-3)
+    with pytest.raises(ValueError, match="df >= 1"):
+        power.sd_interval(1.0, 0)
+
+
+def test_the_plan_reports_the_interval_of_its_seed_count():
+    """Two agents of 3 seeds pool 4 degrees of freedom; the seed counts at the interval's ends
+    bracket the point answer and are the answers for those standard deviations."""
+    plan = power.plan({"a": [0.1, 0.2, 0.3], "b": [0.2, 0.25, 0.3]}, headroom=0.2, source="test")
+    assert plan.pooled_df == 4
+    low, high = plan.sd_interval
+    assert low < plan.pooled_sd < high
+    assert plan.seeds_interval == (
+        power.seeds_needed(plan.difference, low, low),
+        power.seeds_needed(plan.difference, high, high),
+    )
+    assert plan.seeds_interval[0] <= plan.seeds <= plan.seeds_interval[1]
+    assert f"[{plan.seeds_interval[0]}, {plan.seeds_interval[1]}]" in plan.markdown()

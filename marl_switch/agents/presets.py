@@ -1,0 +1,43 @@
+"""Named learner configurations: the paper's (section 4) and the ones measured beside it.
+
+A preset is a set of ``LearnerConfig`` values; ``--learner.preset NAME`` starts from it and the
+``--learner.*`` flags change single fields on top. ``config.json`` records every field, so a run
+never depends on what a preset holds later. ``paper`` is ``LearnerConfig()``, whose defaults are
+the paper's; docs/learning.md has the measurements behind the others.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+from marl_switch.agents.config import LearnerConfig
+
+PRESET_CHANGES: dict[str, dict[str, Any]] = {
+    "paper": {},
+}
+"""Preset name -> the fields it changes from ``LearnerConfig()`` (the paper's)."""
+
+PRESETS: tuple[str, ...] = tuple(PRESET_CHANGES)
+
+
+def learner_preset(name: str) -> LearnerConfig:
+    """The learner config of preset ``name``."""
+    if name not in PRESET_CHANGES:
+        raise ValueError(f"unknown learner preset {name!r}; the presets are {list(PRESETS)}")
+    return dataclasses.replace(LearnerConfig(), **PRESET_CHANGES[name])
+
+
+def describe(config: LearnerConfig) -> str:
+    """Which preset ``config`` is, or which it differs from least and by what: for the run's first line."""
+    values = dataclasses.asdict(config)
+
+    def changes(name: str) -> dict[str, Any]:
+        preset = dataclasses.asdict(learner_preset(name))
+        return {key: value for key, value in values.items() if preset[key] != value}
+
+    closest = min(PRESETS, key=lambda name: len(changes(name)))
+    changed = changes(closest)
+    if not changed:
+        return f"learner preset {closest!r}"
+    return f"learner preset {closest!r} with " + ", ".join(f"{key}={value!r}" for key, value in changed.items())

@@ -1,0 +1,46 @@
+"""Learner presets: ``paper`` is the paper's section 4, and ``--learner.preset`` starts from one."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+
+from marl_switch import cli
+from marl_switch.agents.config import LearnerConfig
+from marl_switch.agents.presets import PRESET_CHANGES, PRESETS, describe, learner_preset
+
+
+def test_the_paper_preset_holds_the_papers_values():
+    """Section 4: gamma 0.9, RMSprop 0.001 / rho 0.9, soft target weight 0.1, buffer 2000, epsilon
+    from 0.1 decaying per episode, one update per D, one-step targets, no augmentation."""
+    paper = learner_preset("paper")
+    assert paper == LearnerConfig()
+    assert (paper.gamma, paper.learning_rate, paper.rms_rho, paper.target_update) == (0.9, 0.001, 0.9, 0.1)
+    assert (paper.buffer_capacity, paper.epsilon_start, paper.epsilon_schedule) == (2000, 0.1, "episode")
+    assert (paper.updates_per_trigger, paper.n_step, paper.double_dqn, paper.augment_shift) == (1, 1, False, 0)
+
+
+def test_every_preset_is_a_valid_config_and_unknown_ones_are_refused():
+    for name in PRESETS:
+        assert dataclasses.asdict(learner_preset(name)).items() >= PRESET_CHANGES[name].items()
+    with pytest.raises(ValueError, match=r"unknown learner preset 'fast'; the presets are \['paper'"):
+        learner_preset("fast")
+
+
+def config_of(argv: list[str]):
+    args = cli.build_parser().parse_args(["train", *argv])
+    return cli._config_from(args)
+
+
+def test_the_preset_flag_starts_from_the_preset_and_single_flags_change_it():
+    config = config_of(["--learner.preset", "paper", "--learner.n-step", "3"])
+    assert config.learner == dataclasses.replace(LearnerConfig(), n_step=3)
+    assert describe(config.learner) == "learner preset 'paper' with n_step=3"
+    assert describe(LearnerConfig()) == "learner preset 'paper'"
+
+
+def test_an_unknown_preset_flag_is_a_usage_error(capsys):
+    with pytest.raises(SystemExit):
+        cli.build_parser().parse_args(["train", "--learner.preset", "fast"])
+    assert "invalid choice: 'fast'" in capsys.readouterr().err
