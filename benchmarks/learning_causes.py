@@ -44,6 +44,7 @@ CELLS: dict[str, list[str]] = {
     "buffer-20k": ["--learner.buffer-capacity", "20000"],
     "linear-eps": LINEAR_EPSILON,
     "combined": ["--learner.updates-per-trigger", "8", "--learner.buffer-capacity", "20000", *LINEAR_EPSILON],
+    "ratio-8-shift": ["--learner.updates-per-trigger", "8", "--learner.augment-shift", "4"],
 }
 """Cell -> the learner flags it changes from the paper's (``paper``: none)."""
 

@@ -365,12 +365,43 @@ def evaluate(
     """
     payload = load_checkpoint(checkpoint)
     config = config or config_io.from_dict(TrainConfig, payload["config"])
+
+    def checkpointed(system: System) -> Policy:
+        policy = build_policy(config, system, np.random.default_rng(EVALUATION_SEED + config.seed))
+        policy.load_weights(payload["policy"])
+        return policy
+
+    return evaluate_policy(
+        checkpointed,
+        config,
+        episodes=episodes,
+        progress=progress,
+        step_log=step_log,
+        closed_loop=closed_loop,
+        video=video,
+        video_episodes=video_episodes,
+    )
+
+
+def evaluate_policy(
+    make_policy: Callable[[System], Policy],
+    config: TrainConfig,
+    *,
+    episodes: int,
+    progress: bool = True,
+    step_log: list[dict[str, Any]] | None = None,
+    closed_loop: bool = True,
+    video: EpisodeRecorder | None = None,
+    video_episodes: Collection[int] = (0,),
+) -> Evaluation:
+    """``evaluate`` for any policy (``make_policy`` builds it for the system of ``config.run_env``):
+    the same held-out episodes, twins and figures, so that another library's agent wrapped as a
+    ``Policy`` is measured exactly as the learner's checkpoints are."""
     env = build_env(config, render_mode="rgb_array" if video is not None else None)
     if video is not None:
         video.bind(env.render, float(env.metadata["render_fps"]))
     system = SystemView(env)
-    policy = build_policy(config, system, np.random.default_rng(EVALUATION_SEED + config.seed))
-    policy.load_weights(payload["policy"])
+    policy = make_policy(system)
     rows = []
     log = [StepLog(step_log)] if step_log is not None else []
     for index in tqdm(range(episodes), desc="evaluate", unit="ep", disable=not progress):
