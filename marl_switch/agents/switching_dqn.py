@@ -249,13 +249,7 @@ class SwitchingDQN:
 
     def update(self, mode: str, batch: Batch) -> float:
         """One gradient step of ``mode``'s network on ``batch``, then its soft target update."""
-        device = self.device
-        images = torch.from_numpy(batch.image).to(device)
-        joints = torch.from_numpy(batch.joints).to(device)
-        actions = torch.from_numpy(batch.actions).to(device)
-        q_taken = self.online[mode](images, joints).gather(2, actions.unsqueeze(2)).squeeze(2)
-        errors = functional.huber_loss(q_taken, self.targets(batch), delta=self.config.huber_delta, reduction="none")
-        loss = (errors * self._loss_weights).mean()
+        loss = (self.errors(mode, batch) * self._loss_weights).mean()
         optimizer = self.optimizers[mode]
         optimizer.zero_grad()
         loss.backward()  # type: ignore[no-untyped-call]
@@ -263,6 +257,16 @@ class SwitchingDQN:
         soft_update(self.target[mode], self.online[mode], self.config.target_update)
         self.updates += 1
         return float(loss.item())
+
+    def errors(self, mode: str, batch: Batch) -> Tensor:
+        """Huber loss of ``mode``'s online Q-values of the taken actions against the targets, per
+        sample and head (B, heads), unweighted: the update's loss is their weighted mean."""
+        device = self.device
+        images = torch.from_numpy(batch.image).to(device)
+        joints = torch.from_numpy(batch.joints).to(device)
+        actions = torch.from_numpy(batch.actions).to(device)
+        q_taken = self.online[mode](images, joints).gather(2, actions.unsqueeze(2)).squeeze(2)
+        return functional.huber_loss(q_taken, self.targets(batch), delta=self.config.huber_delta, reduction="none")
 
     @torch.no_grad()
     def targets(self, batch: Batch) -> Tensor:

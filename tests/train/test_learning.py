@@ -13,6 +13,15 @@ tracking error 0.018):
 - switching, 500 episodes, seeds 0-5: tracking error 0.0043 to 0.0093 (0.24 to 0.52 of
   random's). Its greedy return still varies widely at this budget (-0.20 to 0.40 m), so
   the reward claim is the head-only test's, and this one asserts the paper's eq. 15.
+
+Neither test needs a policy that reads the cube: with a static cube a memorised reach
+lowers the tracking error and earns reward. The closed-loop test does: the privileged
+``state`` variant (the cube's position beside the joint angles) with 4 updates per trigger,
+150 episodes, must get the closed-loop verdict (each held-out episode beside a twin with
+another cube: actions that differ, a final flange that follows the cube), which an
+open-loop policy cannot. Measured, seeds 0-3: follow gain 1.48, 0.72, 0.41 and 0.61,
+reward 0.46, 0.33, 0.29 and 0.27 m, all closed-loop; with one update per trigger (the
+paper's) seed 0 was only reactive (follow gain 0.08).
 """
 
 from __future__ import annotations
@@ -62,6 +71,16 @@ def test_single_camera_dqn_earns_clearly_more_reward_than_random(tmp_path, rando
     assert learned.mean_return > 0.05  # it really brings the flange closer
 
 
-def test_switching_dqn_tracks_the_cube_clearly_better_than_random(tmp_path, random_policy):
+def test_switching_dqn_has_a_lower_tracking_error_than_random_on_a_static_cube(tmp_path, random_policy):
     learned = trained("switching", 500, tmp_path)  # 25000 steps
     assert learned.mean_tracking_error < 0.7 * random_policy.mean_tracking_error
+
+
+def test_a_privileged_learner_closes_the_loop_which_an_open_loop_policy_cannot(tmp_path):
+    learner = dataclasses.replace(SIMPLE.learner, updates_per_trigger=4)
+    config = dataclasses.replace(SIMPLE, variant="state", episodes=150, learner=learner)
+    train(config, tmp_path, progress=False)
+    result = evaluate(tmp_path / CHECKPOINT, episodes=EPISODES, progress=False)
+    assert result.closed_loop is not None
+    assert result.closed_loop.verdict == "closed-loop", result.closed_loop.describe()
+    assert result.mean_return > 0.1
