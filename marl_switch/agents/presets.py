@@ -15,10 +15,19 @@ from marl_switch.agents.config import LearnerConfig
 
 PRESET_CHANGES: dict[str, dict[str, Any]] = {
     "paper": {},
+    "replay": {"updates_per_trigger": 8},
 }
-"""Preset name -> the fields it changes from ``LearnerConfig()`` (the paper's)."""
+"""Preset name -> the fields it changes from ``LearnerConfig()`` (the paper's). ``replay``: 8
+gradient steps per D new transitions (replay ratio 8), the one change of docs/learning.md's
+causes that turned the head-only learner closed-loop at 600 episodes (follow gain 0.05 -> 0.50,
+2 seeds), and the privileged one from 0.41 to 0.53 m; a bigger buffer and a linear epsilon
+schedule did not help either at that budget."""
 
 PRESETS: tuple[str, ...] = tuple(PRESET_CHANGES)
+
+DEFAULT_PRESET = "replay"
+"""The learner ``marl-switch train`` runs without flags: the preset that learned best
+(docs/learning.md). The paper's is ``--learner.preset paper``."""
 
 
 def learner_preset(name: str) -> LearnerConfig:

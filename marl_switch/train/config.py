@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
 from marl_switch.agents.config import LearnerConfig, NetworkConfig
+from marl_switch.agents.presets import DEFAULT_PRESET, learner_preset
 from marl_switch.choices import check_choice
 from marl_switch.envs.config import SawyerSwitchConfig
 from marl_switch.train.config_io import to_dict
@@ -89,8 +90,10 @@ class TrainConfig:
     learner's (``SET_BY_THE_RUN``); ``run_env`` is the env that runs."""
     network: NetworkConfig = field(default_factory=NetworkConfig)
     """Shape of each mode's Q-network."""
-    learner: LearnerConfig = field(default_factory=LearnerConfig)
-    """Constants of Algorithm 1 (its switcher reward follows ``variant``: ``run_learner``)."""
+    learner: LearnerConfig = field(default_factory=lambda: learner_preset(DEFAULT_PRESET))
+    """Constants of Algorithm 1 (its switcher reward follows ``variant``: ``run_learner``). By default
+    the ``replay`` preset (``agents.presets``: the paper's values with 8 updates per trigger), the one
+    that learned best; ``--learner.preset paper`` gives the paper's."""
     checkpoint_every: int = 25
     """Episodes between checkpoints (one is always written at the end)."""
     tensorboard: bool = True
