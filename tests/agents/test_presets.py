@@ -44,3 +44,18 @@ def test_an_unknown_preset_flag_is_a_usage_error(capsys):
     with pytest.raises(SystemExit):
         cli.build_parser().parse_args(["train", "--learner.preset", "fast"])
     assert "invalid choice: 'fast'" in capsys.readouterr().err
+
+
+def test_the_default_learner_is_the_default_preset_and_train_says_so(tmp_path, capsys):
+    from marl_switch.agents.presets import DEFAULT_PRESET
+    from marl_switch.train.config import TrainConfig
+
+    assert TrainConfig().learner == learner_preset(DEFAULT_PRESET) != LearnerConfig()
+    assert learner_preset("replay").updates_per_trigger == 8
+    argv = ["train", "--run-dir", str(tmp_path), "--episodes", "1", "--envs", "1", "--inline-env", "--no-progress",
+            "--tensorboard", "false", "--env.max-cycles", "3", "--env.image-size", "16,16", "--network.conv-channels",
+            "2,2", "--network.kernel-sizes", "3,3", "--network.head-hidden", "8,4"]  # fmt: skip
+    assert cli.main(argv) == 0
+    assert "switching: learner preset 'replay'" in capsys.readouterr().out
+    assert cli.main([*argv[:2], str(tmp_path / "paper"), *argv[3:], "--learner.preset", "paper"]) == 0
+    assert "switching: learner preset 'paper'" in capsys.readouterr().out
