@@ -172,8 +172,9 @@ def draw(root: Path, cells: list[str], variants: list[str], path: Path) -> None:
             if curves is None:
                 continue
             steps, minutes, rewards = curves
-            axes[row, 0].plot(steps, rewards, label=cell)
-            axes[row, 1].plot(minutes, rewards, label=cell)
+            color = f"C{list(CELLS).index(cell)}"  # one colour per cell in every panel
+            axes[row, 0].plot(steps, rewards, label=cell, color=color)
+            axes[row, 1].plot(minutes, rewards, label=cell, color=color)
         for column, xlabel in enumerate(("env steps", "wall minutes per run (2 runs on 2 cores)")):
             axes[row, column].set_title(
                 f"{variant}: training reward, mean of seeds, {WINDOW}-episode windows", fontsize=9
