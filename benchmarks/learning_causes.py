@@ -10,7 +10,8 @@ It prints, per cell and variant, the mean over seeds of the held-out evaluation 
 success), the closed-loop check (follow gain, each seed's verdict), the gradient updates per
 run and the replay ratio (updates x D / env steps), the wall time per run, and the blind
 fixed reach and head-perception reference rows; ``--markdown`` also writes that table, and
-``--figure`` draws the training reward of every cell against env steps and against wall time.
+``--figure`` draws the training reward and success of every cell against env steps and against
+wall time.
 
     python benchmarks/learning_causes.py results/learning/causes [--cells paper,ratio-8]
         [--variants state,head] [--seeds 0 1] [--profile quick] [--markdown F] [--figure F]
@@ -139,8 +140,12 @@ def table(root: Path, cells: list[str], variants: list[str]) -> str:
     return "\n".join(lines)
 
 
-def training_curves(folder: Path, variant: str) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-    """(env steps, wall minutes, reward) per WINDOW episodes, averaged over seeds (wall time
+CURVES = (("return_ext", "reward (m)"), ("success", "success rate"))
+"""Training metrics drawn per variant, one row of panels each."""
+
+
+def training_curves(folder: Path, variant: str, column: str) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """(env steps, wall minutes, ``column``) per WINDOW episodes, averaged over seeds (wall time
     spread evenly over a run's episodes: timing.json has the run's total)."""
     curves = []
     for run in sorted(ResultsDir(folder).runs_folder.glob(f"{variant}-seed*")):
@@ -150,8 +155,8 @@ def training_curves(folder: Path, variant: str) -> tuple[np.ndarray, np.ndarray,
         usable = len(rows) // WINDOW * WINDOW
         steps = np.cumsum([row["steps"] for row in rows])[WINDOW - 1 : usable : WINDOW]
         minutes = json.loads((run / "timing.json").read_text())["seconds"] / 60 * steps / steps[-1]
-        rewards = np.array([row["return_ext"] for row in rows[:usable]]).reshape(-1, WINDOW).mean(axis=1)
-        curves.append((steps, minutes, rewards))
+        values = np.array([row[column] for row in rows[:usable]]).reshape(-1, WINDOW).mean(axis=1)
+        curves.append((steps, minutes, values))
     if not curves:
         return None
     length = min(len(c[0]) for c in curves)
@@ -160,31 +165,34 @@ def training_curves(folder: Path, variant: str) -> tuple[np.ndarray, np.ndarray,
 
 
 def draw(root: Path, cells: list[str], variants: list[str], path: Path) -> None:
+    """Training reward and success of every cell against env steps (left) and wall time (right);
+    the follow gain needs the twins of the evaluation, so it is in the table only."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    figure, axes = plt.subplots(len(variants), 2, figsize=(11, 3.4 * len(variants)), squeeze=False)
-    for row, variant in enumerate(variants):
+    panels = [(variant, column, label) for variant in variants for column, label in CURVES]
+    figure, axes = plt.subplots(len(panels), 2, figsize=(11, 3.0 * len(panels)), squeeze=False)
+    for row, (variant, column, label) in enumerate(panels):
         for cell in cells:
-            curves = training_curves(root / cell, variant)
+            curves = training_curves(root / cell, variant, column)
             if curves is None:
                 continue
-            steps, minutes, rewards = curves
+            steps, minutes, values = curves
             color = f"C{list(CELLS).index(cell)}"  # one colour per cell in every panel
-            axes[row, 0].plot(steps, rewards, label=cell, color=color)
-            axes[row, 1].plot(minutes, rewards, label=cell, color=color)
-        for column, xlabel in enumerate(("env steps", "wall minutes per run (2 runs on 2 cores)")):
-            axes[row, column].set_title(
-                f"{variant}: training reward, mean of seeds, {WINDOW}-episode windows", fontsize=9
+            axes[row, 0].plot(steps, values, label=cell, color=color)
+            axes[row, 1].plot(minutes, values, label=cell, color=color)
+        for side, xlabel in enumerate(("env steps", "wall minutes per run (2 runs on 2 cores)")):
+            axes[row, side].set_title(
+                f"{variant}: training {label}, mean of seeds, {WINDOW}-episode windows", fontsize=9
             )
-            axes[row, column].set_xlabel(xlabel)
-            axes[row, column].set_ylabel("reward (m)")
-        axes[row, 0].legend(fontsize=8)
+            axes[row, side].set_xlabel(xlabel)
+            axes[row, side].set_ylabel(label)
+        axes[row, 0].legend(fontsize=7)
     figure.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
-    figure.savefig(path, dpi=100)
+    figure.savefig(path, dpi=90)
     print(f"wrote {path}")
 
 
