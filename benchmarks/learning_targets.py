@@ -1,0 +1,120 @@
+"""Issue 22's targets, checked on one compare folder: does the learner close the loop, and how well?
+
+For the privileged ``state`` variant: the closed-loop verdict on every seed, follow gain >= 0.5
+and success >= 0.8. For ``head`` and ``switching``: the closed-loop verdict on every seed,
+follow gain >= 0.5, evaluation reward above the blind fixed reach reference with p < 0.01, and
+reward and success at least halfway from the blind fixed reach to the head-perception
+reference. Scores are per seed (a seed's mean over the held-out evaluation episodes); the
+reward test is Welch's over the seeds' scores against the reference controller's per-episode
+rewards on the same episodes (the reference has no seeds), and, beside it, a one-sample
+t-test of the seeds' scores against the reference's mean (treating it as known): the stricter
+of the two decides. The follow gain is the mean over seeds of each seed's gain.
+
+    python benchmarks/learning_targets.py results/learning/targets [--markdown F]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+from pathlib import Path
+
+from scipy import stats as scipy_stats
+
+from marl_switch.experiments.stats import welch
+from marl_switch.results import ResultsDir, read_numeric_rows, read_text_rows
+from marl_switch.train.closed_loop import CLOSED_LOOP, summarize
+
+ALPHA = 0.01
+MIN_FOLLOW_GAIN = 0.5
+MIN_STATE_SUCCESS = 0.8
+CAMERA_VARIANTS = ("head", "switching")
+
+
+def seeds_of(folder: Path, variant: str) -> list[tuple[float, float, float, str]]:
+    """(reward, success, follow gain, verdict) of each finished seed of ``variant``."""
+    found = []
+    for run in sorted(ResultsDir(folder).runs_folder.glob(f"{variant}-seed*")):
+        if not (run / "evaluation.csv").exists():
+            continue
+        rows = read_numeric_rows(run / "evaluation.csv")
+        figures = summarize(rows)
+        found.append(
+            (
+                statistics.fmean(row["return_ext"] for row in rows),
+                statistics.fmean(row["success"] for row in rows),
+                figures.follow_gain,
+                figures.verdict,
+            )
+        )
+    return found
+
+
+def reference(folder: Path, name: str) -> tuple[list[float], float]:
+    rows = [row for row in read_text_rows(folder / "reference" / "episodes.csv") if row["controller"] == name]
+    return [float(row["reward"]) for row in rows], statistics.fmean(float(row["success"]) for row in rows)
+
+
+def mark(ok: bool) -> str:
+    return "met" if ok else "**not met**"
+
+
+def report(folder: Path) -> str:
+    blind_rewards, blind_success = reference(folder, "blind")
+    head_rewards, head_success = reference(folder, "head")
+    blind, head = statistics.fmean(blind_rewards), statistics.fmean(head_rewards)
+    half_reward, half_success = (blind + head) / 2, (blind_success + head_success) / 2
+    lines = [
+        f"Reference rows on the same {len(blind_rewards)} episodes: blind fixed reach {blind:.3f} m "
+        f"(success {blind_success:.2f}), head-perception {head:.3f} m (success {head_success:.2f}); halfway: "
+        f"{half_reward:.3f} m and success {half_success:.2f}.",
+        "",
+        "| variant | seeds | reward per seed (m) | success | follow gain | verdict per seed "
+        "| reward > blind: Welch p / one-sample p | targets |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for variant in ("state", *CAMERA_VARIANTS):
+        seeds = seeds_of(folder, variant)
+        if not seeds:
+            continue
+        rewards = [s[0] for s in seeds]
+        success = statistics.fmean(s[1] for s in seeds)
+        gain = statistics.fmean(s[2] for s in seeds)
+        verdicts = [s[3] for s in seeds]
+        closed = all(v == CLOSED_LOOP for v in verdicts)
+        checks = [f"closed-loop on {sum(v == CLOSED_LOOP for v in verdicts)}/{len(seeds)}: {mark(closed)}"]
+        checks.append(f"follow gain >= {MIN_FOLLOW_GAIN}: {mark(gain >= MIN_FOLLOW_GAIN)}")
+        tests = "-"
+        if variant == "state":
+            checks.append(f"success >= {MIN_STATE_SUCCESS}: {mark(success >= MIN_STATE_SUCCESS)}")
+        elif len(rewards) >= 2:
+            welch_p = welch(rewards, blind_rewards).p_value
+            one_sample = scipy_stats.ttest_1samp(rewards, blind)
+            one_p = float(one_sample.pvalue)
+            above = statistics.fmean(rewards) > blind and max(welch_p, one_p) < ALPHA
+            tests = f"{welch_p:.2g} / {one_p:.2g}"
+            checks.append(f"above blind at p < {ALPHA}: {mark(above)}")
+            checks.append(f"reward >= {half_reward:.3f}: {mark(statistics.fmean(rewards) >= half_reward)}")
+            checks.append(f"success >= {half_success:.2f}: {mark(success >= half_success)}")
+        lines.append(
+            f"| {variant} | {len(seeds)} | {', '.join(f'{r:.3f}' for r in rewards)} (mean "
+            f"{statistics.fmean(rewards):.3f}) | {success:.2f} | {gain:.3f} | {', '.join(verdicts)} | {tests} | "
+            + "; ".join(checks)
+            + " |"
+        )
+    return "\n".join(lines)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("folder", type=Path, help="a compare folder with state, head and switching runs")
+    parser.add_argument("--markdown", type=Path, help="also write the table here")
+    args = parser.parse_args()
+    text = report(args.folder)
+    print(text)
+    if args.markdown is not None:
+        args.markdown.write_text(text + "\n")
+
+
+if __name__ == "__main__":
+    main()
