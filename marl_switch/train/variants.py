@@ -122,7 +122,7 @@ VARIANT_SPECS: dict[Variant, VariantSpec] = {
             network_modes={"head": "state"},
             image_input=False,
             cube_state=True,
-            label="privileged state (cube position)",
+            label="privileged: cube position (upper bound)",
             color="C9",
         ),
         VariantSpec(
