@@ -24,11 +24,7 @@ def random_shift(images: NDArray[np.uint8], shift: int, rng: np.random.Generator
     height, width = images.shape[1:3]
     padded = np.pad(images, ((0, 0), (shift, shift), (shift, shift), (0, 0)), mode="edge")
     offsets = rng.integers(0, 2 * shift + 1, size=(len(images), 2))
-    return (
-        np.stack([padded[b, dy : dy + height, dx : dx + width] for b, (dy, dx) in enumerate(offsets)])
-        if len(images)
-        else images
-    )
+    return np.stack([padded[b, dy : dy + height, dx : dx + width] for b, (dy, dx) in enumerate(offsets)])
 
 
 def augmented(batch: Batch, shift: int, rng: np.random.Generator) -> Batch:

@@ -198,6 +198,12 @@ class LearnerConfig:
         check_choice("LearnerConfig.epsilon_schedule", self.epsilon_schedule, EpsilonSchedule)
         check_choice("LearnerConfig.intrinsic_state", self.intrinsic_state, IntrinsicState)
         check_choice("LearnerConfig.switcher_reward", self.switcher_reward, SwitcherReward)
+        if self.n_step > 1 and self.switcher_reward == "extrinsic" and self.switcher_gamma != self.gamma:
+            raise ValueError(
+                f"LearnerConfig.n_step={self.n_step} with a switcher trained on r_ext needs switcher_gamma == gamma "
+                f"(the n-step sum of r_ext is discounted by gamma), got switcher_gamma={self.switcher_gamma} "
+                f"and gamma={self.gamma}"
+            )
         if not (isinstance(self.threads, int) and self.threads >= 0):
             raise ValueError(f"LearnerConfig.threads must be an integer >= 0, got {self.threads!r}")
         for name in ("background_updates", "double_dqn"):

@@ -97,12 +97,6 @@ class SwitchingDQN:
         self.layout = layout
         self.modes = tuple(modes)
         self.config = learner
-        if learner.n_step > 1 and learner.switcher_reward == "extrinsic" and learner.switcher_gamma != learner.gamma:
-            raise ValueError(
-                f"LearnerConfig.n_step={learner.n_step} with a switcher trained on r_ext needs switcher_gamma == gamma "
-                f"(the n-step sum of r_ext is discounted by gamma), got switcher_gamma={learner.switcher_gamma} "
-                f"and gamma={learner.gamma}"
-            )
         self.device = device or resolve_device(learner.device)
         with torch.random.fork_rng(devices=[]):  # seeded init without touching the caller's torch RNG
             torch.manual_seed(seed)

@@ -123,6 +123,10 @@ class TrainConfig:
                     f"TrainConfig.{dotted}={value!r}: a run sets this field itself (it follows {setter}); "
                     f"leave it at its default {default!r}"
                 )
+        try:  # the learner that runs takes the variant's switcher reward: it must be valid too
+            _ = self.run_learner
+        except ValueError as error:
+            raise ValueError(f"TrainConfig(variant={self.variant!r}): {error}") from error
 
     @property
     def run_env(self) -> SawyerSwitchConfig:

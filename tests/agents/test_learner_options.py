@@ -306,3 +306,14 @@ def test_old_checkpoints_without_n_step_fields_load_as_one_step():
     fresh.load_state_dict(state)
     assert fresh.buffers["head"].sample(3).steps.tolist() == [1, 1, 1]
     assert torch.equal(fresh.online["head"].output.weight, dqn.online["head"].output.weight)
+
+
+def test_a_run_whose_variant_makes_the_learner_invalid_is_refused_by_name():
+    """The extrinsic-switch variant sets the switcher's reward to r_ext: with n-step returns and two
+    gammas that learner is invalid, and the run config says so at construction (not a traceback later)."""
+    from marl_switch.train.config import TrainConfig
+
+    learner_fields = dataclasses.replace(FAST.learner, n_step=3, switcher_gamma=0.5)
+    fast(learner=learner_fields)  # the switching variant (r_int) is fine
+    with pytest.raises(ValueError, match=r"TrainConfig\(variant='extrinsic-switch'\): LearnerConfig.n_step=3"):
+        TrainConfig(variant="extrinsic-switch", learner=learner_fields)
