@@ -291,7 +291,7 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
     def _fixed_camera(self) -> int:
         """The camera index an episode starts with: the setup's one camera, else ``initial_camera``."""
         setup = self.config.cameras
-        name: CameraName = self.config.initial_camera if setup in ("switch", "both") else setup  # type: ignore[assignment]
+        name: CameraName = setup if setup == "head" or setup == "hand" else self.config.initial_camera
         return CAMERA_NAMES.index(name)
 
     def step(
