@@ -3,7 +3,7 @@
 Replay ratio (``updates_per_trigger``), n-step returns across the mode switch (``n_step``),
 double DQN targets (``double_dqn``), random-shift augmentation (``augment_shift``) and the
 privileged ``state`` variant's input. With every option at its default the learner is the
-paper's (``tests/train/test_learning.py`` and ``benchmarks/exact_vs_commit.py`` pin that).
+paper's (``benchmarks/exact_vs_commit.py`` pins that against a commit, byte for byte).
 """
 
 from __future__ import annotations
