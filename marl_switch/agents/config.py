@@ -22,6 +22,7 @@ EpsilonSchedule = Literal["episode", "budget"]
 SwitcherReward = Literal["intrinsic", "extrinsic"]
 """What the learner trains its switcher head on (the env's ``SwitcherAgentReward`` is what the
 env hands the switcher agent, another choice)."""
+Precision = Literal["float32", "bfloat16"]
 
 
 def _positive_ints(name: str, values: tuple[int, ...], length: int | None = None) -> None:
@@ -73,6 +74,7 @@ class LearnerConfig:
         "n_step": 1,
         "double_dqn": False,
         "augment_shift": 0,
+        "precision": "float32",
     }
     """Fields added since 0.1 (field -> the value runs had before): older ``config.json`` files load as they ran."""
 
@@ -105,6 +107,12 @@ class LearnerConfig:
     """Random-shift image augmentation of every sampled minibatch (DrQ, Kostrikov et al., 2021):
     each image, pad it by this many pixels (repeating the border) and crop it back at a uniform
     offset; x_k and x_(k+1) shift independently. 0: no augmentation (the paper)."""
+    precision: Precision = "float32"
+    """Arithmetic of the CNN trunk in every forward pass (acting, updates, bootstrap targets):
+    ``bfloat16`` runs it under ``torch.autocast`` in bfloat16 (much cheaper convolutions on a CPU
+    with AVX512-BF16 or AMX, and on GPUs), while the weights, their gradients, the optimiser and the
+    heads stay float32: Q-values a few mm apart are not rounded to bfloat16's 3 significant digits.
+    ``float32`` (the paper) runs everything in float32."""
     target_update: float = 0.1
     """Soft target update weight: phi_t <- w * phi + (1 - w) * phi_t after each update (paper: 0.1)."""
     switcher_gamma: float = 0.9
@@ -198,6 +206,7 @@ class LearnerConfig:
         check_choice("LearnerConfig.epsilon_schedule", self.epsilon_schedule, EpsilonSchedule)
         check_choice("LearnerConfig.intrinsic_state", self.intrinsic_state, IntrinsicState)
         check_choice("LearnerConfig.switcher_reward", self.switcher_reward, SwitcherReward)
+        check_choice("LearnerConfig.precision", self.precision, Precision)
         if self.n_step > 1 and self.switcher_reward == "extrinsic" and self.switcher_gamma != self.gamma:
             raise ValueError(
                 f"LearnerConfig.n_step={self.n_step} with a switcher trained on r_ext needs switcher_gamma == gamma "

@@ -8,7 +8,8 @@ outputs for each joint head and 2 sigmoid outputs for the switcher head.
 All heads run as one batched matrix product per layer (``HeadStack``), so a forward
 pass costs the same few kernel launches for eight heads as for one, with no Python loop
 over agents. Images arrive as uint8 (B, H, W, C) and are viewed, not copied, as
-channels-last NCHW tensors, the layout oneDNN convolutions are fastest with on CPU.
+channels-last NCHW tensors, the layout oneDNN convolutions are fastest with on CPU. The trunk
+can run in bfloat16 under autocast (``LearnerConfig.precision``); the heads always run in float32.
 """
 
 from __future__ import annotations
@@ -91,10 +92,13 @@ class QNetwork(nn.Module):
     sigmoid_rows: Tensor
     trunk: nn.Sequential | None
 
-    def __init__(self, layout: HeadLayout, config: NetworkConfig) -> None:
+    def __init__(self, layout: HeadLayout, config: NetworkConfig, *, trunk_autocast: torch.dtype | None = None) -> None:
+        """``trunk_autocast``: run the trunk under ``torch.autocast`` in this dtype (its features
+        return as float32 to the heads, whose weights and outputs stay float32); None: float32."""
         super().__init__()
         self.layout = layout
         self.trunk = self._trunk(layout, config) if layout.image_input else None
+        self.trunk_autocast = trunk_autocast
         n_joints = len(layout.joint_low)
         image_features = flattened_size(layout, config) if layout.image_input else 0
         widths = (image_features + n_joints, *config.head_hidden)
@@ -133,7 +137,7 @@ class QNetwork(nn.Module):
             x = scaled_joints
         else:
             pixels = images.permute(0, 3, 1, 2).float().mul_(1.0 / 255.0)  # a channels-last view, no copy
-            x = torch.cat([self.trunk(pixels), scaled_joints], dim=1)
+            x = torch.cat([self._features(self.trunk, pixels), scaled_joints], dim=1)
         x = x.unsqueeze(0).expand(self.layout.n_heads, -1, -1)
         for layer in self.hidden:
             x = torch.relu(layer(x))
@@ -142,3 +146,10 @@ class QNetwork(nn.Module):
             q = torch.where(self.sigmoid_rows, self.sigmoid_offset + self.sigmoid_scale * torch.sigmoid(q), q)
         masked: Tensor = q.masked_fill(~self.valid_actions, float("-inf"))
         return masked
+
+    def _features(self, trunk: nn.Sequential, pixels: Tensor) -> Tensor:
+        """The trunk's features, as float32 (computed under autocast when ``trunk_autocast`` is set)."""
+        autocast = self.trunk_autocast
+        with torch.autocast(pixels.device.type, dtype=autocast or torch.bfloat16, enabled=autocast is not None):
+            features: Tensor = trunk(pixels)
+        return features.float()  # float32 already: the same tensor, no copy

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import copy
 import threading
+import warnings
 from collections.abc import Sequence
 from typing import Any
 
@@ -71,6 +72,26 @@ def resolve_device(name: str) -> torch.device:
     return device
 
 
+def cpu_has_native_bfloat16() -> bool | None:
+    """Whether this CPU computes bfloat16 in hardware (AVX512-BF16), or None when this torch cannot tell.
+
+    Without it oneDNN emulates bfloat16, and a bfloat16 trunk is slower than a float32 one, not
+    faster: about 10x slower per update on an AVX2-only AMD EPYC (docs/speed.md)."""
+    check = getattr(torch.cpu, "_is_avx512_bf16_supported", None)  # torch has no public query
+    return bool(check()) if callable(check) else None
+
+
+def warn_if_bfloat16_is_emulated(precision: str, device: torch.device) -> None:
+    if precision == "bfloat16" and device.type == "cpu" and cpu_has_native_bfloat16() is False:
+        warnings.warn(
+            "LearnerConfig.precision='bfloat16' on a CPU without AVX512-BF16 "
+            f"(torch CPU capability {torch.backends.cpu.get_cpu_capability()}): bfloat16 is emulated here and the "
+            "trunk runs several times slower than in float32; use --learner.precision float32",
+            UserWarning,
+            stacklevel=3,
+        )
+
+
 class SwitchingDQN:
     """Per-mode networks, targets, optimisers and buffers, with Algorithm 1's update rule.
 
@@ -98,9 +119,13 @@ class SwitchingDQN:
         self.modes = tuple(modes)
         self.config = learner
         self.device = device or resolve_device(learner.device)
+        warn_if_bfloat16_is_emulated(learner.precision, self.device)
         with torch.random.fork_rng(devices=[]):  # seeded init without touching the caller's torch RNG
             torch.manual_seed(seed)
-            self.online = {mode: QNetwork(layout, network).to(self.device) for mode in self.modes}
+            autocast = torch.bfloat16 if learner.precision == "bfloat16" else None
+            self.online = {
+                mode: QNetwork(layout, network, trunk_autocast=autocast).to(self.device) for mode in self.modes
+            }
         self.target = {mode: copy.deepcopy(net).requires_grad_(False) for mode, net in self.online.items()}
         self.acting = (
             {mode: copy.deepcopy(net).requires_grad_(False) for mode, net in self.online.items()}
