@@ -26,7 +26,7 @@ from pathlib import Path
 from marl_switch.agents.config import LearnerConfig, NetworkConfig
 from marl_switch.envs.presets import task_preset
 from marl_switch.train import TrainConfig, evaluate, train
-from marl_switch.train.closed_loop import ClosedLoopCriteria
+from marl_switch.train.closed_loop import CLOSED_LOOP, ClosedLoopCriteria
 from marl_switch.train.trainer import CHECKPOINT, Evaluation
 
 SIMPLE = TrainConfig(
@@ -119,11 +119,13 @@ def closes_the_loop(min_return: float) -> Callable[[Evaluation, Evaluation], lis
     def judge(learned: Evaluation, reference: Evaluation) -> list[Outcome]:
         figures = learned.closed_loop
         assert figures is not None, "the claim needs the closed-loop check"
-        return [
+        verdict = [
             Outcome("action divergence", figures.action_divergence, criteria.min_action_divergence, inclusive=True),
             Outcome("follow gain", figures.follow_gain, criteria.min_follow_gain, inclusive=True),
-            Outcome("return (m)", learned.mean_return, min_return),
         ]
+        closed = all(outcome.holds for outcome in verdict)
+        assert closed == (figures.verdict == CLOSED_LOOP), f"the outcomes disagree with the check: {figures.verdict}"
+        return [*verdict, Outcome("return (m)", learned.mean_return, min_return)]
 
     return judge
 
