@@ -1,4 +1,4 @@
-"""Shared fixtures: envs that are closed after each test."""
+"""Shared fixtures (envs that are closed after each test) and the order tests start in."""
 
 from __future__ import annotations
 
@@ -10,6 +10,14 @@ import pytest
 
 from marl_switch.envs import sawyer_switch_v0
 from marl_switch.envs.sawyer_switch import SawyerSwitchEnv
+
+LONGEST_FIRST = ("tests/train/test_learning.py",)
+"""Modules whose tests take minutes each (short training runs): they start first, so that with
+``pytest -n 2`` each runs beside the many short tests instead of alone at the end of the suite."""
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    items.sort(key=lambda item: not item.nodeid.startswith(LONGEST_FIRST))  # stable: the rest keep their order
 
 
 @pytest.fixture
