@@ -9,15 +9,18 @@ envs (``q_values_batch``). Prints the median ms of each and its ratio to the fir
 with the torch CPU capability (bfloat16 is only fast where the CPU has AVX512-BF16 or AMX):
 
     python benchmarks/update_cost.py [--settings precision=float32 precision=bfloat16]
-        [--updates 20] [--acts 50] [--repeats 3] [--envs 4] [--threads 1]
+        [--updates 20] [--acts 50] [--repeats 3] [--envs 4]
 
-A setting is a comma-separated list of ``LearnerConfig`` fields (``field=value``), parsed as
-the ``--learner.*`` flags are (e.g. ``precision=bfloat16,augment_shift=4``).
+A setting is a comma-separated list of ``LearnerConfig`` fields (``field=value``, e.g.
+``precision=bfloat16,augment_shift=4``), checked as a config file's learner section is. The
+learner is built as ``train`` builds it for the default switching run (``build_learner``: the
+heads and shapes read off the env's spaces), with one torch thread (``threads`` changes it).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import statistics
 import time
 import warnings
@@ -26,50 +29,48 @@ from typing import Any
 import numpy as np
 import torch
 
-from marl_switch.agents import LearnerConfig, NetworkConfig, SwitchingDQN
-from marl_switch.agents.networks import HeadLayout
+from marl_switch.agents import LearnerConfig, SwitchingDQN
 from marl_switch.agents.replay import Transition
-from marl_switch.envs.config import SawyerSwitchConfig
+from marl_switch.train import TrainConfig, config_io
+from marl_switch.train.config_io import ConfigError
+from marl_switch.train.trainer import build_env, build_learner
 
 
 def parse_setting(text: str) -> dict[str, Any]:
-    """``field=value,...`` -> LearnerConfig fields, each value converted to the type of the field's default."""
-    defaults = LearnerConfig()
+    """``field=value,...`` -> LearnerConfig fields; a value is read as JSON (4, true, 0.5) or else as a string."""
     fields: dict[str, Any] = {}
     for item in filter(None, text.split(",")):
         name, _, value = item.partition("=")
-        if not hasattr(defaults, name):
-            raise SystemExit(f"unknown LearnerConfig field {name!r} in setting {text!r}")
-        kind = type(getattr(defaults, name))
-        fields[name] = (value.lower() in ("1", "true", "yes")) if kind is bool else kind(value)
+        try:
+            fields[name] = json.loads(value)
+        except json.JSONDecodeError:
+            fields[name] = value
     return fields
 
 
-def build(fields: dict[str, Any], layout: HeadLayout, network: NetworkConfig) -> SwitchingDQN:
+def build(setting: str) -> SwitchingDQN:
+    """The default switching run's learner with ``setting`` (checked as a config file's learner section
+    is: unknown fields and bad values are refused by name), its head buffer filled with random transitions."""
+    config = TrainConfig(learner=config_io.from_dict(LearnerConfig, parse_setting(setting), "learner."))
+    env = build_env(config)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)  # the emulated-bfloat16 warning: measured here
-        dqn = SwitchingDQN(
-            layout,
-            ("head", "hand"),
-            switcher_head=layout.n_heads - 1,
-            network=network,
-            learner=LearnerConfig(**fields),
-            seed=0,
-        )
-    rng = np.random.default_rng(0)
-    height, width, channels = layout.image_shape
+        dqn = build_learner(config, env)
+    env.close()
+    layout, rng = dqn.layout, np.random.default_rng(0)
+    n_joints = len(layout.joint_low)
     for _ in range(dqn.config.buffer_capacity):
         dqn.buffers["head"].add(
             Transition(
-                image=rng.integers(0, 256, (height, width, channels), dtype=np.uint8),
-                joints=rng.uniform(-1, 1, 7).astype(np.float32),
+                image=rng.integers(0, 256, layout.image_shape, dtype=np.uint8),
+                joints=rng.uniform(-1, 1, n_joints).astype(np.float32),
                 actions=np.array([int(rng.integers(n)) for n in layout.head_actions]),
                 reward=float(rng.normal(0, 0.01)),
                 intrinsic=float(rng.uniform()),
-                next_image=rng.integers(0, 256, (height, width, channels), dtype=np.uint8),
-                next_joints=rng.uniform(-1, 1, 7).astype(np.float32),
+                next_image=rng.integers(0, 256, layout.image_shape, dtype=np.uint8),
+                next_joints=rng.uniform(-1, 1, n_joints).astype(np.float32),
                 terminated=False,
-                next_mode=int(rng.integers(2)),
+                next_mode=int(rng.integers(len(dqn.modes))),
             )
         )
     return dqn
@@ -90,39 +91,32 @@ def main() -> None:
     parser.add_argument("--acts", type=int, default=50)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--envs", type=int, default=4)
-    parser.add_argument("--threads", type=int, default=1)
     args = parser.parse_args()
-    torch.set_num_threads(args.threads)
 
-    env = SawyerSwitchConfig()
-    height, width = env.image_size
-    joint = (-3.0,) * 7, (3.0,) * 7
-    layout = HeadLayout(
-        image_shape=(height, width, 1),
-        joint_low=joint[0],
-        joint_high=joint[1],
-        head_actions=(3,) * 8,
-        sigmoid_heads=(False,) * 7 + (True,),
-        sigmoid_scale=10.0,
-    )
-    network = NetworkConfig()
-    learners = {setting: build(parse_setting(setting), layout, network) for setting in args.settings}
+    try:
+        learners = {setting: build(setting) for setting in args.settings}
+    except ConfigError as error:
+        raise SystemExit(f"update_cost.py: bad --settings: {error}") from error
+    first = learners[args.settings[0]]
     rng = np.random.default_rng(1)
-    images = rng.integers(0, 256, (args.envs, height, width, 1), dtype=np.uint8)
-    joints = rng.uniform(-1, 1, (args.envs, 7)).astype(np.float32)
+    images = rng.integers(0, 256, (args.envs, *first.layout.image_shape), dtype=np.uint8)
+    joints = rng.uniform(-1, 1, (args.envs, len(first.layout.joint_low))).astype(np.float32)
 
     update_ms: dict[str, list[float]] = {setting: [] for setting in args.settings}
     act_ms: dict[str, list[float]] = {setting: [] for setting in args.settings}
     for _ in range(args.repeats):
         for setting, dqn in learners.items():
+            # _sample: the minibatch as the learner draws it (with augment_shift when a setting asks for it)
             update_ms[setting].append(per_call_ms(lambda d=dqn: d.update("head", d._sample("head")), args.updates))
             act_ms[setting].append(per_call_ms(lambda d=dqn: d.q_values_batch("head", images, joints), args.acts))
 
+    height, width, _ = first.layout.image_shape
+    network = TrainConfig().network
     print(
         f"torch {torch.__version__}, CPU capability {torch.backends.cpu.get_cpu_capability()}, "
-        f"{args.threads} thread(s); "
+        f"{torch.get_num_threads()} thread(s) (LearnerConfig.threads); the default switching run's learner: "
         f"images {height}x{width}, conv {network.conv_channels}, heads {network.head_hidden}, batch "
-        f"{LearnerConfig().batch_size}; acting for {args.envs} envs; median of {args.repeats} interleaved rounds"
+        f"{first.config.batch_size}; acting for {args.envs} envs; median of {args.repeats} interleaved rounds"
     )
     base = args.settings[0]
     base_update, base_act = statistics.median(update_ms[base]), statistics.median(act_ms[base])
