@@ -15,6 +15,7 @@ from typing import Any, ClassVar, Literal
 
 from marl_switch.choices import check_choice
 from marl_switch.envs.domain import DomainConfig
+from marl_switch.envs.faults import FaultConfig
 from marl_switch.sim.cameras import CameraName, CameraOffset
 from marl_switch.sim.cube_motion import CubeMotionConfig, Workspace
 from marl_switch.sim.sawyer import (
@@ -91,6 +92,9 @@ class SawyerSwitchConfig:
     """Physics, control, appearance and camera mounting."""
     domain: DomainConfig = field(default_factory=DomainConfig)
     """Image blur and noise, joint actuation noise and lag (all off by default)."""
+    faults: FaultConfig = field(default_factory=FaultConfig)
+    """Each camera's fault process: blackouts, freezes or noise that come and go (off by
+    default; ``envs.faults``)."""
     render_all_cameras: bool = False
     """Render both cameras every step (for the cube visibility of both from segmentation
     masks); otherwise only the camera the agents observe is rendered."""
@@ -130,6 +134,7 @@ class SawyerSwitchConfig:
             ("cube", CubeMotionConfig),
             ("sim", SimConfig),
             ("domain", DomainConfig),
+            ("faults", FaultConfig),
         ):
             if not isinstance(getattr(self, name), kind):
                 raise TypeError(f"SawyerSwitchConfig.{name} must be a {kind.__name__}, got {getattr(self, name)!r}")

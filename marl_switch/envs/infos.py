@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from marl_switch.envs.faults import FAULT_KINDS
 from marl_switch.sim.cameras import CAMERA_NAMES
 
 CAMERA_CODES: dict[str, int] = {**{name: index for index, name in enumerate(CAMERA_NAMES)}, "both": len(CAMERA_NAMES)}
@@ -30,6 +31,8 @@ def numeric_info(rich: dict[str, Any]) -> dict[str, Any]:
         "cube_visible_head": bool(rich["cube_visible"]["head"]),
         "cube_visible_hand": bool(rich["cube_visible"]["hand"]),
         "cube_pixels": int(sum(count for count in rich["cube_pixels"].values() if count > 0)),
+        "camera_fault_head": FAULT_KINDS.index(rich["camera_fault"]["head"]),
+        "camera_fault_hand": FAULT_KINDS.index(rich["camera_fault"]["hand"]),
         "is_success": bool(rich["is_success"]),
         "step": int(rich["step"]),
         "action": int(rich["action"]),

@@ -16,6 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from marl_switch.envs.config import SawyerSwitchConfig
+from marl_switch.envs.faults import FaultState
 from marl_switch.sim.world import WorldState
 
 
@@ -51,6 +52,9 @@ class EnvState:
     """Joint increments commanded but not yet applied (``actuation_delay``), oldest first."""
     frames: tuple[NDArray[np.uint8], ...]
     """The frame stack, oldest first (read-only copies)."""
+    faults: FaultState
+    """The camera fault processes: which camera is failed, the frame a frozen one repeats,
+    and their generators."""
 
 
 def frozen_copy(array: NDArray[np.uint8]) -> NDArray[np.uint8]:

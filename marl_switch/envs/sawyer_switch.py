@@ -71,26 +71,42 @@ in the buffer, infos included), where the value itself is never negative:
 | `cube_rendered`  | {camera: bool}       | the camera was rendered this step                   |               |
 | `cube_pixels`    | {camera: int}        | pixels the cube covers in the camera's image        | -1            |
 | `cube_centroid`  | {camera: float (2,)} | the cube's mean pixel (row, column)                 | (-1, -1)      |
+| `camera_fault`   | {camera: str}        | fault now: none, blackout, freeze or noise          |               |
 | `is_success`     | bool                 | within `success_radius` of the cube                 |               |
 | `step`           | int                  | env steps taken this episode                        |               |
 | `action`         | int                  | the agent's applied action                          | -1 at reset   |
 | `tracking_error` | float                | the paper's eq. 15 over the episode                 | -1 before end |
 
-`{camera: ...}` holds both cameras, always. `cube_visible` comes from the segmentation
-mask of a camera rendered this step (the observed one; both with `render_all_cameras` or
-in `both` mode), else from a render-free ray test. `cube_pixels` and `cube_centroid` (a
-perfect detector's output) are -1 for a camera not rendered, the centroid also where the
-camera does not see the cube.
+`{camera: ...}` holds both cameras, always. `cube_visible` (the truth, faults or not) comes
+from the segmentation mask of a camera rendered this step (the observed one; both with
+`render_all_cameras` or in `both` mode), else from a render-free ray test. `cube_pixels`
+and `cube_centroid` are a perfect detector's output on the image the camera delivered
+this step: -1 for a camera that delivered none (not observed), the centroid also where the
+image shows no cube; a blacked-out image shows none (0 pixels), a frozen one shows the cube
+where it was when the camera froze.
+
+### Camera faults
+`faults=FaultConfig(head=CameraFaults(...), hand=CameraFaults(...))` gives each camera a
+seeded fault process (`marl_switch.envs.faults`): a working camera fails once every
+`mean_steps_between` steps on average and stays failed `mean_outage` steps on average
+(`inf`: always failed, a constant corruption); a failure blacks the image out, freezes it
+on its last frame, or adds pixel noise of `noise_level` gray levels. A fault shows only
+in the image (no observation entry says so); `camera_fault` in the infos reports it. The
+faults depend on the reset seed alone, never on the actions, and leave the world, the
+rewards and the cube's motion as they are without them. A blacked-out or frozen camera is
+not rendered (the step is cheaper).
 
 `info_format="numeric"` flattens these into fixed numeric keys with no nesting and no
-strings (`camera` as an index, 2 for "both"; one `cube_visible_<camera>` per camera;
+strings (`camera` as an index, 2 for "both"; one `cube_visible_<camera>` and one
+`camera_fault_<camera>` (an index into `envs.faults.FAULT_KINDS`, 0 for none) per camera;
 `cube_pixels` summed over the rendered cameras; no centroids; `tracking_error` NaN until
 the last step), for libraries that turn infos into tensors with a spec (TorchRL, BenchMARL).
 
 ### Saved state
 `state = env.save_state()` / `env.restore_state(state)`: joint positions and velocities,
-motor targets, the cube and its motion, the RNG, step counter, active camera, frame stack
-and actuation delay queue, as one picklable `EnvState`; the same actions after a restore
+motor targets, the cube and its motion, the RNG, step counter, active camera, frame stack,
+actuation delay queue and camera faults (their state, frozen frames and generators), as
+one picklable `EnvState`; the same actions after a restore
 give bit-identical observations, rewards and infos. `copy.deepcopy` and `pickle` of a
 running env (parallel or AEC) go through it, so a copy carries on mid-episode and then
 branches independently of the original (planning, replay checks, debugging).
@@ -111,7 +127,8 @@ them, e.g. `cameras`, `switcher_actions`, `max_cycles`, `obs_layout`, `cube`).
   left / right cube starts, and the eye-in-hand wrist camera on the gripper
   (`sim.hand_camera_mount`; the `published_mount` preset keeps Rethink's wrist camera;
   docs/sensor-value.md, docs/cameras.md). Infos keep one structure from reset to the last
-  step (every camera's entries always; -1 where a value does not exist yet).
+  step (every camera's entries always; -1 where a value does not exist yet). Camera
+  faults (`faults`, off by default) and the `camera_fault` info entry.
 """
 
 from __future__ import annotations
@@ -131,6 +148,7 @@ from marl_switch.envs import actions as act
 from marl_switch.envs.config import SawyerSwitchConfig
 from marl_switch.envs.domain import Actuation, degrade_image
 from marl_switch.envs.errors import EpisodeStateError, MissingActionError, UnknownAgentError
+from marl_switch.envs.faults import CameraFaultProcesses, FrozenFrame, blackout_image
 from marl_switch.envs.infos import numeric_info
 from marl_switch.envs.observations import Observation, ObservationBuilder, has_camera_field
 from marl_switch.envs.rendering import HEADLESS_HUMAN_WARNING, HumanViewer, compose_frame, display_available
@@ -197,6 +215,7 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
         self.state_space = self._make_state_space()
         self._cube_motion = CubeMotion(config.cube, config.workspace)
         self._actuation = Actuation(config.domain, len(self._world.joint_lower))
+        self._faults = CameraFaultProcesses(config.faults)
         self._rng = np.random.default_rng()
         self._viewer: HumanViewer | None = None
         self._started = False
@@ -236,6 +255,7 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
         joints, cube_xy, camera = self._start_from(options or {})
         self._world.reset(joints, cube_xy)
         self._cube_motion.reset(self._rng, cube_xy)
+        self._faults.reset(seed)
         self._actuation.reset()
         self._camera = camera
         self._steps = 0
@@ -244,9 +264,9 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
         self._last_distance = self._initial_distance = distance(end_effector, cube)
         self.agents = list(self.possible_agents)
         self._started = True
-        frame, captures = self._capture()
+        frame, delivered, shots = self._capture()
         observations = self._builder.reset(frame, self._world.joint_angles(), self._camera)
-        info = self._info(captures, end_effector, cube)
+        info = self._info(delivered, shots, end_effector, cube)
         return observations, {agent: self._format_info({**info}) for agent in self.agents}
 
     def _start_from(self, options: Mapping[str, Any]) -> tuple[FloatArray, FloatArray, int]:
@@ -309,6 +329,7 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
         )
         cube_xy = self._cube_motion.step(self._rng, self.config.sim.control_period)
         self._world.advance(self._actuation(deltas, self._rng), cube_xy)
+        self._faults.step()
         self._camera = next_camera
         self._steps += 1
 
@@ -320,9 +341,9 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
         terminated = is_success(new_distance, self.config.success_radius)
         truncated = not terminated and self._steps >= self.config.max_cycles
 
-        frame, captures = self._capture()
+        frame, delivered, shots = self._capture()
         observations = self._builder.step(frame, self._world.joint_angles(), self._camera)
-        info = self._info(captures, end_effector, cube)
+        info = self._info(delivered, shots, end_effector, cube)
         if terminated or truncated:
             info["tracking_error"] = tracking_error(self._distances, self._initial_distance)
         agents = self.agents
@@ -369,19 +390,69 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
             return CAMERA_NAMES
         return (CAMERA_NAMES[self._camera],)
 
-    def _capture(self) -> tuple[NDArray[np.uint8], dict[CameraName, Capture]]:
-        """The observed frame (H, W, c) and each rendered camera's capture (cube pixels and centroid)."""
-        height, width = self.config.image_size
-        captures = {name: self._world.capture(name, height=height, width=width) for name in self._rendered_cameras()}
-        observed: tuple[CameraName, ...] = (
-            CAMERA_NAMES if self.config.cameras == "both" else (CAMERA_NAMES[self._camera],)
-        )
-        images = [captures[name].gray for name in observed]
-        if self.config.domain.touches_images:
-            images = [degrade_image(image, self.config.domain, self._rng) for image in images]
-        return np.stack(images, axis=-1), captures
+    def _capture(self) -> tuple[NDArray[np.uint8], dict[CameraName, Capture], dict[CameraName, Capture]]:
+        """The observed frame (H, W, c); what each camera delivered this step, with the cube's
+        pixels and centroid in that image (a perfect detector on it: a blacked-out image shows
+        no cube, a frozen one the cube where it was); and the true renders, for visibility.
 
-    def _info(self, captures: dict[CameraName, Capture], end_effector: FloatArray, cube: FloatArray) -> dict[str, Any]:
+        A camera is rendered when it is observed (all with ``render_all_cameras`` or in
+        ``both`` mode) and its true image is needed: not while it is blacked out or frozen,
+        except on the step a freeze begins, whose frame it then repeats.
+        """
+        height, width = self.config.image_size
+        faults = self._faults
+        both = self.config.cameras == "both"
+        observed: tuple[CameraName, ...] = CAMERA_NAMES if both else (CAMERA_NAMES[self._camera],)
+        wanted = self._rendered_cameras()
+        shots = {
+            name: self._world.capture(name, height=height, width=width)
+            for name in CAMERA_NAMES
+            if faults.needs_render(name) and (name in wanted or faults.freeze_onset(name))
+        }
+        images = {name: self._degraded(shots[name].gray, self._rng) for name in observed if name in shots}
+        for name in observed:
+            if name not in shots:  # the same draws as a rendered image, so faults never move the cube
+                self._skip_degradation()
+        delivered: dict[CameraName, Capture] = {}
+        for name in CAMERA_NAMES:
+            kind = faults.kind_now(name)
+            if faults.freeze_onset(name):
+                image = images[name] if name in images else self._degraded(shots[name].gray, faults.pixel_stream)
+                shot = shots[name]
+                faults.hold(name, FrozenFrame(image=image, pixels=shot.target_pixels, centroid=shot.target_centroid))
+            if name not in wanted:
+                continue
+            if kind == "blackout":
+                delivered[name] = Capture(gray=blackout_image((height, width)), target_pixels=0, target_centroid=None)
+            elif kind == "freeze":
+                held = faults.frozen(name)
+                delivered[name] = Capture(gray=held.image, target_pixels=held.pixels, target_centroid=held.centroid)
+            else:
+                shot = shots[name]
+                gray = images.get(name, shot.gray)
+                if kind == "noise" and name in observed:
+                    gray = faults.corrupt(name, gray)
+                delivered[name] = Capture(
+                    gray=gray, target_pixels=shot.target_pixels, target_centroid=shot.target_centroid
+                )
+        frame = np.stack([delivered[name].gray for name in observed], axis=-1)
+        return frame, delivered, shots
+
+    def _degraded(self, image: NDArray[np.uint8], rng: np.random.Generator) -> NDArray[np.uint8]:
+        return degrade_image(image, self.config.domain, rng) if self.config.domain.touches_images else image
+
+    def _skip_degradation(self) -> None:
+        """Draw the sensor noise an image would have had (a faulty camera delivered none)."""
+        if self.config.domain.image_noise > 0:
+            self._rng.normal(0.0, self.config.domain.image_noise, size=self.config.image_size)
+
+    def _info(
+        self,
+        delivered: dict[CameraName, Capture],
+        shots: dict[CameraName, Capture],
+        end_effector: FloatArray,
+        cube: FloatArray,
+    ) -> dict[str, Any]:
         """The info every agent gets: the same keys, types and shapes at reset and at every step.
 
         Per-camera entries hold every camera, rendered this step or not (``cube_rendered``
@@ -390,8 +461,8 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
         """
         height, width = self.config.image_size
         visible = {
-            name: captures[name].target_pixels > 0
-            if name in captures
+            name: shots[name].target_pixels > 0
+            if name in shots
             else self._world.cube_in_line_of_sight(name, height=height, width=width, cube=cube)
             for name in CAMERA_NAMES
         }
@@ -402,11 +473,12 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
             "cube": cube,
             "camera": "both" if self.config.cameras == "both" else CAMERA_NAMES[self._camera],
             "cube_visible": visible,
-            "cube_rendered": {name: name in captures for name in CAMERA_NAMES},
+            "cube_rendered": {name: name in shots for name in CAMERA_NAMES},
             "cube_pixels": {
-                name: captures[name].target_pixels if name in captures else NOT_YET for name in CAMERA_NAMES
+                name: delivered[name].target_pixels if name in delivered else NOT_YET for name in CAMERA_NAMES
             },
-            "cube_centroid": {name: _centroid_array(captures.get(name)) for name in CAMERA_NAMES},
+            "cube_centroid": {name: _centroid_array(delivered.get(name)) for name in CAMERA_NAMES},
+            "camera_fault": self._faults.kinds_now(),
             "is_success": is_success(current, self.config.success_radius),
             "step": self._steps,
             "action": NOT_YET,
@@ -448,6 +520,7 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
             cube_velocity=(float(self._cube_motion.velocity[0]), float(self._cube_motion.velocity[1])),
             actuation_queue=self._actuation.pending(),
             frames=tuple(frozen_copy(frame) for frame in self._builder.frames()),
+            faults=self._faults.save(),
         )
 
     def restore_state(self, state: EnvState) -> None:
@@ -471,6 +544,7 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
         self._cube_motion.velocity = np.array(state.cube_velocity, dtype=np.float64)
         self._actuation.restore(state.actuation_queue)
         self._builder.restore_frames(state.frames)
+        self._faults.restore(state.faults)
         self._started = state.started
         self.agents = list(state.agents)
         self._steps = state.steps

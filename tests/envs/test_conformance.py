@@ -25,6 +25,7 @@ from PIL import Image
 import marl_switch
 from marl_switch.envs import sawyer_switch as env_module
 from marl_switch.envs import sawyer_switch_v0
+from marl_switch.envs.faults import CameraFaults, FaultConfig
 from marl_switch.sim.cube_motion import CubeMotionConfig
 from marl_switch.sim.world import SimConfig
 
@@ -42,6 +43,16 @@ CONFIGS = {
         "sim": SimConfig(control="kinematic"),
         "cube": CubeMotionConfig(model="bounce"),
         "render_all_cameras": True,
+    },
+    "faults_every_kind": {
+        "faults": FaultConfig(
+            head=CameraFaults(kind="freeze", mean_steps_between=4, mean_outage=3),
+            hand=CameraFaults(kind="noise", mean_steps_between=3, mean_outage=2, noise_level=60),
+        ),
+    },
+    "both_faults_blackout": {
+        "cameras": "both",
+        "faults": FaultConfig(hand=CameraFaults(kind="blackout", mean_steps_between=2, mean_outage=2)),
     },
 }
 

@@ -14,6 +14,12 @@ import pytest
 
 from marl_switch.envs import sawyer_switch_v0
 from marl_switch.envs.actions import SWITCHER
+from marl_switch.envs.faults import CameraFaults, FaultConfig
+
+FAULTS = FaultConfig(
+    head=CameraFaults(kind="blackout", mean_steps_between=5, mean_outage=3),
+    hand=CameraFaults(kind="freeze", mean_steps_between=4, mean_outage=3),
+)
 
 SETUPS: dict[str, dict[str, Any]] = {
     "switch": {},
@@ -22,6 +28,8 @@ SETUPS: dict[str, dict[str, Any]] = {
     "both": {"cameras": "both"},
     "switch_all_cameras": {"render_all_cameras": True},
     "switch_numeric": {"info_format": "numeric"},
+    "switch_faults": {"faults": FAULTS},
+    "switch_faults_all_cameras_numeric": {"faults": FAULTS, "render_all_cameras": True, "info_format": "numeric"},
 }
 STEPS = 200
 MAX_CYCLES = 40  # several episodes, so terminal steps and resets are among the 200

@@ -11,10 +11,19 @@ from gymnasium.utils.env_checker import check_env, data_equivalence
 import marl_switch
 from marl_switch.envs import InvalidActionError, sawyer_switch_system_v0, sawyer_switch_v0
 from marl_switch.envs.actions import SWITCHER
+from marl_switch.envs.faults import CameraFaults, FaultConfig
+
+FAULTS = FaultConfig(
+    head=CameraFaults(kind="noise", mean_steps_between=3, mean_outage=2, noise_level=30),
+    hand=CameraFaults(kind="freeze", mean_steps_between=3, mean_outage=2),
+)
 
 
 @pytest.mark.filterwarnings("ignore:render_mode='human' opens a window")
-@pytest.mark.parametrize("overrides", [{}, {"cameras": "hand"}, {"obs_layout": "flat", "switcher_actions": "binary"}])
+@pytest.mark.parametrize(
+    "overrides",
+    [{}, {"cameras": "hand"}, {"obs_layout": "flat", "switcher_actions": "binary"}, {"faults": FAULTS}],
+)
 def test_gymnasiums_checker_passes(overrides):
     env = gymnasium.make(marl_switch.SYSTEM_ENV_ID, max_cycles=8, **overrides).unwrapped  # a spec: render modes too
     check_env(env)
