@@ -32,7 +32,14 @@ try:
     from marl_switch.envs.config import SawyerSwitchConfig
     from marl_switch.envs.presets import TASK_PRESETS, task_preset
     from marl_switch.experiments.controllers import CONTROLLERS
-    from marl_switch.experiments.diagnose import DEFAULT_EPISODES, DiagnoseTask, run_diagnosis, visibility, write_report
+    from marl_switch.experiments.diagnose import (
+        DEFAULT_EPISODES,
+        DiagnoseTask,
+        run_diagnosis,
+        targets_for,
+        visibility,
+        write_report,
+    )
     from marl_switch.experiments.profiles import PROFILES
     from marl_switch.experiments.runs import RunError
     from marl_switch.results import ResultsDir, RunDir, atomic_write_text, records_csv, run_name
@@ -338,7 +345,7 @@ def _diagnose(args: argparse.Namespace) -> int:
         print(f"wrote {recorder.save(path, progress=not args.no_progress)} ({len(recorder.frames)} frames)")
     command = " ".join(["marl-switch", *sys.argv[1:]]) if sys.argv[1:2] == ["diagnose"] else None
     seen = visibility(step_logs["oracle"]) if "oracle" in step_logs else None
-    report = write_report(rows, Path(args.out), command, seen)
+    report = write_report(rows, Path(args.out), command, seen, config=config, targets=targets_for(args.preset))
     print(report.table)
     print("\n".join(f"wrote {path}" for path in report.written))
     return 0

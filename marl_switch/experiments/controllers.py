@@ -18,14 +18,24 @@ controller runs on any episode through the same loop, exactly as a learned polic
   that camera's field of view, and otherwise come back to (or stay with) the head camera,
   which covers the most table.
 
-A controller only ever reads the observed camera's centroid (``infos["cube_centroid"]``
-holds every camera's, (-1, -1) where a camera was not rendered or does not see the cube; in
-``switch`` mode only the observed one is rendered), the observed
-joint angles, and for the oracle the true cube position.
+Perception notices a faulty camera as a real one would, from its own pixels and never from
+the info (``ImageCheck``): a constant image (blackout), an image equal to the last one it got
+from that camera (a freeze: the arm and the cube move every step, so a live view changes), or
+far more pixel noise than the camera's nominal level. It then keeps its last estimate, and
+switching-perception looks through the other camera, and does not come back to a camera it
+found faulty until ``RECHECK_STEPS`` steps later (it cannot know when the camera recovers
+without looking). A freeze that began while it looked elsewhere costs it one stale sighting:
+the first frozen frame it gets is one it never saw.
+
+A controller only ever reads the observed camera's centroid (``infos["cube_centroid"]``:
+a perfect detector on the image the camera delivered, (-1, -1) where it shows no cube or the
+camera delivered none; in ``switch`` mode only the observed one delivers), the observed
+image (to check it), the observed joint angles, and for the oracle the true cube position.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping
 from typing import Any, Literal, Protocol
 
@@ -55,17 +65,67 @@ Info = Mapping[str, Any]
 
 
 class TargetSource(Protocol):
-    """Where a controller thinks the cube is, updated from what it is given each step."""
+    """Where a controller thinks the cube is, updated from what it is given each step (the
+    joint angles, the observed camera's newest frame, the info)."""
 
-    def reset(self, joints: FloatArray, info: Info) -> None: ...
+    def reset(self, joints: FloatArray, frame: NDArray[np.uint8], info: Info) -> None: ...
 
-    def update(self, joints: FloatArray, info: Info) -> None: ...
+    def update(self, joints: FloatArray, frame: NDArray[np.uint8], info: Info) -> None: ...
 
     def target(self, info: Info) -> FloatArray: ...
 
 
 CameraRule = Callable[[FloatArray, Info], int | None]
 """(joint angles, info) -> camera index for the next observation, or None to keep the camera."""
+
+
+RECHECK_STEPS = 4
+"""Steps switching-perception stays away from a camera it found faulty before it looks again."""
+NOISE_TOLERANCE = 8.0
+"""Gray levels of pixel noise above the camera's nominal level (``domain.image_noise``) that
+make an image faulty: the rendered scene is flat-shaded, so a clean frame's estimated noise is
+its nominal level, and a fault's is its own level on top."""
+ImageVerdict = Literal["ok", "blank", "frozen", "noisy"]
+
+
+def _latest_frame(observation: Any, config: SawyerSwitchConfig) -> NDArray[np.uint8]:
+    """The newest (H, W) frame of the observed image, as uint8 gray levels."""
+    image = np.asarray(observation["image"])
+    frame = image[-1] if config.channels_first else image[..., -1]
+    if config.float_images:
+        frame = np.rint(frame * 255.0)
+    return np.asarray(frame, dtype=np.uint8)
+
+
+def noise_level(frame: NDArray[np.uint8]) -> float:
+    """A robust estimate of the pixel noise's standard deviation (gray levels): the median
+    absolute difference of horizontal neighbours over 0.6745 * sqrt(2), which is 0 on the flat
+    shaded render and sigma under Gaussian noise of sigma."""
+    differences = np.abs(np.diff(frame.astype(np.int16), axis=1))
+    return float(np.median(differences)) / (0.6745 * math.sqrt(2.0))
+
+
+class ImageCheck:
+    """Whether a camera's image can be trusted, judged from the pixels alone (see module docs)."""
+
+    def __init__(self, config: SawyerSwitchConfig) -> None:
+        self.config = config
+        self.tolerance = config.domain.image_noise + NOISE_TOLERANCE
+        self._last: dict[CameraName, NDArray[np.uint8]] = {}
+
+    def reset(self) -> None:
+        self._last = {}
+
+    def __call__(self, camera: CameraName, frame: NDArray[np.uint8]) -> ImageVerdict:
+        last = self._last.get(camera)
+        self._last[camera] = frame
+        if int(frame.max()) == int(frame.min()):
+            return "blank"
+        if last is not None and np.array_equal(frame, last):
+            return "frozen"
+        if noise_level(frame) > self.tolerance:
+            return "noisy"
+        return "ok"
 
 
 def _joints(observation: Any) -> FloatArray:
@@ -81,10 +141,10 @@ def _camera_index(info: Info) -> int:
 class TruePosition:
     """The oracle's knowledge: the cube's true position."""
 
-    def reset(self, joints: FloatArray, info: Info) -> None:
+    def reset(self, joints: FloatArray, frame: NDArray[np.uint8], info: Info) -> None:
         """Nothing to remember."""
 
-    def update(self, joints: FloatArray, info: Info) -> None:
+    def update(self, joints: FloatArray, frame: NDArray[np.uint8], info: Info) -> None:
         """Nothing to remember."""
 
     def target(self, info: Info) -> FloatArray:
@@ -97,10 +157,10 @@ class FixedPoint:
     def __init__(self, point: FloatArray) -> None:
         self.point = point
 
-    def reset(self, joints: FloatArray, info: Info) -> None:
+    def reset(self, joints: FloatArray, frame: NDArray[np.uint8], info: Info) -> None:
         """Nothing to remember."""
 
-    def update(self, joints: FloatArray, info: Info) -> None:
+    def update(self, joints: FloatArray, frame: NDArray[np.uint8], info: Info) -> None:
         """Nothing to remember."""
 
     def target(self, info: Info) -> FloatArray:
@@ -109,26 +169,37 @@ class FixedPoint:
 
 class CameraEstimate:
     """Where ``cameras`` last saw the cube: the observed camera's pixel centroid back-projected
-    through its pose (perfect detector, calibrated camera); the prior until the first sighting."""
+    through its pose (perfect detector, calibrated camera); the prior until the first sighting.
+    An image the ``check`` finds faulty is not looked at: the estimate stays."""
 
-    def __init__(self, model: ArmModel, prior: FloatArray, cameras: tuple[CameraName, ...]) -> None:
+    def __init__(self, model: ArmModel, prior: FloatArray, cameras: tuple[CameraName, ...], check: ImageCheck) -> None:
         self.model = model
         self.prior = prior
         self.cameras = cameras
+        self.check = check
         self.estimate = prior.copy()
         self.sightings = 0
         self.saw_last_step = False
+        self.faulty_last_step = False
+        self.found_faulty: dict[CameraName, int] = {}
+        """Camera -> the step its image was last found faulty."""
 
-    def reset(self, joints: FloatArray, info: Info) -> None:
+    def reset(self, joints: FloatArray, frame: NDArray[np.uint8], info: Info) -> None:
         self.estimate = self.prior.copy()
         self.sightings = 0
-        self.update(joints, info)
+        self.found_faulty = {}
+        self.check.reset()
+        self.update(joints, frame, info)
 
-    def update(self, joints: FloatArray, info: Info) -> None:
+    def update(self, joints: FloatArray, frame: NDArray[np.uint8], info: Info) -> None:
         camera: CameraName = info["camera"]
-        self.saw_last_step = False
+        self.saw_last_step = self.faulty_last_step = False
         if camera not in self.cameras:
             return  # e.g. the hand controller's first observation comes from the initial camera
+        if self.check(camera, frame) != "ok":
+            self.faulty_last_step = True
+            self.found_faulty[camera] = int(info["step"])
+            return
         row, column = info["cube_centroid"][camera]
         if row < 0:  # not seen (or not rendered) this step: the env's "not yet" value
             return
@@ -137,6 +208,10 @@ class CameraEstimate:
             self.estimate = estimate
             self.sightings += 1
             self.saw_last_step = True
+
+    def recently_faulty(self, camera: CameraName, step: int) -> bool:
+        found = self.found_faulty.get(camera)
+        return found is not None and step - found < RECHECK_STEPS
 
     def target(self, info: Info) -> FloatArray:
         return self.estimate
@@ -159,15 +234,20 @@ def always(camera: CameraName) -> CameraRule:
 
 def switch_on_loss(estimate: CameraEstimate) -> CameraRule:
     """Keep the camera while it sees the cube; when it loses it, try the other camera if the
-    estimate lies in that camera's field of view, else the head camera."""
+    estimate lies in that camera's field of view, else the head camera. A faulty image sends it
+    to the other camera; a camera found faulty is not chosen again for ``RECHECK_STEPS``."""
 
     def rule(joints: FloatArray, info: Info) -> int | None:
+        current = _camera_index(info)
+        other = HAND if current == HEAD else HEAD
+        if estimate.faulty_last_step:
+            return other
         if estimate.saw_last_step:
             return None
-        other = HAND if _camera_index(info) == HEAD else HEAD
-        if estimate.model.in_view(joints, CAMERA_NAMES[other], estimate.estimate):
-            return other
-        return HEAD
+        wanted = other if estimate.model.in_view(joints, CAMERA_NAMES[other], estimate.estimate) else HEAD
+        if wanted != current and estimate.recently_faulty(CAMERA_NAMES[wanted], int(info["step"])):
+            return None
+        return wanted
 
     return rule
 
@@ -200,10 +280,11 @@ class ReferenceController(Controller):
 
     def decide(self, observation: Observation, info: Mapping[str, Any]) -> NDArray[np.int64]:
         joints = _joints(observation)
+        frame = _latest_frame(observation, self.config)
         if info["step"] == 0:  # a new episode: forget the last one's estimate
-            self.source.reset(joints, info)
+            self.source.reset(joints, frame, info)
         else:
-            self.source.update(joints, info)
+            self.source.update(joints, frame, info)
         deltas = self._reacher.deltas(joints, self.source.target(info))
         actions = list(joint_actions_from_deltas(deltas, self.config.joint_step))
         if self.config.has_switcher:  # the switcher is the last agent (envs.actions.agent_names)
@@ -229,11 +310,11 @@ def make_controller(name: ControllerName, config: SawyerSwitchConfig, model: Arm
     if name in ("head", "hand"):
         if config.cameras not in ("switch", name):
             raise ValueError(f"the {name} controller needs cameras 'switch' or {name!r}, got {config.cameras!r}")
-        source = CameraEstimate(model, prior_mean(config), (name,))
+        source = CameraEstimate(model, prior_mean(config), (name,), ImageCheck(config))
         return ReferenceController(name, config, model, source, always(name))
     if name == "switching":
         if config.cameras != "switch":
             raise ValueError(f"the switching controller needs cameras='switch', got {config.cameras!r}")
-        estimate = CameraEstimate(model, prior_mean(config), CAMERA_NAMES)
+        estimate = CameraEstimate(model, prior_mean(config), CAMERA_NAMES, ImageCheck(config))
         return ReferenceController(name, config, model, estimate, switch_on_loss(estimate))
     raise ValueError(f"unknown controller {name!r}; controllers are {CONTROLLERS}")

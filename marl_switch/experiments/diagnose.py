@@ -34,6 +34,7 @@ from marl_switch.experiments.controllers import CONTROLLERS, ControllerName, mak
 from marl_switch.experiments.reaching import ArmModel
 from marl_switch.experiments.stats import Comparison, Interval, mean_ci, welch
 from marl_switch.results import atomic_write_bytes, atomic_write_text, csv_text, records_csv
+from marl_switch.sim.cameras import CAMERA_NAMES
 from marl_switch.train.episode import run_episode
 from marl_switch.train.metrics import EpisodeMetrics
 from marl_switch.train.observers import CameraUse, StepLog
@@ -55,7 +56,16 @@ LABELS = {
     "hand": "hand-perception",
     "switching": "switching-perception",
 }
-CONTROLLER_EPISODE_COLUMNS = ("controller", "episode", "seed", *METRICS, "steps", "seen_fraction", "hand_fraction")
+CONTROLLER_EPISODE_COLUMNS = (
+    "controller",
+    "episode",
+    "seed",
+    *METRICS,
+    "steps",
+    "seen_fraction",
+    "hand_fraction",
+    "faulty_fraction",
+)
 EPISODES_FILE = "episodes.csv"
 TABLE_CSV = "sensor_value.csv"
 TABLE_MD = "sensor_value.md"
@@ -77,6 +87,19 @@ class Targets:
     """Each single camera's success at least this far below the oracle's."""
     switching_margin: float = 0.1
     """Switching-perception's success at least this far above each single camera's (p < ALPHA)."""
+    switching_reward_margin: float = 0.0
+    """Switching-perception's reward (m) at least this far above each single camera's (p < ALPHA);
+    0: not checked (on the default task reward cannot show switching's worth)."""
+
+
+FAULT_TARGETS = Targets(switching_margin=0.15, switching_reward_margin=0.05)
+"""The bars of a task with camera faults in which switching pays in reward too."""
+TASK_TARGETS: dict[str, Targets] = {"faults": FAULT_TARGETS}
+"""Task preset -> its targets (the others: ``Targets()``)."""
+
+
+def targets_for(preset: str | None) -> Targets:
+    return TASK_TARGETS.get(preset or "", Targets())
 
 
 VISIBILITY_BANDS: tuple[float, ...] = (0.1, 0.3)
@@ -88,7 +111,8 @@ VISIBILITY_FILE = "visibility.csv"
 def controller_row(metrics: EpisodeMetrics, use: CameraUse) -> dict[str, float]:
     """An episode of a reference controller as diagnose reports it: reward, success, tracking
     error and final distance, and of the observations its steps led to, the share that came from
-    the hand camera and the share that saw the cube through their camera."""
+    the hand camera, the share that saw the cube through their camera, and the share that came
+    from a faulty camera."""
     return {
         "success": float(metrics.success),
         "reward": metrics.return_ext,
@@ -97,6 +121,7 @@ def controller_row(metrics: EpisodeMetrics, use: CameraUse) -> dict[str, float]:
         "steps": float(metrics.steps),
         "seen_fraction": use.seen / use.steps,
         "hand_fraction": use.hand / use.steps,
+        "faulty_fraction": use.faulty / use.steps,
     }
 
 
@@ -245,6 +270,16 @@ def target_checks(rows: Sequence[dict[str, Any]], targets: Targets | None = None
                     f"success {_evidence(on_success)}; final distance {_evidence(on_distance)}",
                 )
             )
+            if targets.switching_reward_margin > 0:
+                by_reward, on_reward = test("switching", camera, "reward")
+                checks.append(
+                    (
+                        f"switching beats {camera}-perception by at least {targets.switching_reward_margin} m in "
+                        f"reward (p < {ALPHA})",
+                        by_reward and on_reward.difference >= targets.switching_reward_margin,
+                        _evidence(on_reward),
+                    )
+                )
     return checks
 
 
@@ -327,12 +362,51 @@ def summary_csv(rows: Sequence[dict[str, Any]]) -> str:
     return csv_text(header, lines)
 
 
-def summary_markdown(rows: Sequence[dict[str, Any]], command: str | None = None) -> str:
-    """The table, the pairwise Welch tests and the targets, as Markdown."""
+def fault_lines(config: SawyerSwitchConfig) -> list[str]:
+    """Each camera's fault process in a phrase (none when the task has no faults)."""
+    if not config.faults.enabled:
+        return []
+    lines = ["Camera faults (seeded, independent of the actions; the same on every controller's episodes):", ""]
+    lines += [f"- {name} camera: {config.faults.of(name).describe()}" for name in CAMERA_NAMES]
+    return [*lines, ""]
+
+
+def camera_use_markdown(rows: Sequence[dict[str, Any]]) -> str:
+    """Per controller, the mean share of its observations through the wrist camera, that saw the
+    cube, and that came from a faulty camera."""
+    out = [
+        "Camera use: the mean share of each controller's observations that came through the wrist camera, "
+        "that showed the cube (in view and unoccluded, through a working camera), and that came from a faulty camera.",
+        "",
+        "| controller | wrist camera | cube shown | faulty camera |",
+        "|---|---|---|---|",
+    ]
+    groups: dict[str, list[dict[str, Any]]] = {}
+    for row in rows:
+        groups.setdefault(str(row["controller"]), []).append(row)
+    for name, group in groups.items():
+        cells = [f"{np.mean([float(r[key]) for r in group]):.3f}" for key in USE_COLUMNS]
+        out.append(f"| {LABELS.get(name, name)} | " + " | ".join(cells) + " |")
+    return "\n".join(out) + "\n"
+
+
+USE_COLUMNS = ("hand_fraction", "seen_fraction", "faulty_fraction")
+
+
+def summary_markdown(
+    rows: Sequence[dict[str, Any]],
+    command: str | None = None,
+    *,
+    config: SawyerSwitchConfig | None = None,
+    targets: Targets | None = None,
+) -> str:
+    """The table, the pairwise Welch tests, the targets and the camera use, as Markdown."""
     table = intervals(rows)
     out = []
     if command:
         out += ["Made by:", "", "```bash", command, "```", ""]
+    if config is not None:
+        out += fault_lines(config)
     n = next(iter(next(iter(table.values())).values())).n
     out += [f"Mean and 95 % interval over {n} episodes per controller (the same seeded episodes for all).", ""]
     out.append("| controller | " + " | ".join(METRIC_LABELS[m] for m in METRICS) + " |")
@@ -345,11 +419,12 @@ def summary_markdown(rows: Sequence[dict[str, Any]], command: str | None = None)
     for (a, b), tests in comparisons(rows).items():
         cells = [f"{tests[m].text('+.4g')}, p {_p(tests[m])}" for m in METRICS]
         out.append(f"| {a} - {b} | " + " | ".join(cells) + " |")
-    checks = target_checks(rows)
+    checks = target_checks(rows, targets)
     if checks:
         out += ["", "Targets (a task in which switching has room to help):", ""]
         out += [f"- [{'x' if met else ' '}] {statement}: {evidence}" for statement, met, evidence in checks]
-    return "\n".join(out) + "\n"
+    out += ["", camera_use_markdown(rows)]
+    return "\n".join(out).rstrip("\n") + "\n"
 
 
 def plot(rows: Sequence[dict[str, Any]], path: Path) -> Path:
@@ -409,14 +484,18 @@ def write_report(
     out: Path,
     command: str | None = None,
     visibility_rows: Sequence[dict[str, Any]] | None = None,
+    *,
+    config: SawyerSwitchConfig | None = None,
+    targets: Targets | None = None,
 ) -> DiagnoseReport:
-    """Write the episode rows, the table (CSV and Markdown), the visibility table (when given)
-    and the figure under ``out``."""
+    """Write the episode rows, the table (CSV and Markdown, with the task's faults when
+    ``config`` is given and its ``targets``), the visibility table (when given) and the figure
+    under ``out``."""
     episodes = out / EPISODES_FILE
     atomic_write_text(episodes, records_csv(CONTROLLER_EPISODE_COLUMNS, rows))
     table_csv, table_md = out / TABLE_CSV, out / TABLE_MD
     atomic_write_text(table_csv, summary_csv(rows))
-    table = summary_markdown(rows, command)
+    table = summary_markdown(rows, command, config=config, targets=targets)
     written = [episodes, table_csv, table_md]
     if visibility_rows is not None:
         table += "\n" + visibility_markdown(visibility_rows)

@@ -24,6 +24,7 @@ import functools
 import inspect
 import itertools
 import json
+import math
 import textwrap
 import types
 import typing
@@ -266,6 +267,8 @@ def parse_text(kind: Any, text: str, where: str) -> Any:
                 raise ConfigError(f"{where} must be comma-separated numbers or a JSON list, got {text!r}") from None
     if kind is float and isinstance(value, int):
         value = float(value)
+    if kind is float and isinstance(value, str) and value.lower() in ("inf", "infinity"):
+        value = math.inf  # as Python's float() reads it (JSON's own spelling is Infinity)
     return _check_scalar(kind, value, where)
 
 

@@ -59,17 +59,22 @@ class StepLog:
 
 
 class CameraUse:
-    """Of the observations a step led to: how many came from the hand camera, and how many saw
-    the cube through the camera they came from (none in ``both`` mode)."""
+    """Of the observations a step led to: how many came from the hand camera, how many showed
+    the cube (in view and unoccluded through a working camera; none counted in ``both`` mode),
+    and how many came from a faulty camera (in ``both`` mode: with either camera faulty)."""
 
     def __init__(self) -> None:
-        self.steps = self.hand = self.seen = 0
+        self.steps = self.hand = self.seen = self.faulty = 0
 
     def on_reset(self, system: Any, episode: int, observation: Observation, info: dict[str, Any]) -> None:
-        self.steps = self.hand = self.seen = 0
+        self.steps = self.hand = self.seen = self.faulty = 0
 
     def on_step(self, actions: NDArray[np.int64], info: dict[str, Any], step: SystemStep) -> None:
         camera = step.info["camera"]
+        faults = step.info["camera_fault"]
+        observed = faults.values() if camera == "both" else (faults[camera],)
+        faulty = any(kind != "none" for kind in observed)
         self.steps += 1
-        self.seen += bool(step.info["cube_visible"][camera]) if camera != "both" else 0
+        self.seen += bool(step.info["cube_visible"][camera]) and not faulty if camera != "both" else 0
         self.hand += camera == "hand"
+        self.faulty += faulty

@@ -50,7 +50,9 @@ def test_perception_uses_only_the_observed_camera_centroid():
     controller = make_controller("hand", config, model)
     source = controller.source
     assert isinstance(source, CameraEstimate)
-    observation = {"joints": np.array(config.start_pose)}
+    height, width = config.image_size
+    shaded = (np.add.outer(np.arange(height), np.arange(width)) % 256).astype(np.uint8)[..., None]  # a live view
+    observation = {"joints": np.array(config.start_pose), "image": shaded}
     info = {"camera": "head", "cube_centroid": {"head": (40.0, 40.0)}, "step": 0}
     controller.decide(observation, info)
     np.testing.assert_allclose(source.estimate, source.prior)  # a head sighting is not the hand's
