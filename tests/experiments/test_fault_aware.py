@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import pytest
@@ -21,7 +22,7 @@ from marl_switch.experiments.controllers import (
 from marl_switch.experiments.diagnose import FAULT_TARGETS, run_diagnosis, summary_markdown, target_checks
 from marl_switch.experiments.reaching import ArmModel
 
-SHORT = {"max_cycles": 20}
+SHORT: dict[str, Any] = {"max_cycles": 20}
 
 
 def shaded(height: int = 80, width: int = 80, offset: int = 0) -> np.ndarray:
