@@ -27,7 +27,8 @@ SHORT: dict[str, Any] = {"max_cycles": 20}
 
 def shaded(height: int = 80, width: int = 80, offset: int = 0) -> np.ndarray:
     """A live-looking frame: a smooth ramp, no noise."""
-    return ((np.add.outer(np.arange(height), np.arange(width)) + offset) % 256).astype(np.uint8)
+    ramp: np.ndarray = ((np.add.outer(np.arange(height), np.arange(width)) + offset) % 256).astype(np.uint8)
+    return ramp
 
 
 @pytest.mark.parametrize("sigma", [5.0, 20.0, 60.0])
