@@ -6,7 +6,9 @@ table, the cube and the layout's furniture) and nothing else: set the
 joint targets with the same limits and gain, place the cube, run the same physics
 substeps, and render one image of the same size and lighting from the camera the env
 would show. The env adds action checks, the cube's motion,
-rewards, observations for every agent and infos. Goal: env rate >= 0.8 x floor rate.
+rewards, observations for every agent and infos. Goal: env rate >= 0.85 x floor rate, with
+faults off and on (the faults task preset); a third line shows both cameras blacked out,
+which renders nothing (what a blackout saves).
 
     python benchmarks/env_throughput.py [--steps 2000] [--repeats 3]
 """
@@ -14,6 +16,7 @@ rewards, observations for every agent and infos. Goal: env rate >= 0.8 x floor r
 from __future__ import annotations
 
 import argparse
+import math
 import time
 
 import numpy as np
@@ -22,6 +25,8 @@ import pybullet
 from marl_switch.envs import sawyer_switch_v0
 from marl_switch.envs.actions import agent_names, joint_deltas, next_camera
 from marl_switch.envs.config import SawyerSwitchConfig
+from marl_switch.envs.faults import CameraFaults, FaultConfig
+from marl_switch.envs.presets import task_preset
 from marl_switch.sim.bullet import BulletSim
 from marl_switch.sim.cameras import CAMERA_NAMES, camera_specs
 from marl_switch.sim.sawyer import SawyerArm
@@ -117,28 +122,44 @@ def floor_rate(config: SawyerSwitchConfig, plan: np.ndarray) -> float:
     return len(plan) / elapsed
 
 
+def fault_configs() -> dict[str, SawyerSwitchConfig]:
+    """The env rates measured beside the floor: faults off, the faults task, and both cameras
+    always blacked out (nothing rendered: the time a blackout saves)."""
+    dead = CameraFaults(kind="blackout", mean_outage=math.inf)
+    return {
+        "faults off (default task)": SawyerSwitchConfig(),
+        "faults task preset": task_preset("faults"),
+        "both cameras blacked out": SawyerSwitchConfig(faults=FaultConfig(head=dead, hand=dead)),
+    }
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--steps", type=int, default=2000, help="env steps per measurement")
     parser.add_argument("--repeats", type=int, default=3, help="alternating env / floor measurements")
     args = parser.parse_args()
-    config = SawyerSwitchConfig()
-    env_rates, floor_rates = [], []
+    configs = fault_configs()
+    config = configs["faults off (default task)"]
+    floor_rates: list[float] = []
+    env_rates: dict[str, list[float]] = {name: [] for name in configs}
     n_agents = len(agent_names(config.cameras))
-    for repeat in range(args.repeats):  # interleaved, so machine noise hits both alike
+    for repeat in range(args.repeats):  # interleaved, so machine noise hits all alike
         plan = np.random.default_rng(repeat).integers(0, 3, size=(args.steps, n_agents))
         floor_rates.append(floor_rate(config, plan))
-        env_rates.append(env_rate(config, plan, repeat))
-    env_best, floor_best = max(env_rates), max(floor_rates)
+        for name, variant in configs.items():
+            env_rates[name].append(env_rate(variant, plan, repeat))
+    floor_best = max(floor_rates)
     print(
         f"config: default ({config.sim.substeps} substeps, {config.image_size[0]}x{config.image_size[1]} image, "
         f"scene {config.sim.scene}, gripper {config.sim.gripper})"
     )
     print(f"floor (bare pybullet): {floor_best:8.1f} steps/s   runs: {', '.join(f'{r:.0f}' for r in floor_rates)}")
-    print(f"env (random actions):  {env_best:8.1f} steps/s   runs: {', '.join(f'{r:.0f}' for r in env_rates)}")
-    paired = sorted(e / f for e, f in zip(env_rates, floor_rates, strict=True))
-    print(f"env / floor ratio:     {env_best / floor_best:8.3f}   (best over best; goal >= 0.8)")
-    print(f"paired ratios:         {', '.join(f'{r:.3f}' for r in paired)}")
+    for name, rates in env_rates.items():
+        paired = sorted(e / f for e, f in zip(rates, floor_rates, strict=True))
+        print(
+            f"env, {name:27s} {max(rates):8.1f} steps/s   ratio to the floor {max(rates) / floor_best:.3f} "
+            f"(best over best; goal >= 0.85)   paired: {', '.join(f'{r:.3f}' for r in paired)}"
+        )
 
 
 if __name__ == "__main__":

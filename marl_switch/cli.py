@@ -72,6 +72,8 @@ def _config_from(args: argparse.Namespace, base: TrainConfig | None = None) -> T
     config = config_io.load_json(TrainConfig, Path(args.config)) if args.config else (base or TrainConfig())
     if args.learner_preset is not None:  # the preset's learner, then the --learner.* flags on top
         config = dataclasses.replace(config, learner=learner_preset(args.learner_preset))
+    if args.env_preset is not None:  # the task preset, then the --env.* flags on top
+        config = dataclasses.replace(config, env=task_preset(args.env_preset))
     return config_io.apply_overrides(config, flags.overrides(args))
 
 
@@ -313,6 +315,15 @@ def _add_config_args(parser: argparse.ArgumentParser, config_help: str) -> None:
         default=None,
         help="start the learner from this preset ('paper': the paper's section 4 values), then apply the "
         f"--learner.* flags (default: the default learner, {describe(TrainConfig().learner)!r}; docs/learning.md)",
+    )
+    config_io.add_dashed_flag(
+        parser,
+        "--env.preset",
+        dest="env_preset",
+        choices=sorted(TASK_PRESETS),
+        default=None,
+        help="start the task from this preset (envs.presets; 'faults': a head camera that fails), then apply the "
+        "--env.* flags (default: the default task)",
     )
     parser.set_defaults(config_flags=flags)
 

@@ -112,3 +112,11 @@ def test_seeds_are_listed_or_ranged_and_bad_ones_refused(capsys):
         with pytest.raises(SystemExit):
             build_parser().parse_args(["compare", "R", "--seeds", bad])
     assert "a seed" in capsys.readouterr().err
+
+
+def test_a_task_preset_is_the_base_the_env_flags_change(tmp_path):
+    run_dir = tmp_path / "faults"
+    assert cli.main(["train", "--run-dir", str(run_dir), "--env.preset", "faults", *TINY]) == 0
+    saved = json.loads((run_dir / "config.json").read_text())
+    assert saved["env"]["faults"]["head"]["kind"] == "blackout"  # from the preset
+    assert saved["env"]["cube"]["max_speed"] == 0.15 and saved["env"]["max_cycles"] == 4  # and the flag on top

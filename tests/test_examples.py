@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from examples import camera_views, random_rollout, scripted_reach
+from examples import camera_views, fault_views, random_rollout, scripted_reach
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -59,3 +59,14 @@ def test_scripted_reach_shows_the_task_can_be_done():
     results = scripted_reach.run(episodes=3, seed=0)
     assert np.mean([r["success"] for r in results]) >= 2 / 3
     assert all(r["tracking_error"] < 0.01 for r in results if r["success"])
+
+
+def test_fault_views_shows_each_kind_as_the_agents_get_it():
+    shots = {kind: fault_views.images(kind, seed=0, moments=(0, 4)) for kind in ("none", "blackout", "freeze", "noise")}
+    live, dead, frozen, noisy = (shots[kind] for kind in ("none", "blackout", "freeze", "noise"))
+    assert not np.array_equal(live[0][..., 0], live[4][..., 0])  # the head view changes as the arm moves
+    assert not dead[0].any() and not dead[4].any()
+    assert np.array_equal(frozen[0], frozen[4]) and np.array_equal(frozen[0], live[0])
+    assert np.abs(noisy[4].astype(int) - live[4].astype(int)).mean() > 10
+    picture = fault_views.picture(seed=0, moments=(0, 4), scale=1)
+    assert picture.size[0] == 4 * 80

@@ -1,5 +1,5 @@
-"""Named tasks: the current default, and marl-switch v0's task that the committed quick
-results (results/quick) were made with.
+"""Named tasks: the current default, the faults task (a head camera that fails), and
+marl-switch v0's task that the committed quick results (results/quick) were made with.
 
     from marl_switch.envs.presets import task_preset
     config = task_preset("v0", max_cycles=30)   # v0's task, one field changed
@@ -15,6 +15,7 @@ from collections.abc import Callable
 from typing import Any
 
 from marl_switch.envs.config import SawyerSwitchConfig, make_config
+from marl_switch.envs.faults import CameraFaults, FaultConfig
 
 
 def default_task() -> SawyerSwitchConfig:
@@ -47,14 +48,36 @@ def published_mount_task() -> SawyerSwitchConfig:
     return dataclasses.replace(base, sim=dataclasses.replace(base.sim, hand_camera_mount="published"))
 
 
+FAULTS_CUBE_SPEED = 0.15
+"""m/s: the faults task's cube moves three times as fast as the default's, so that a sighting
+goes stale within the head camera's outages (docs/sensor-value.md, "Cameras that fail")."""
+FAULTS_CUBE_KICK = 0.06
+"""m/s: the random walk's kick, scaled with the speed cap as the default's (0.02 for 0.05)."""
+FAULTS_HEAD_CAMERA = CameraFaults(kind="blackout", mean_steps_between=25, mean_outage=50)
+"""The faults task's head camera: blacked out two steps in three, for 50 steps on average."""
+
+
+def faults_task() -> SawyerSwitchConfig:
+    """The default task with a head camera that blacks out for long stretches (two steps in
+    three, 50 steps at a time on average, already out at reset two episodes in three) and a
+    cube three times as fast: the task in which switching-perception earns the most reward
+    over the better single camera of the fault settings diagnose was run on
+    (docs/sensor-value.md). The wrist camera never fails."""
+    base = SawyerSwitchConfig()
+    cube = dataclasses.replace(base.cube, max_speed=FAULTS_CUBE_SPEED, kick=FAULTS_CUBE_KICK)
+    return dataclasses.replace(base, cube=cube, faults=FaultConfig(head=FAULTS_HEAD_CAMERA))
+
+
 TASK_PRESETS: dict[str, Callable[[], SawyerSwitchConfig]] = {
     "default": default_task,
+    "faults": faults_task,
     "published_mount": published_mount_task,
     "v0": v0_task,
 }
 """Preset name -> a function building it."""
 TASK_SUMMARIES: dict[str, str] = {
     "default": "the eye-in-hand wrist camera on the gripper, looking along the tool axis",
+    "faults": "the default task with a head camera that blacks out two steps in three and a cube three times as fast",
     "published_mount": "the wrist camera at Rethink's published mount, at 90 degrees to the tool axis",
     "v0": "marl-switch v0's task: no gripper, square centre-crop images, the published wrist camera",
 }
@@ -66,3 +89,17 @@ def task_preset(name: str, **overrides: Any) -> SawyerSwitchConfig:
     if name not in TASK_PRESETS:
         raise ValueError(f"unknown task preset {name!r}; presets are {sorted(TASK_PRESETS)}")
     return make_config(TASK_PRESETS[name](), **overrides)
+
+
+def preset_overrides(name: str) -> dict[str, Any]:
+    """The fields in which the named preset differs from the default task, as keyword overrides.
+
+    For the libraries whose adapters build the env from keyword arguments (SuperSuit / SB3,
+    TorchRL, RLlib's ``env_config``, Tianshou): ``make_env(**preset_overrides("faults"))``.
+    """
+    preset, default = task_preset(name), SawyerSwitchConfig()
+    return {
+        field.name: getattr(preset, field.name)
+        for field in dataclasses.fields(preset)
+        if getattr(preset, field.name) != getattr(default, field.name)
+    }

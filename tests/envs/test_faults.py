@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import data_equivalence
 
+from marl_switch.envs import sawyer_switch_v0
 from marl_switch.envs.config import SawyerSwitchConfig
 from marl_switch.envs.domain import DomainConfig
 from marl_switch.envs.faults import FAULT_KINDS, CameraFaultProcesses, CameraFaults, FaultConfig
@@ -303,3 +304,14 @@ def test_numeric_infos_hold_fault_codes(make_env):
     _, infos = env.reset(seed=0)
     assert infos["joint_0"]["camera_fault_head"] == FAULT_KINDS.index("freeze")
     assert infos["joint_0"]["camera_fault_hand"] == FAULT_KINDS.index("none") == 0
+
+
+def test_a_presets_overrides_build_the_preset():
+    from marl_switch.envs.presets import preset_overrides, task_preset
+
+    overrides = preset_overrides("faults")
+    assert set(overrides) == {"cube", "faults"}
+    env = sawyer_switch_v0.parallel_env(**overrides)
+    assert env.config == task_preset("faults")
+    env.close()
+    assert preset_overrides("default") == {}

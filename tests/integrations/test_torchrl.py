@@ -10,6 +10,8 @@ require("torchrl", reason="install marl-switch[torchrl] for the TorchRL integrat
 import torch
 from torchrl.envs.utils import check_env_specs
 
+from marl_switch.envs.faults import FAULT_KINDS
+from marl_switch.envs.presets import preset_overrides
 from marl_switch.integrations import torchrl as sawyer_torchrl
 
 
@@ -19,6 +21,16 @@ def test_specs_check_out(one_group):
     expected = {"agents": 8} if one_group else {"joint": 7, "switcher": 1}
     assert {group: len(agents) for group, agents in env.group_map.items()} == expected
     check_env_specs(env)
+    env.close()
+
+
+def test_specs_check_out_with_camera_faults():
+    env = sawyer_torchrl.make_env(max_cycles=6, **preset_overrides("faults"))
+    check_env_specs(env)
+    codes = set()
+    for seed in range(6):  # the head camera is out at reset in two episodes of three
+        codes |= set(env.reset(seed=seed)["joint", "info", "camera_fault_head"].flatten().tolist())
+    assert codes == {FAULT_KINDS.index("none"), FAULT_KINDS.index("blackout")}
     env.close()
 
 
