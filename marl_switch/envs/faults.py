@@ -203,7 +203,9 @@ class CameraFaultProcesses:
             self._frozen[index] = None
 
     def step(self) -> None:
-        """Advance every camera's chain by one step."""
+        """Advance every camera's chain by one step (nothing to draw when no camera can fail)."""
+        if not self.config.enabled:
+            return
         draws = self._transitions.random(len(CAMERA_NAMES))
         for index, name in enumerate(CAMERA_NAMES):
             faults = self.config.of(name)

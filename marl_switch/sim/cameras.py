@@ -265,10 +265,11 @@ def in_view(spec: CameraSpec, pose: CameraPose, points: FloatArray, aspect: floa
     local = (points - pose.eye) @ pose.rotation  # coordinates in the camera frame
     depth = local[:, 2]
     tan_v = math.tan(math.radians(spec.vertical_fov_deg) / 2)
-    tan_h = tan_v * aspect
-    with np.errstate(divide="ignore", invalid="ignore"):
-        inside = (np.abs(local[:, 0] / depth) <= tan_h) & (np.abs(local[:, 1] / depth) <= tan_v)
-    return (depth > spec.near) & (depth < spec.far) & inside
+    # |x / depth| <= tan_h and |y / depth| <= tan_v, multiplied out: no division, and for the
+    # points in front of the near plane (depth > near > 0) the same test.
+    bounds = np.abs(local[:, :2]) <= depth[:, None] * np.array((tan_v * aspect, tan_v))
+    inside: NDArray[np.bool_] = (depth > spec.near) & (depth < spec.far) & bounds[:, 0] & bounds[:, 1]
+    return inside
 
 
 def line_of_sight(
@@ -294,4 +295,8 @@ def line_of_sight(
     directions /= np.linalg.norm(directions, axis=1, keepdims=True)
     starts = pose.eye + spec.near * directions
     ends = targets + 0.01 * directions  # just past the point, through the surface
-    return bool(np.any(sim.first_hits(starts, ends) == target_body))
+    # One ray first (the centre, when in view): it usually settles it, and a batch of one is
+    # several times cheaper than of nine; the rest only when it is blocked.
+    if sim.first_hits(starts[:1], ends[:1])[0] == target_body:
+        return True
+    return len(targets) > 1 and bool(np.any(sim.first_hits(starts[1:], ends[1:]) == target_body))
