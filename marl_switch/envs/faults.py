@@ -289,3 +289,21 @@ class CameraFaultProcesses:
 def blackout_image(shape: tuple[int, ...]) -> NDArray[np.uint8]:
     """What a blacked-out camera delivers."""
     return np.full(shape, BLACKOUT_LEVEL, dtype=np.uint8)
+
+
+def fault_schedule(config: FaultConfig, seed: int, steps: int) -> dict[CameraName, list[FaultKind]]:
+    """Each camera's fault at the observations of the episode reset with ``seed``: entry k is the
+    fault of the observation after k steps (0: the reset's), for k = 0 .. ``steps``.
+
+    The faults depend on the seed alone, never on the actions, so this is what any env built
+    with ``config`` meets on that episode, whatever it does: a learned run's logged cameras
+    can be scored against it afterwards, without replaying the episode.
+    """
+    process = CameraFaultProcesses(config)
+    process.reset(seed)
+    schedule: dict[CameraName, list[FaultKind]] = {name: [process.kind_now(name)] for name in CAMERA_NAMES}
+    for _ in range(steps):
+        process.step()
+        for name in CAMERA_NAMES:
+            schedule[name].append(process.kind_now(name))
+    return schedule

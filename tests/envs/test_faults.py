@@ -315,3 +315,13 @@ def test_a_presets_overrides_build_the_preset():
     assert env.config == task_preset("faults")
     env.close()
     assert preset_overrides("default") == {}
+
+
+def test_the_schedule_from_the_seed_alone_is_what_the_env_meets(make_env):
+    from marl_switch.envs.faults import fault_schedule
+
+    env = make_env(faults=MIXED, max_cycles=30, success_radius=0.001)
+    steps = run(env, 21, plan(env, 30, seed=2))
+    schedule = fault_schedule(MIXED, 21, len(steps) - 1)
+    for k, step in enumerate(steps):
+        assert info(step)["camera_fault"] == {name: schedule[name][k] for name in ("head", "hand")}
