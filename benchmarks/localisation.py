@@ -192,6 +192,8 @@ def draw(points: list[Point], path: Path, title: str) -> None:
     axes = figure.subplots()
     for name in INPUTS:
         found = [point for point in points if point.input == name]
+        if not found:
+            continue
         if name == "the mean":
             axes.axhline(found[0].error_cm, color="gray", linestyle=":", label=name)
             continue
@@ -211,6 +213,8 @@ def table(points: list[Point], checkpoints: list[int]) -> str:
     lines.append("|---|" + "---|" * len(checkpoints) + "---|")
     for name in INPUTS:
         found = [point for point in points if point.input == name]
+        if not found:
+            continue
         if name == "the mean":
             lines.append(f"| {name} | " + " | ".join(f"{found[0].error_cm:.1f}" for _ in checkpoints) + " | |")
         else:
@@ -226,6 +230,8 @@ def network_flags(parser: argparse.ArgumentParser) -> None:
         flag = f"--network.{field.name.replace('_', '-')}"
         if isinstance(default, tuple):
             parser.add_argument(flag, dest=field.name, type=int, nargs="+", default=list(default))
+        elif isinstance(default, bool):
+            parser.add_argument(flag, dest=field.name, choices=("true", "false"), default=str(default).lower())
         elif isinstance(default, int):
             parser.add_argument(flag, dest=field.name, type=int, default=default)
 
@@ -234,6 +240,8 @@ def network_of(args: argparse.Namespace) -> NetworkConfig:
     fields: dict[str, Any] = {}
     for field in dataclasses.fields(NetworkConfig):
         value = getattr(args, field.name, None)
+        if value in ("true", "false"):
+            value = value == "true"
         if value is not None:
             fields[field.name] = tuple(value) if isinstance(value, list) else value
     return NetworkConfig(**fields)
@@ -247,6 +255,13 @@ def main() -> None:
     parser.add_argument("--pose-noise", type=float, default=0.5, help="rad about the start pose, each joint")
     parser.add_argument(
         "--near", type=float, default=None, help="cube within +-NEAR m of the tip's ground point (default: anywhere)"
+    )
+    parser.add_argument(
+        "--inputs",
+        nargs="+",
+        choices=INPUTS[:-1],
+        default=list(INPUTS[:-1]),
+        help="what to regress from (default: all)",
     )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--threads", type=int, default=1)
@@ -266,7 +281,7 @@ def main() -> None:
 
     mean_error = float(np.linalg.norm(test.vectors - train.vectors.mean(axis=0), axis=1).mean() * 100)
     points = [Point("the mean", 0, mean_error, 0.0)]
-    for name in INPUTS[:-1]:
+    for name in args.inputs:
         camera = CAMERA_NAMES.index(name) if name in CAMERA_NAMES else None
         errors, ms = fit(camera, train, test, network, checkpoints, args.seed, joints)
         points += [Point(name, n, error, ms) for n, error in zip(checkpoints, errors, strict=True)]
@@ -277,6 +292,7 @@ def main() -> None:
         f"tip-to-cube regression, {args.train} train / {args.test} held-out resets, joints +-{args.pose_noise} rad, "
         f"cube {'anywhere' if args.near is None else f'within {args.near} m of the tip'};\n"
         f"conv {network.conv_channels}, heads {network.head_hidden}"
+        + (", coordinate channels" if network.coordinate_channels else "")
     )
     draw(points, args.figure or args.out / "localisation.png", title)
     print(table(points, checkpoints))

@@ -36,6 +36,9 @@ def _positive_ints(name: str, values: tuple[int, ...], length: int | None = None
 class NetworkConfig:
     """Shape of each mode's Q-network: a shared CNN trunk, then one head per agent."""
 
+    ADDED_FIELDS: ClassVar[dict[str, Any]] = {"coordinate_channels": False}
+    """Fields added since 0.1 (field -> the value runs had before): older ``config.json`` files load as they ran."""
+
     conv_channels: tuple[int, ...] = (16, 32, 4)
     """Output channels of the convolution blocks; each block is conv, max-pool, ReLU. The
     paper has three pooling layers but gives no widths. The last block's 4 channels keep the
@@ -48,6 +51,11 @@ class NetworkConfig:
     """Max-pooling window and stride of each block."""
     head_hidden: tuple[int, ...] = (512, 100)
     """Dense layers of every agent's head (the paper's 512 and 100 units, ReLU)."""
+    coordinate_channels: bool = False
+    """Add two input channels holding each pixel's row and column, scaled to [-1, 1], before the
+    first convolution (CoordConv, Liu et al. 2018): convolutions are translation-equivariant and
+    pooling throws away where a feature was, so the trunk gets where-in-the-image for free, which
+    a regression of the cube's position needs. Not in the paper (False: its trunk)."""
     switcher_output: SwitcherOutput = "sigmoid"
     """The paper gives the switcher head sigmoid outputs. A Q-value of discounted intrinsic
     rewards in [0, 1] lies in [0, 1 / (1 - switcher_gamma)], so ``sigmoid`` scales the sigmoid
@@ -62,6 +70,10 @@ class NetworkConfig:
             raise ValueError(f"NetworkConfig.pool must be an integer >= 1, got {self.pool!r}")
         _positive_ints("NetworkConfig.head_hidden", self.head_hidden)
         check_choice("NetworkConfig.switcher_output", self.switcher_output, SwitcherOutput)
+        if not isinstance(self.coordinate_channels, bool):
+            raise ValueError(
+                f"NetworkConfig.coordinate_channels must be true or false, got {self.coordinate_channels!r}"
+            )
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -83,6 +83,23 @@ class HeadStack(nn.Module):
         return torch.baddbmm(self.bias, x, self.weight)
 
 
+class CoordinateChannels(nn.Module):
+    """Appends each pixel's row and column, scaled to [-1, 1], as two channels (CoordConv)."""
+
+    CHANNELS = 2
+    grid: Tensor
+
+    def __init__(self, height: int, width: int) -> None:
+        super().__init__()
+        rows = torch.linspace(-1.0, 1.0, height).view(1, 1, height, 1).expand(1, 1, height, width)
+        columns = torch.linspace(-1.0, 1.0, width).view(1, 1, 1, width).expand(1, 1, height, width)
+        self.register_buffer("grid", torch.cat([rows, columns], dim=1), persistent=False)
+
+    def forward(self, pixels: Tensor) -> Tensor:
+        grid = self.grid.to(pixels.dtype).expand(pixels.shape[0], -1, -1, -1)
+        return torch.cat([pixels, grid], dim=1).contiguous(memory_format=torch.channels_last)
+
+
 class QNetwork(nn.Module):
     """Q-values of every agent's actions: (B, n_heads, max_actions), -inf where a head has fewer."""
 
@@ -116,8 +133,11 @@ class QNetwork(nn.Module):
 
     @staticmethod
     def _trunk(layout: HeadLayout, config: NetworkConfig) -> nn.Sequential:
-        channels = layout.image_shape[2]
+        height, width, channels = layout.image_shape
         blocks: list[nn.Module] = []
+        if config.coordinate_channels:
+            blocks.append(CoordinateChannels(height, width))
+            channels += CoordinateChannels.CHANNELS
         for out_channels, kernel in zip(config.conv_channels, config.kernel_sizes, strict=True):
             # max-pool then ReLU equals ReLU then max-pool (both monotone), on a quarter of the data
             blocks += [

@@ -21,6 +21,8 @@ from tests.agents.helpers import layout
         ((64, 48, 3), NetworkConfig(conv_channels=(8, 8, 8), kernel_sizes=(3, 3, 3)), True),  # frame stack
         ((32, 32, 1), NetworkConfig(conv_channels=(4, 4), kernel_sizes=(5, 3), head_hidden=(32,)), True),
         ((81, 79, 1), NetworkConfig(pool=3), False),
+        ((80, 80, 1), NetworkConfig(coordinate_channels=True), True),
+        ((48, 64, 2), NetworkConfig(coordinate_channels=True, conv_channels=(4, 4), kernel_sizes=(3, 3)), False),
     ],
 )
 def test_output_shape_and_flattened_size_follow_the_config(image, network, switcher):
@@ -91,6 +93,7 @@ def test_too_small_images_are_refused():
         ({"kernel_sizes": (4, 3, 3)}, "must be odd"),
         ({"head_hidden": (512, 0)}, "head_hidden must be a non-empty tuple of positive integers"),
         ({"switcher_output": "softmax"}, "switcher_output must be one of"),
+        ({"coordinate_channels": 1}, "coordinate_channels must be true or false"),
     ],
 )
 def test_bad_network_config_is_refused(fields, message):
@@ -109,3 +112,35 @@ def test_a_blind_network_reads_the_joint_angles_only():
     bright = net(torch.full((4, 16, 16, 1), 255, dtype=torch.uint8), joints)
     assert torch.equal(dark, bright)
     assert not torch.equal(dark, net(torch.zeros((4, 16, 16, 1), dtype=torch.uint8), torch.rand(4, 7)))
+
+
+def test_coordinate_channels_add_each_pixels_row_and_column():
+    """The first convolution reads C + 2 channels; the two added hold row and column in [-1, 1]
+    (computed here from the pixel index), the image channels pass unchanged."""
+    height, width = 6, 5
+    net = QNetwork(
+        layout(image=(height, width, 1)), NetworkConfig(coordinate_channels=True, conv_channels=(2,), kernel_sizes=(3,))
+    )
+    assert net.trunk is not None
+    convs = [m for m in net.trunk if isinstance(m, torch.nn.Conv2d)]
+    assert convs[0].in_channels == 3
+    pixels = torch.rand(2, 1, height, width)
+    out = net.trunk[0](pixels)
+    assert out.shape == (2, 3, height, width)
+    assert torch.equal(out[:, :1], pixels)
+    for row in range(height):
+        for column in range(width):
+            assert out[1, 1, row, column].item() == pytest.approx(-1 + 2 * row / (height - 1))
+            assert out[1, 2, row, column].item() == pytest.approx(-1 + 2 * column / (width - 1))
+    assert not any("grid" in key for key in net.state_dict())  # derived, not saved: checkpoints are unchanged
+
+
+def test_without_coordinate_channels_the_trunk_is_the_papers():
+    plain = QNetwork(layout(image=(80, 80, 1)), NetworkConfig())
+    assert plain.trunk is not None
+    assert not any(type(m).__name__ == "CoordinateChannels" for m in plain.trunk)
+    torch.manual_seed(0)
+    a = QNetwork(layout(image=(80, 80, 1)), NetworkConfig())
+    torch.manual_seed(0)
+    b = QNetwork(layout(image=(80, 80, 1)), NetworkConfig(coordinate_channels=False))
+    assert all(torch.equal(x, y) for x, y in zip(a.state_dict().values(), b.state_dict().values(), strict=True))
