@@ -569,8 +569,7 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
             return None
         height, width = self.config.image_size
         third = self._world.third_person_rgb(height=RENDER_HEIGHT, width=RENDER_HEIGHT * 4 // 3)
-        head = self._world.capture("head", height=height, width=width).gray
-        hand = self._world.capture("hand", height=height, width=width).gray
+        head, hand = (self._camera_view(name, height, width) for name in CAMERA_NAMES)
         both = self.config.cameras == "both"
         active = (both or self._camera == act.HEAD, both or self._camera == act.HAND)
         frame = compose_frame(third, head, hand, active)
@@ -580,6 +579,21 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
             self._viewer = HumanViewer(str(self.metadata["name"]), float(self.metadata["render_fps"]))
         self._viewer.show(frame)
         return None
+
+    def _camera_view(self, camera: CameraName, height: int, width: int) -> NDArray[np.uint8]:
+        """What ``camera`` shows now, for the rendered frame: its fault's look (black, the frozen
+        frame, noise drawn from a generator of its own, so that rendering changes no episode)."""
+        kind = self._faults.kind_now(camera)
+        if kind == "blackout":
+            return blackout_image((height, width))
+        if kind == "freeze":
+            return self._faults.frozen(camera).image
+        gray = self._world.capture(camera, height=height, width=width).gray
+        if kind == "noise":
+            level = self.config.faults.of(camera).noise_level
+            noise = np.random.default_rng(self._steps).normal(0.0, level, size=gray.shape)
+            gray = np.clip(np.rint(gray + noise), 0, 255).astype(np.uint8)
+        return gray
 
     def close(self) -> None:
         """Release the physics client (and window). Safe to call more than once."""

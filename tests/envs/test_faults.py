@@ -325,3 +325,21 @@ def test_the_schedule_from_the_seed_alone_is_what_the_env_meets(make_env):
     schedule = fault_schedule(MIXED, 21, len(steps) - 1)
     for k, step in enumerate(steps):
         assert info(step)["camera_fault"] == {name: schedule[name][k] for name in ("head", "hand")}
+
+
+def test_the_rendered_frame_shows_each_cameras_fault_and_changes_no_episode(make_env):
+    dead = faults(head=CameraFaults(kind="blackout", mean_outage=ALWAYS))
+    filmed, plain = make_env(faults=dead, render_mode="rgb_array", max_cycles=6), make_env(faults=dead, max_cycles=6)
+    actions = plan(plain, 6, seed=0)
+    observations, _ = filmed.reset(seed=3)
+    frames = []
+    steps = [(observations,)]
+    for action in actions:
+        frames.append(filmed.render())
+        steps.append(filmed.step(action))
+    assert data_equivalence([s[0] for s in steps], [s[0] for s in run(plain, 3, actions)])
+    half = frames[0].shape[0] // 2  # the camera column: head on top, wrist below, each half the height
+    inner = slice(half // 8, half - half // 8)  # inside the border
+    head = frames[0][inner, -half:][:, inner]
+    hand = frames[0][half:][inner, -half:][:, inner]
+    assert not head.any() and hand.mean() > 100  # the blacked-out head camera is black, the wrist sees the table
