@@ -52,6 +52,19 @@ def info(step: tuple[Any, ...]) -> dict[str, Any]:
     return found
 
 
+def count_renders(env, monkeypatch) -> list[str]:
+    """The cameras ``env`` renders from now on, one entry per render, in order."""
+    calls: list[str] = []
+    capture = env._world.capture
+
+    def counted(name: str, **kw: Any) -> Any:
+        calls.append(name)
+        return capture(name, **kw)
+
+    monkeypatch.setattr(env._world, "capture", counted)
+    return calls
+
+
 # -- the config ---------------------------------------------------------------------------------
 @pytest.mark.parametrize(
     ("kwargs", "named"),
@@ -143,14 +156,7 @@ def test_faults_never_touch_the_world_rewards_or_other_draws(twins):
 
 def test_a_blackout_delivers_a_constant_image_and_renders_nothing(twins, monkeypatch):
     faulty, clean = twins(faults(head=CameraFaults(kind="blackout", mean_outage=ALWAYS)), max_cycles=10)
-    calls: list[str] = []
-    capture = faulty._world.capture
-
-    def counted(name: str, **kw: Any) -> Any:
-        calls.append(name)
-        return capture(name, **kw)
-
-    monkeypatch.setattr(faulty._world, "capture", counted)
+    calls = count_renders(faulty, monkeypatch)
     actions = [{**a, "switcher": 1} for a in plan(clean, 10, seed=2)]  # keep the head camera
     for step, twin in zip(run(faulty, 0, actions), run(clean, 0, actions), strict=True):
         assert not image(step).any()
@@ -206,14 +212,7 @@ def test_the_onset_frame_is_rendered_for_an_unobserved_camera(make_env, monkeypa
     env = make_env(faults=config, max_cycles=30)
     keep = {agent: 1 for agent in env.possible_agents}
     env.reset(seed=1)
-    calls: list[str] = []
-    capture = env._world.capture
-
-    def counted(name: str, **kw: Any) -> Any:
-        calls.append(name)
-        return capture(name, **kw)
-
-    monkeypatch.setattr(env._world, "capture", counted)
+    calls = count_renders(env, monkeypatch)
     previous = env._faults.kind_now("hand")
     onsets = 0
     for _ in range(29):
