@@ -23,19 +23,26 @@ RANDOM_SWITCHING_SEED = 0
 """Seed of random switching's camera choices (the same for every call)."""
 
 
-def faulty_shares(config: SawyerSwitchConfig, steps: Sequence[dict[str, Any]], seeds: Sequence[int]) -> list[float]:
-    """Per episode of a step log (rows with ``episode``, ``step``, ``camera``; episode i played
-    with env seed ``seeds[i]``), the share of its observations that came from a faulty camera."""
-    by_episode: dict[int, list[tuple[int, str]]] = {}
+def faulty_flags(config: SawyerSwitchConfig, steps: Sequence[dict[str, Any]], seeds: Sequence[int]) -> list[bool]:
+    """For each row of a step log (``episode``, ``step``, ``camera``; episode i played with env
+    seed ``seeds[i]``), whether the observation came from a faulty camera."""
+    last: dict[int, int] = {}
     for row in steps:
-        by_episode.setdefault(int(row["episode"]), []).append((int(row["step"]), str(row["camera"])))
-    shares = []
-    for episode in sorted(by_episode):
-        observed = by_episode[episode]
-        schedule = fault_schedule(config.faults, seeds[episode], max(step for step, _ in observed))
-        faulty = [schedule[camera][step] != NO_FAULT for step, camera in observed]  # type: ignore[index]
-        shares.append(float(np.mean(faulty)))
-    return shares
+        episode = int(row["episode"])
+        last[episode] = max(last.get(episode, 0), int(row["step"]))
+    schedules = {episode: fault_schedule(config.faults, seeds[episode], final) for episode, final in last.items()}
+    return [
+        schedules[int(row["episode"])][row["camera"]][int(row["step"])] != NO_FAULT
+        for row in steps
+    ]
+
+
+def faulty_shares(config: SawyerSwitchConfig, steps: Sequence[dict[str, Any]], seeds: Sequence[int]) -> list[float]:
+    """Per episode of a step log, the share of its observations that came from a faulty camera."""
+    by_episode: dict[int, list[bool]] = {}
+    for row, faulty in zip(steps, faulty_flags(config, steps, seeds), strict=True):
+        by_episode.setdefault(int(row["episode"]), []).append(faulty)
+    return [float(np.mean(by_episode[episode])) for episode in sorted(by_episode)]
 
 
 def random_switching_shares(config: SawyerSwitchConfig, seeds: Sequence[int]) -> list[float]:
