@@ -31,10 +31,7 @@ def faulty_flags(config: SawyerSwitchConfig, steps: Sequence[dict[str, Any]], se
         episode = int(row["episode"])
         last[episode] = max(last.get(episode, 0), int(row["step"]))
     schedules = {episode: fault_schedule(config.faults, seeds[episode], final) for episode, final in last.items()}
-    return [
-        schedules[int(row["episode"])][row["camera"]][int(row["step"])] != NO_FAULT
-        for row in steps
-    ]
+    return [schedules[int(row["episode"])][row["camera"]][int(row["step"])] != NO_FAULT for row in steps]
 
 
 def faulty_shares(config: SawyerSwitchConfig, steps: Sequence[dict[str, Any]], seeds: Sequence[int]) -> list[float]:

@@ -23,6 +23,8 @@ DEFAULTS = config_io.to_dict(TrainConfig())
 REFUSED_ALONE: dict[str, Any] = {
     "env.sim.gripper": False,  # the default end point is the gripper tip: it needs the gripper
     "learner.device": "cuda:7",  # no such GPU here
+    "env.faults.head.noise_level": 30.0,  # a noise level needs kind 'noise'
+    "env.faults.hand.noise_level": 30.0,
 }
 """Flags whose non-default values need another flag too (or a machine this is not): refused, by name."""
 EXPLICIT: dict[str, Any] = {
