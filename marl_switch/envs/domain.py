@@ -64,13 +64,16 @@ def gaussian_blur(image: NDArray[np.uint8], sigma: float) -> NDArray[np.uint8]:
     return np.clip(np.rint(both), 0, 255).astype(np.uint8)
 
 
+def add_pixel_noise(image: NDArray[np.uint8], sigma: float, rng: np.random.Generator) -> NDArray[np.uint8]:
+    """``image`` plus Gaussian noise of ``sigma`` gray levels, rounded and clipped back to uint8."""
+    noisy = image.astype(np.float64) + rng.normal(0.0, sigma, size=image.shape)
+    return np.clip(np.rint(noisy), 0, 255).astype(np.uint8)
+
+
 def degrade_image(image: NDArray[np.uint8], config: DomainConfig, rng: np.random.Generator) -> NDArray[np.uint8]:
     """Blur, then sensor noise: what a real camera adds to the ideal render."""
     out = gaussian_blur(image, config.image_blur)
-    if config.image_noise > 0:
-        noisy = out.astype(np.float64) + rng.normal(0.0, config.image_noise, size=out.shape)
-        out = np.clip(np.rint(noisy), 0, 255).astype(np.uint8)
-    return out
+    return add_pixel_noise(out, config.image_noise, rng) if config.image_noise > 0 else out
 
 
 class Actuation:

@@ -26,6 +26,7 @@ episode. This module knows nothing of PyBullet: it works on the images ``sim`` c
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Literal
@@ -34,7 +35,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from marl_switch.choices import check_choice, choices_of
-from marl_switch.sim.cameras import CAMERA_NAMES, CameraName
+from marl_switch.envs.domain import add_pixel_noise
+from marl_switch.sim.cameras import CAMERA_NAMES, CameraName, Capture
 
 FaultKind = Literal["none", "blackout", "freeze", "noise"]
 FAULT_KINDS: tuple[FaultKind, ...] = choices_of(FaultKind)
@@ -147,23 +149,15 @@ class FaultConfig:
         return any(self.of(name).enabled for name in CAMERA_NAMES)
 
 
-@dataclass(frozen=True, kw_only=True)
-class FrozenFrame:
-    """What a frozen camera repeats: its image, and the cube's pixels and centroid in it."""
-
-    image: NDArray[np.uint8]
-    pixels: int
-    centroid: tuple[float, float] | None
-
-
 @dataclass(frozen=True, kw_only=True, eq=False)
 class FaultState:
     """The fault processes' complete state (part of the env's saved state)."""
 
     failed: tuple[bool, ...]
     """Per camera (``CAMERA_NAMES`` order): failed now."""
-    frozen: tuple[FrozenFrame | None, ...]
-    """Per camera: the frame a freeze repeats (None unless frozen)."""
+    frozen: tuple[Capture | None, ...]
+    """Per camera: the frame a freeze repeats, with the cube's pixels and centroid in it (None
+    unless frozen)."""
     transitions: np.random.Generator
     pixels: np.random.Generator
 
@@ -186,7 +180,7 @@ class CameraFaultProcesses:
     def __init__(self, config: FaultConfig) -> None:
         self.config = config
         self._failed = [False] * len(CAMERA_NAMES)
-        self._frozen: list[FrozenFrame | None] = [None] * len(CAMERA_NAMES)
+        self._frozen: list[Capture | None] = [None] * len(CAMERA_NAMES)
         self._onset = [False] * len(CAMERA_NAMES)
         self._transitions = _stream(None, 0)
         self._pixels = _stream(None, 1)
@@ -241,14 +235,14 @@ class CameraFaultProcesses:
         index = CAMERA_NAMES.index(camera)
         return self.kind_now(camera) == "freeze" and self._onset[index]
 
-    def hold(self, camera: CameraName, frame: FrozenFrame) -> None:
-        """Keep ``frame`` as what the frozen ``camera`` repeats."""
-        image = np.array(frame.image, copy=True)
+    def hold(self, camera: CameraName, frame: Capture) -> None:
+        """Keep ``frame`` (its image, and the cube's pixels and centroid in it) as what the
+        frozen ``camera`` repeats."""
+        image = np.array(frame.gray, copy=True)
         image.flags.writeable = False  # a saved state holds it: it must not change afterwards
-        held = FrozenFrame(image=image, pixels=frame.pixels, centroid=frame.centroid)
-        self._frozen[CAMERA_NAMES.index(camera)] = held
+        self._frozen[CAMERA_NAMES.index(camera)] = dataclasses.replace(frame, gray=image)
 
-    def frozen(self, camera: CameraName) -> FrozenFrame:
+    def frozen(self, camera: CameraName) -> Capture:
         frame = self._frozen[CAMERA_NAMES.index(camera)]
         if frame is None:
             raise RuntimeError(f"the {camera} camera is not frozen on a frame")
@@ -262,9 +256,7 @@ class CameraFaultProcesses:
 
     def corrupt(self, camera: CameraName, image: NDArray[np.uint8]) -> NDArray[np.uint8]:
         """The image a noisy ``camera`` delivers instead of ``image``."""
-        level = self.config.of(camera).noise_level
-        noisy = image.astype(np.float64) + self._pixels.normal(0.0, level, size=image.shape)
-        return np.clip(np.rint(noisy), 0, 255).astype(np.uint8)
+        return add_pixel_noise(image, self.config.of(camera).noise_level, self._pixels)
 
     # -- saved state ----------------------------------------------------------------------------
     def save(self) -> FaultState:

@@ -134,6 +134,7 @@ them, e.g. `cameras`, `switcher_actions`, `max_cycles`, `obs_layout`, `cube`).
 from __future__ import annotations
 
 import copy
+import dataclasses
 import warnings
 from collections.abc import Mapping
 from typing import Any
@@ -146,9 +147,9 @@ from pettingzoo import ParallelEnv
 
 from marl_switch.envs import actions as act
 from marl_switch.envs.config import SawyerSwitchConfig
-from marl_switch.envs.domain import Actuation, degrade_image
+from marl_switch.envs.domain import Actuation, add_pixel_noise, degrade_image
 from marl_switch.envs.errors import EpisodeStateError, MissingActionError, UnknownAgentError
-from marl_switch.envs.faults import CameraFaultProcesses, FrozenFrame, blackout_image
+from marl_switch.envs.faults import CameraFaultProcesses, blackout_image
 from marl_switch.envs.infos import numeric_info
 from marl_switch.envs.observations import Observation, ObservationBuilder, has_camera_field
 from marl_switch.envs.rendering import HEADLESS_HUMAN_WARNING, HumanViewer, compose_frame, display_available
@@ -418,23 +419,18 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
             kind = faults.kind_now(name)
             if faults.freeze_onset(name):
                 image = images[name] if name in images else self._degraded(shots[name].gray, faults.pixel_stream)
-                shot = shots[name]
-                faults.hold(name, FrozenFrame(image=image, pixels=shot.target_pixels, centroid=shot.target_centroid))
+                faults.hold(name, dataclasses.replace(shots[name], gray=image))
             if name not in wanted:
                 continue
             if kind == "blackout":
                 delivered[name] = Capture(gray=blackout_image((height, width)), target_pixels=0, target_centroid=None)
             elif kind == "freeze":
-                held = faults.frozen(name)
-                delivered[name] = Capture(gray=held.image, target_pixels=held.pixels, target_centroid=held.centroid)
+                delivered[name] = faults.frozen(name)
             else:
-                shot = shots[name]
-                gray = images.get(name, shot.gray)
+                gray = images.get(name, shots[name].gray)
                 if kind == "noise" and name in observed:
                     gray = faults.corrupt(name, gray)
-                delivered[name] = Capture(
-                    gray=gray, target_pixels=shot.target_pixels, target_centroid=shot.target_centroid
-                )
+                delivered[name] = dataclasses.replace(shots[name], gray=gray)
         frame = np.stack([delivered[name].gray for name in observed], axis=-1)
         return frame, delivered, shots
 
@@ -587,12 +583,11 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
         if kind == "blackout":
             return blackout_image((height, width))
         if kind == "freeze":
-            return self._faults.frozen(camera).image
+            return self._faults.frozen(camera).gray
         gray = self._world.capture(camera, height=height, width=width).gray
         if kind == "noise":
             level = self.config.faults.of(camera).noise_level
-            noise = np.random.default_rng(self._steps).normal(0.0, level, size=gray.shape)
-            gray = np.clip(np.rint(gray + noise), 0, 255).astype(np.uint8)
+            gray = add_pixel_noise(gray, level, np.random.default_rng(self._steps))
         return gray
 
     def close(self) -> None:

@@ -186,12 +186,13 @@ def run_diagnosis(
     return rows
 
 
-def _grouped(rows: Sequence[dict[str, Any]]) -> dict[str, dict[str, list[float]]]:
+def _grouped(rows: Sequence[dict[str, Any]], columns: Sequence[str] = METRICS) -> dict[str, dict[str, list[float]]]:
+    """Per controller (in order of appearance), each column's values over its episodes."""
     groups: dict[str, dict[str, list[float]]] = {}
     for row in rows:
-        metrics = groups.setdefault(str(row["controller"]), {metric: [] for metric in METRICS})
-        for metric in METRICS:
-            metrics[metric].append(float(row[metric]))
+        values = groups.setdefault(str(row["controller"]), {column: [] for column in columns})
+        for column in columns:
+            values[column].append(float(row[column]))
     return groups
 
 
@@ -371,6 +372,10 @@ def fault_lines(config: SawyerSwitchConfig) -> list[str]:
     return [*lines, ""]
 
 
+USE_COLUMNS = ("hand_fraction", "seen_fraction", "faulty_fraction")
+"""The camera-use table's columns (episodes.csv's names), in table order."""
+
+
 def camera_use_markdown(rows: Sequence[dict[str, Any]]) -> str:
     """Per controller, the mean share of its observations through the wrist camera, that saw the
     cube, and that came from a faulty camera."""
@@ -381,16 +386,10 @@ def camera_use_markdown(rows: Sequence[dict[str, Any]]) -> str:
         "| controller | wrist camera | cube shown | faulty camera |",
         "|---|---|---|---|",
     ]
-    groups: dict[str, list[dict[str, Any]]] = {}
-    for row in rows:
-        groups.setdefault(str(row["controller"]), []).append(row)
-    for name, group in groups.items():
-        cells = [f"{np.mean([float(r[key]) for r in group]):.3f}" for key in USE_COLUMNS]
+    for name, shares in _grouped(rows, USE_COLUMNS).items():
+        cells = [f"{np.mean(shares[column]):.3f}" for column in USE_COLUMNS]
         out.append(f"| {LABELS.get(name, name)} | " + " | ".join(cells) + " |")
     return "\n".join(out) + "\n"
-
-
-USE_COLUMNS = ("hand_fraction", "seen_fraction", "faulty_fraction")
 
 
 def summary_markdown(

@@ -15,6 +15,7 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from marl_switch.envs.faults import NO_FAULT
 from marl_switch.envs.observations import Observation
 from marl_switch.envs.system import SystemStep
 
@@ -73,7 +74,7 @@ class CameraUse:
         camera = step.info["camera"]
         faults = step.info["camera_fault"]
         observed = faults.values() if camera == "both" else (faults[camera],)
-        faulty = any(kind != "none" for kind in observed)
+        faulty = any(kind != NO_FAULT for kind in observed)
         self.steps += 1
         self.seen += bool(step.info["cube_visible"][camera]) and not faulty if camera != "both" else 0
         self.hand += camera == "hand"

@@ -200,7 +200,7 @@ def test_a_freeze_that_began_unobserved_repeats_that_steps_frame(make_env):
     else:
         pytest.fail("no seed in 50 froze the wrist camera after reset for 2 steps")
     assert not infos["joint_0"]["cube_rendered"]["hand"]  # frozen: not rendered again
-    held = env._faults.frozen("hand").image
+    held = env._faults.frozen("hand").gray
     observations, _, _, _, infos = env.step({**keep, "switcher": 2})  # look through the wrist camera now
     if infos["joint_0"]["camera_fault"]["hand"] == "freeze":
         assert np.array_equal(np.asarray(observations["joint_0"]["image"])[..., 0], held)
