@@ -11,8 +11,9 @@ with the torch CPU capability (bfloat16 is only fast where the CPU has AVX512-BF
     python benchmarks/update_cost.py [--settings precision=float32 precision=bfloat16]
         [--updates 20] [--acts 50] [--repeats 3] [--envs 4]
 
-A setting is a comma-separated list of ``LearnerConfig`` fields (``field=value``, e.g.
-``precision=bfloat16,augment_shift=4``), checked as a config file's learner section is. The
+A setting is a comma-separated list of ``LearnerConfig`` fields and ``network.``-prefixed
+``NetworkConfig`` fields (``field=value``, e.g. ``precision=bfloat16,augment_shift=4`` or
+``network.coordinate_channels=true``), checked as a config file's sections are. The
 learner is built as ``train`` builds it for the default switching run (``build_learner``: the
 heads and shapes read off the env's spaces), with one torch thread (``threads`` changes it).
 """
@@ -29,7 +30,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from marl_switch.agents import LearnerConfig, SwitchingDQN
+from marl_switch.agents import LearnerConfig, NetworkConfig, SwitchingDQN
 from marl_switch.agents.replay import Transition
 from marl_switch.train import TrainConfig, config_io
 from marl_switch.train.config_io import ConfigError
@@ -51,7 +52,13 @@ def parse_setting(text: str) -> dict[str, Any]:
 def build(setting: str) -> SwitchingDQN:
     """The default switching run's learner with ``setting`` (checked as a config file's learner section
     is: unknown fields and bad values are refused by name), its head buffer filled with random transitions."""
-    config = TrainConfig(learner=config_io.from_dict(LearnerConfig, parse_setting(setting), "learner."))
+    fields = parse_setting(setting)
+    network = {name.removeprefix("network."): value for name, value in fields.items() if name.startswith("network.")}
+    learner = {name: value for name, value in fields.items() if not name.startswith("network.")}
+    config = TrainConfig(
+        learner=config_io.from_dict(LearnerConfig, learner, "learner."),
+        network=config_io.from_dict(NetworkConfig, network, "network."),
+    )
     env = build_env(config)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)  # the emulated-bfloat16 warning: measured here
