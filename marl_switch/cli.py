@@ -50,7 +50,7 @@ try:
     from marl_switch.train.config_io import ConfigError, ConfigFlags, add_dashed_flag
     from marl_switch.train.metrics import EVALUATION_COLUMNS
     from marl_switch.train.trainer import evaluate, load_run_config, train
-    from marl_switch.train.variants import VARIANTS
+    from marl_switch.train.variants import COMPARED_VARIANTS, VARIANTS
     from marl_switch.train.video import VIDEO_SUFFIXES, EpisodeRecorder
 except ModuleNotFoundError as missing:  # the env alone was installed, without the [train] extra
     raise SystemExit(f"marl-switch needs the training extra ({missing}): pip install 'marl-switch[train]'") from missing
@@ -251,7 +251,7 @@ def _compare(args: argparse.Namespace) -> int:
 
     profile = PROFILES[args.profile]
     seeds = _seeds(args)
-    variants = args.variants.split(",") if args.variants else list(VARIANTS)
+    variants = args.variants.split(",") if args.variants else list(COMPARED_VARIANTS)
     report = run_comparison(
         Path(args.results),
         profile,
@@ -424,7 +424,10 @@ def build_parser() -> argparse.ArgumentParser:
         usage="%(prog)s RESULTS [--profile NAME] [--variants A,B] [--seeds S ...] [--workers N] [CONFIG FLAGS ...]",
     )
     _experiment_args(compare_parser)
-    compare_parser.add_argument("--variants", help=f"comma-separated subset of {','.join(VARIANTS)} (default: all)")
+    compare_parser.add_argument(
+        "--variants",
+        help=f"comma-separated subset of {','.join(VARIANTS)} (default: all but the diagnostic rule-switch)",
+    )
     _add_config_args(compare_parser, "base config.json (variant, seed, episodes come from the profile)")
     compare_parser.set_defaults(handler=_compare)
     transfer_parser = commands.add_parser(

@@ -36,7 +36,7 @@ def _positive_ints(name: str, values: tuple[int, ...], length: int | None = None
 class NetworkConfig:
     """Shape of each mode's Q-network: a shared CNN trunk, then one head per agent."""
 
-    ADDED_FIELDS: ClassVar[dict[str, Any]] = {"coordinate_channels": False}
+    ADDED_FIELDS: ClassVar[dict[str, Any]] = {"coordinate_channels": False, "auxiliary_hidden": (128,)}
     """Fields added since 0.1 (field -> the value runs had before): older ``config.json`` files load as they ran."""
 
     conv_channels: tuple[int, ...] = (16, 32, 4)
@@ -56,6 +56,11 @@ class NetworkConfig:
     first convolution (CoordConv, Liu et al. 2018): convolutions are translation-equivariant and
     pooling throws away where a feature was, so the trunk gets where-in-the-image for free, which
     a regression of the cube's position needs. Not in the paper (False: its trunk)."""
+    auxiliary_hidden: tuple[int, ...] = (128,)
+    """Dense layers (ReLU) of the privileged-training auxiliary head, which regresses the cube's
+    position from the trunk's features and the joint angles; it exists only when
+    ``LearnerConfig.privileged_auxiliary_weight`` > 0 (the widths of the probe in
+    shared/reference/learner-probes.md)."""
     switcher_output: SwitcherOutput = "sigmoid"
     """The paper gives the switcher head sigmoid outputs. A Q-value of discounted intrinsic
     rewards in [0, 1] lies in [0, 1 / (1 - switcher_gamma)], so ``sigmoid`` scales the sigmoid
@@ -69,6 +74,7 @@ class NetworkConfig:
         if not (isinstance(self.pool, int) and self.pool >= 1):
             raise ValueError(f"NetworkConfig.pool must be an integer >= 1, got {self.pool!r}")
         _positive_ints("NetworkConfig.head_hidden", self.head_hidden)
+        _positive_ints("NetworkConfig.auxiliary_hidden", self.auxiliary_hidden)
         check_choice("NetworkConfig.switcher_output", self.switcher_output, SwitcherOutput)
         if not isinstance(self.coordinate_channels, bool):
             raise ValueError(
@@ -87,6 +93,7 @@ class LearnerConfig:
         "double_dqn": False,
         "augment_shift": 0,
         "precision": "float32",
+        "privileged_auxiliary_weight": 0.0,
     }
     """Fields added since 0.1 (field -> the value runs had before): older ``config.json`` files load as they ran."""
 
@@ -125,6 +132,14 @@ class LearnerConfig:
     with AVX512-BF16 or AMX, and on GPUs), while the weights, their gradients, the optimiser and the
     heads stay float32: Q-values a few mm apart are not rounded to bfloat16's 3 significant digits.
     ``float32`` (the paper) runs everything in float32."""
+    privileged_auxiliary_weight: float = 0.0
+    """Privileged training (the asymmetric idea of Pinto et al., 2017): weight of an auxiliary
+    squared-error loss, added to every update's TD loss, of a head that regresses the cube's x, y
+    (scaled to [-1, 1] by the workspace) from the trunk's features and the joint angles. The cube's
+    position is read from the info during training only and stored with each transition; the
+    policy still acts from the image and joint angles alone, and the auxiliary head's output is
+    never an input. A run with it is "privileged training" in every table: it never stands in for
+    a camera result. 0: no auxiliary head (the paper). Needs a variant that reads images."""
     target_update: float = 0.1
     """Soft target update weight: phi_t <- w * phi + (1 - w) * phi_t after each update (paper: 0.1)."""
     switcher_gamma: float = 0.9
@@ -186,6 +201,7 @@ class LearnerConfig:
             ("gamma", 0 <= self.gamma < 1, "[0, 1)"),
             ("switcher_gamma", 0 <= self.switcher_gamma < 1, "[0, 1)"),
             ("switcher_loss_weight", self.switcher_loss_weight >= 0, "[0, inf)"),
+            ("privileged_auxiliary_weight", self.privileged_auxiliary_weight >= 0, "[0, inf)"),
             ("learning_rate", 0 < self.learning_rate < 1, "(0, 1)"),
             ("rms_rho", 0 < self.rms_rho < 1, "(0, 1)"),
             ("rms_eps", 0 < self.rms_eps < 1, "(0, 1)"),

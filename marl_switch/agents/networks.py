@@ -43,6 +43,16 @@ class HeadLayout:
     """A sigmoid head outputs ``sigmoid_offset + sigmoid_scale * sigmoid(z)``."""
     image_input: bool = True
     """False: the network reads the joint angles only (no CNN trunk): the blind baseline."""
+    privileged_size: int = 0
+    """Outputs of the privileged-training auxiliary head (``LearnerConfig.privileged_auxiliary_weight``:
+    the cube's scaled x, y), 0 for none. It needs the trunk (``image_input``)."""
+
+    def __post_init__(self) -> None:
+        if self.privileged_size and not self.image_input:
+            raise ValueError(
+                "HeadLayout.privileged_size > 0 needs image_input: the auxiliary head trains the image trunk, "
+                "and a network without one has nothing for it to train"
+            )
 
     @property
     def n_heads(self) -> int:
@@ -121,6 +131,7 @@ class QNetwork(nn.Module):
         widths = (image_features + n_joints, *config.head_hidden)
         self.hidden = nn.ModuleList(HeadStack(layout.n_heads, a, b) for a, b in itertools.pairwise(widths))
         self.output = HeadStack(layout.n_heads, widths[-1], layout.max_actions)
+        self.auxiliary = self._auxiliary(widths[0], config.auxiliary_hidden, layout.privileged_size)
         low = torch.tensor(layout.joint_low, dtype=torch.float32)
         high = torch.tensor(layout.joint_high, dtype=torch.float32)
         self.register_buffer("joint_mid", (high + low) / 2)
@@ -150,15 +161,38 @@ class QNetwork(nn.Module):
         trunk.to(memory_format=torch.channels_last)  # type: ignore[call-overload]
         return trunk
 
+    @staticmethod
+    def _auxiliary(inputs: int, hidden: tuple[int, ...], outputs: int) -> nn.Sequential | None:
+        """The privileged-training head (dense ReLU layers, then linear), or None without one.
+        Built after the Q heads, so that a network without it draws the same initial weights."""
+        if outputs == 0:
+            return None
+        layers: list[nn.Module] = []
+        for a, b in itertools.pairwise((inputs, *hidden)):
+            layers += [nn.Linear(a, b), nn.ReLU()]
+        return nn.Sequential(*layers, nn.Linear(hidden[-1], outputs))
+
     def forward(self, images: Tensor, joints: Tensor) -> Tensor:
         """``images``: uint8 (B, H, W, C), not read without ``image_input``; ``joints``: (B, n_joints) in rad."""
+        return self._heads(self._inputs(images, joints))
+
+    def forward_with_auxiliary(self, images: Tensor, joints: Tensor) -> tuple[Tensor, Tensor]:
+        """Q-values and the auxiliary head's prediction (B, privileged_size), from one trunk pass."""
+        if self.auxiliary is None:
+            raise ValueError("this network has no auxiliary head (HeadLayout.privileged_size is 0)")
+        x = self._inputs(images, joints)
+        return self._heads(x), self.auxiliary(x)
+
+    def _inputs(self, images: Tensor, joints: Tensor) -> Tensor:
+        """What every head reads: the trunk's features beside the scaled joint angles (B, features)."""
         scaled_joints = (joints - self.joint_mid) / self.joint_half
         if self.trunk is None:
-            x = scaled_joints
-        else:
-            pixels = images.permute(0, 3, 1, 2).float().mul_(1.0 / 255.0)  # a channels-last view, no copy
-            x = torch.cat([self._features(self.trunk, pixels), scaled_joints], dim=1)
-        x = x.unsqueeze(0).expand(self.layout.n_heads, -1, -1)
+            return scaled_joints
+        pixels = images.permute(0, 3, 1, 2).float().mul_(1.0 / 255.0)  # a channels-last view, no copy
+        return torch.cat([self._features(self.trunk, pixels), scaled_joints], dim=1)
+
+    def _heads(self, inputs: Tensor) -> Tensor:
+        x = inputs.unsqueeze(0).expand(self.layout.n_heads, -1, -1)
         for layer in self.hidden:
             x = torch.relu(layer(x))
         q = self.output(x).transpose(0, 1)  # (B, n_heads, max_actions)

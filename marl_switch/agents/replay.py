@@ -8,7 +8,7 @@ the update can bootstrap from that mode's target network.
 from __future__ import annotations
 
 import typing
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 import numpy as np
@@ -36,6 +36,9 @@ class Transition:
     steps: int = 1
     """Rewards summed in ``reward`` and ``intrinsic`` (an n-step transition: ``nstep``); the
     bootstrap is discounted by gamma ** steps, and x_(k+1) is then x_(k+steps)."""
+    privileged: NDArray[np.float32] = field(default_factory=lambda: np.zeros(0, np.float32))
+    """The privileged-training target of x_k (``LearnerConfig.privileged_auxiliary_weight``: the
+    cube's scaled x, y), read during training only; empty without an auxiliary head."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -52,6 +55,7 @@ class Batch:
     terminated: NDArray[np.bool_]
     next_mode: NDArray[np.int64]
     steps: NDArray[np.int64]
+    privileged: NDArray[np.float32]
 
 
 FIELDS: tuple[str, ...] = tuple(field.name for field in fields(Transition))
@@ -68,9 +72,23 @@ def _stored_dtype(name: str) -> np.dtype[Any]:
 class ReplayBuffer:
     """Fixed-capacity ring of transitions; the oldest is overwritten first."""
 
-    def __init__(self, capacity: int, *, image_shape: tuple[int, ...], n_joints: int, n_heads: int, seed: int) -> None:
+    def __init__(
+        self,
+        capacity: int,
+        *,
+        image_shape: tuple[int, ...],
+        n_joints: int,
+        n_heads: int,
+        seed: int,
+        privileged_size: int = 0,
+    ) -> None:
         self.capacity = capacity
-        item_shapes = {"image": tuple(image_shape), "joints": (n_joints,), "actions": (n_heads,)}  # others: scalars
+        item_shapes = {  # others: scalars
+            "image": tuple(image_shape),
+            "joints": (n_joints,),
+            "actions": (n_heads,),
+            "privileged": (privileged_size,),
+        }
         self._arrays: dict[str, NDArray[Any]] = {
             name: np.zeros((capacity, *item_shapes.get(name.removeprefix("next_"), ())), _stored_dtype(name))
             for name in FIELDS
@@ -115,7 +133,11 @@ class ReplayBuffer:
         size = int(state["size"])
         if size > self.capacity:
             raise ValueError(f"saved buffer holds {size} transitions, more than this buffer's capacity {self.capacity}")
-        arrays = {"steps": np.ones(size, np.int64), **state["arrays"]}  # saved before n-step returns: 1-step
+        arrays = {  # saved before n-step returns: 1-step; before privileged targets: none
+            "steps": np.ones(size, np.int64),
+            "privileged": np.zeros((size, 0), np.float32),
+            **state["arrays"],
+        }
         for name in FIELDS:
             saved = np.asarray(arrays[name])
             expected = (size, *self._arrays[name].shape[1:])

@@ -115,6 +115,11 @@ class SwitchingDQN:
         seed: int,
         device: torch.device | None = None,
     ) -> None:
+        if (learner.privileged_auxiliary_weight > 0) != (layout.privileged_size > 0):
+            raise ValueError(
+                f"LearnerConfig.privileged_auxiliary_weight={learner.privileged_auxiliary_weight} needs a layout with "
+                f"an auxiliary target, and only then (HeadLayout.privileged_size={layout.privileged_size})"
+            )
         self.layout = layout
         self.modes = tuple(modes)
         self.config = learner
@@ -146,6 +151,7 @@ class SwitchingDQN:
                 n_joints=len(layout.joint_low),
                 n_heads=layout.n_heads,
                 seed=seed + 1 + index,
+                privileged_size=layout.privileged_size,
             )
             for index, mode in enumerate(self.modes)
         }
@@ -267,11 +273,16 @@ class SwitchingDQN:
                     acting.copy_(online)
 
     def update(self, mode: str, batch: Batch) -> float:
-        """One gradient step of ``mode``'s network on ``batch``, then its soft target update."""
-        loss = (self.errors(mode, batch) * self._loss_weights).mean()
+        """One gradient step of ``mode``'s network on ``batch``, then its soft target update.
+
+        Returns the TD loss (the weighted mean of ``errors``), the same quantity with or without
+        the privileged auxiliary loss, which is added to what the step minimises only."""
+        errors, auxiliary = self._losses(mode, batch)
+        loss = (errors * self._loss_weights).mean()
+        total = loss if auxiliary is None else loss + self.config.privileged_auxiliary_weight * auxiliary
         optimizer = self.optimizers[mode]
         optimizer.zero_grad()
-        loss.backward()  # type: ignore[no-untyped-call]
+        total.backward()  # type: ignore[no-untyped-call]
         optimizer.step()
         soft_update(self.target[mode], self.online[mode], self.config.target_update)
         self.updates += 1
@@ -280,12 +291,33 @@ class SwitchingDQN:
     def errors(self, mode: str, batch: Batch) -> Tensor:
         """Huber loss of ``mode``'s online Q-values of the taken actions against the targets, per
         sample and head (B, heads), unweighted: the update's loss is their weighted mean."""
+        return self._losses(mode, batch, auxiliary=False)[0]
+
+    def auxiliary_error(self, mode: str, batch: Batch) -> float:
+        """Mean squared error of ``mode``'s privileged auxiliary head on ``batch`` (scaled units)."""
+        with torch.no_grad():
+            auxiliary = self._losses(mode, batch)[1]
+        if auxiliary is None:
+            raise ValueError("this learner has no auxiliary head (LearnerConfig.privileged_auxiliary_weight is 0)")
+        return float(auxiliary.item())
+
+    def _losses(self, mode: str, batch: Batch, *, auxiliary: bool = True) -> tuple[Tensor, Tensor | None]:
+        """``errors`` and, with an auxiliary head, its mean squared error, from one forward pass."""
         device = self.device
         images = torch.from_numpy(batch.image).to(device)
         joints = torch.from_numpy(batch.joints).to(device)
         actions = torch.from_numpy(batch.actions).to(device)
-        q_taken = self.online[mode](images, joints).gather(2, actions.unsqueeze(2)).squeeze(2)
-        return functional.huber_loss(q_taken, self.targets(batch), delta=self.config.huber_delta, reduction="none")
+        network = self.online[mode]
+        predicted = None
+        if auxiliary and self.layout.privileged_size:
+            q, predicted = network.forward_with_auxiliary(images, joints)
+        else:
+            q = network(images, joints)
+        q_taken = q.gather(2, actions.unsqueeze(2)).squeeze(2)
+        errors = functional.huber_loss(q_taken, self.targets(batch), delta=self.config.huber_delta, reduction="none")
+        if predicted is None:
+            return errors, None
+        return errors, functional.mse_loss(predicted, torch.from_numpy(batch.privileged).to(device))
 
     @torch.no_grad()
     def targets(self, batch: Batch) -> Tensor:

@@ -20,6 +20,7 @@ from marl_switch.results import ResultsDir, atomic_write_text, run_name
 from marl_switch.train import config_io
 from marl_switch.train.config import VARIANTS, TrainConfig
 from marl_switch.train.config_io import ConfigError
+from marl_switch.train.variants import COMPARED_VARIANTS
 
 
 def git_commit() -> str:
@@ -113,7 +114,7 @@ def run_comparison(
     results: Path,
     profile: Profile,
     *,
-    variants: Sequence[str] = VARIANTS,
+    variants: Sequence[str] = COMPARED_VARIANTS,
     seeds: Sequence[int] | None = None,
     base: TrainConfig | None = None,
     workers: int | None = None,

@@ -123,6 +123,18 @@ class TrainConfig:
                     f"TrainConfig.{dotted}={value!r}: a run sets this field itself (it follows {setter}); "
                     f"leave it at its default {default!r}"
                 )
+        spec = self.variant_spec
+        if self.learner.privileged_auxiliary_weight > 0 and not (spec.image_input and spec.learns):
+            raise ValueError(
+                f"TrainConfig.learner.privileged_auxiliary_weight={self.learner.privileged_auxiliary_weight} trains "
+                f"an image trunk, and variant {self.variant!r} has none; use 0 or a variant that reads images"
+            )
+        unused_auxiliary = self.network.auxiliary_hidden != NetworkConfig().auxiliary_hidden
+        if self.learner.privileged_auxiliary_weight == 0 and unused_auxiliary:
+            raise ValueError(
+                f"TrainConfig.network.auxiliary_hidden={self.network.auxiliary_hidden} shapes the privileged auxiliary "
+                "head, which exists only with learner.privileged_auxiliary_weight > 0 (it is 0)"
+            )
         try:  # the learner that runs takes the variant's switcher reward: it must be valid too
             _ = self.run_learner
         except ValueError as error:

@@ -17,12 +17,12 @@ from __future__ import annotations
 
 import copy
 from abc import ABC, abstractmethod
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from marl_switch.agents.nstep import NStepWindow
 from marl_switch.agents.replay import Transition
@@ -168,6 +168,8 @@ class _Stream:
     """The non-image input of the observation acted on next (``LearnedPolicy.features``)."""
     window: NStepWindow | None = None
     """The episode's transitions waiting for their n-th reward (``LearnerConfig.n_step``)."""
+    privileged: NDArray[np.float32] = field(default_factory=lambda: np.zeros(0, np.float32))
+    """The privileged-training target of the observation acted on next (``LearnedPolicy.privileged``)."""
 
 
 class LearnedPolicy:
@@ -185,6 +187,7 @@ class LearnedPolicy:
         network_modes: Mapping[str, str],
         *,
         cube_state: bool = False,
+        privileged_bounds: tuple[ArrayLike, ArrayLike] | None = None,
         timer: LoopTimer | None = None,
     ) -> None:
         self.learner = learner
@@ -192,6 +195,14 @@ class LearnedPolicy:
         self.cube_state = cube_state
         """The privileged ``state`` variant: the true cube position (x, y, from the info) is read
         beside the joint angles."""
+        self.privileged_bounds = (
+            None
+            if privileged_bounds is None
+            else (np.asarray(privileged_bounds[0], np.float32), np.asarray(privileged_bounds[1], np.float32))
+        )
+        """Privileged training (``LearnerConfig.privileged_auxiliary_weight``): the (low, high) of the
+        cube's x, y, which each stored transition's auxiliary target is scaled by to [-1, 1]; None
+        without an auxiliary head."""
         self.timer = timer or LoopTimer()
         self._streams: dict[int, _Stream] = {}
         self._due: list[int] = []
@@ -203,6 +214,15 @@ class LearnedPolicy:
         if not self.cube_state:
             return joints
         return np.concatenate([joints, np.asarray(info["cube"][:2], dtype=np.float32)])
+
+    def privileged(self, info: Mapping[str, Any]) -> NDArray[np.float32]:
+        """The auxiliary head's target for the observation of ``info``: the cube's x, y scaled to
+        [-1, 1] by ``privileged_bounds`` (empty without them). Stored for learning only, never acted on."""
+        if self.privileged_bounds is None:
+            return np.zeros(0, np.float32)
+        low, high = self.privileged_bounds
+        cube = np.asarray(info["cube"][: len(low)], dtype=np.float32)
+        return ((cube - (high + low) / 2) / ((high - low) / 2)).astype(np.float32)
 
     def _q_values(
         self,
@@ -236,6 +256,7 @@ class LearnedPolicy:
         for env, stream in streams.items():
             assert stream.q is not None
             stream.observation = observations[env]
+            stream.privileged = self.privileged(infos[env])
             # stored as executed: a wrapper changing an entry (RandomCameras) changes it here
             stream.actions = actions[env] = self.learner.act(stream.q, epsilon[env])
         return actions
@@ -266,6 +287,7 @@ class LearnedPolicy:
                     next_joints=next_features[env],
                     terminated=step.terminated,
                     next_mode=learner.modes.index(next_modes[env]),
+                    privileged=stream.privileged,
                 )
                 for mode, ready in stream.window.push(stream.mode, transition, ended=ended):
                     due = learner.updates_due
@@ -336,6 +358,58 @@ class RandomCameras:
     def load_state_dict(self, state: dict[str, Any]) -> None:
         self.policy.load_state_dict(state)
         self.rng.bit_generator.state = state["camera_rng"]
+
+    def load_weights(self, state: dict[str, Any]) -> None:
+        self.policy.load_weights(state)
+
+
+class ControllerCameras:
+    """The fixed-switcher diagnostic: a ``LearnedPolicy`` whose switcher action (the camera of the
+    next observation) is a controller's every step, while the joints act and learn as usual.
+
+    Each env gets its own controller from ``make_controller`` (a reference controller keeps an
+    estimate over one env's episode and starts afresh at its first step). As for
+    ``RandomCameras``, the choice replaces the entry the learner stores, so the switcher head is
+    trained on the controller's switches and the trunk gets a switcher's gradients, but its choice
+    is never used. The controller may read more than the agents do (diagnose's switching rule reads
+    the observed camera's segmentation mask): a run with it is a diagnostic, not a result.
+    """
+
+    def __init__(self, policy: LearnedPolicy, make_controller: Callable[[], Controller]) -> None:
+        switcher = policy.learner.switcher_head
+        if switcher is None:
+            raise ValueError("controller cameras need a learner with a switcher head (a switching variant)")
+        self.policy = policy
+        self.learner = policy.learner
+        self._make_controller = make_controller
+        self._controllers: dict[int, Controller] = {}
+        self._switcher = switcher
+
+    def act(
+        self,
+        observations: Mapping[int, Observation],
+        infos: Mapping[int, Mapping[str, Any]],
+        epsilon: Mapping[int, float],
+    ) -> dict[int, Actions]:
+        actions = self.policy.act(observations, infos, epsilon)
+        for env, env_actions in actions.items():
+            controller = self._controllers.get(env) or self._controllers.setdefault(env, self._make_controller())
+            env_actions[self._switcher] = controller.decide(observations[env], infos[env])[self._switcher]
+        return actions
+
+    def observe(self, steps: Mapping[int, SystemStep], *, learn: bool) -> dict[int, Feedback]:
+        return self.policy.observe(steps, learn=learn)
+
+    def update(self, *, wait: bool = False) -> list[tuple[int, float]]:
+        return self.policy.update(wait=wait)
+
+    def state_dict(self) -> dict[str, Any]:
+        """The learner's: a controller's estimate lasts one episode, and checkpoints fall between episodes."""
+        return self.policy.state_dict()
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.policy.load_state_dict(state)
+        self._controllers.clear()
 
     def load_weights(self, state: dict[str, Any]) -> None:
         self.policy.load_weights(state)

@@ -31,7 +31,7 @@ from marl_switch.agents.networks import HeadLayout
 from marl_switch.agents.switching_dqn import SwitchingDQN, resolve_device
 from marl_switch.envs import sawyer_switch_v0
 from marl_switch.envs.actions import SWITCHER
-from marl_switch.envs.config import MAX_EXTRINSIC_REWARD
+from marl_switch.envs.config import MAX_EXTRINSIC_REWARD, SawyerSwitchConfig
 from marl_switch.envs.sawyer_switch import SawyerSwitchEnv
 from marl_switch.envs.system import System, SystemView
 from marl_switch.results import CHECKPOINT, RunDir, atomic_write_text
@@ -57,7 +57,14 @@ __all__ = [
     "train",
 ]
 from marl_switch.train.metrics import MetricsLog, metrics_columns
-from marl_switch.train.policy import LearnedPolicy, Policy, RandomCameras, RandomPolicy
+from marl_switch.train.policy import (
+    Controller,
+    ControllerCameras,
+    LearnedPolicy,
+    Policy,
+    RandomCameras,
+    RandomPolicy,
+)
 from marl_switch.train.timing import LoopTimer
 
 
@@ -108,6 +115,7 @@ def build_learner(config: TrainConfig, env: SawyerSwitchEnv | RemoteEnv) -> Swit
         sigmoid_heads=tuple(agent == SWITCHER and config.network.switcher_output == "sigmoid" for agent in agents),
         **switcher_range(config.run_learner),
         image_input=config.image_input,
+        privileged_size=len(config.env.workspace.low) if config.learner.privileged_auxiliary_weight > 0 else 0,
     )
     try:
         device = resolve_device(config.learner.device)
@@ -137,12 +145,30 @@ def build_policy(
     if not config.variant_spec.learns:
         return RandomPolicy(system.action_sizes, rng)
     spec = config.variant_spec
+    privileged = config.learner.privileged_auxiliary_weight > 0
     policy = LearnedPolicy(
-        build_learner(config, system.env), spec.network_modes, cube_state=spec.cube_state, timer=timer
+        build_learner(config, system.env),
+        spec.network_modes,
+        cube_state=spec.cube_state,
+        privileged_bounds=(config.env.workspace.low, config.env.workspace.high) if privileged else None,
+        timer=timer,
     )
     if config.variant_spec.camera_choice == "random":  # a stream of its own: the learner's is seeded with the run seed
         return RandomCameras(policy, rng.spawn(1)[0])
+    if config.variant_spec.camera_choice == "rule":
+        return ControllerCameras(policy, partial(switching_rule_controller, config.run_env))
     return policy
+
+
+def switching_rule_controller(env: SawyerSwitchConfig) -> Controller:
+    """diagnose's switching-perception controller for ``env`` (the ``rule-switch`` variant's cameras).
+
+    Imported here, not at the top: the reference controllers live with the experiments, which
+    build on this module; this one diagnostic variant borrows their camera rule."""
+    from marl_switch.experiments.controllers import make_controller
+    from marl_switch.experiments.reaching import ArmModel
+
+    return make_controller("switching", env, ArmModel(env))
 
 
 def train(

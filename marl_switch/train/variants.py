@@ -12,8 +12,10 @@ from typing import Literal
 from marl_switch.agents.config import SwitcherReward
 from marl_switch.envs.config import CameraSetup
 
-Variant = Literal["switching", "random-switch", "extrinsic-switch", "head", "hand", "both", "blind", "state", "random"]
-CameraChoice = Literal["learned", "random"]
+Variant = Literal[
+    "switching", "random-switch", "rule-switch", "extrinsic-switch", "head", "hand", "both", "blind", "state", "random"
+]
+CameraChoice = Literal["learned", "random", "rule"]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -36,7 +38,13 @@ class VariantSpec:
     """Who picks the camera of a switching variant: ``learned``, the switcher head's (epsilon-)greedy
     choice; ``random``, uniform at random every step from the policy's own seeded generator (the
     switcher head is still trained, on the random switches, so that the shared trunk gets the
-    same gradients as in ``switching``, but its choice is never used)."""
+    same gradients as in ``switching``, but its choice is never used); ``rule``, diagnose's
+    switching-perception rule (``experiments.controllers``: keep a camera while it sees the cube,
+    else look where the estimate lies), which reads the observed camera's segmentation mask, so
+    the variant is a diagnostic (the switcher head is trained on the rule's switches)."""
+    diagnostic: bool = False
+    """Reads more than the agents' observations (``rule``): not in a comparison unless named
+    (``--variants``), and never a result."""
     switcher_reward: SwitcherReward = "intrinsic"
     """What the switcher head learns from (``LearnerConfig.switcher_reward``, which a run of this
     variant holds)."""
@@ -74,6 +82,16 @@ VARIANT_SPECS: dict[Variant, VariantSpec] = {
             camera_choice="random",
             label="random switching",
             color="C6",
+        ),
+        VariantSpec(
+            name="rule-switch",
+            cameras="switch",
+            network_modes={"head": "head", "hand": "hand"},
+            image_input=True,
+            camera_choice="rule",
+            diagnostic=True,
+            label="rule switching (diagnostic: the camera from the segmentation mask)",
+            color="C7",
         ),
         VariantSpec(
             name="extrinsic-switch",
@@ -139,3 +157,6 @@ VARIANT_SPECS: dict[Variant, VariantSpec] = {
 
 VARIANTS: tuple[Variant, ...] = tuple(VARIANT_SPECS)
 """The variants in display order (a test checks it is ``Variant``'s)."""
+
+COMPARED_VARIANTS: tuple[Variant, ...] = tuple(name for name, spec in VARIANT_SPECS.items() if not spec.diagnostic)
+"""What a comparison runs unless told (``--variants``): every variant but the diagnostics."""

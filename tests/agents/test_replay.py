@@ -77,7 +77,7 @@ def test_a_mode_updates_each_time_its_buffer_grew_by_d():
 
 def test_batch_stacks_exactly_the_transition_fields_and_storage_follows_their_types():
     assert [f.name for f in fields(Transition)] == [f.name for f in fields(Batch)] == list(FIELDS)
-    buffer = ReplayBuffer(3, image_shape=(4, 5, 2), n_joints=7, n_heads=8, seed=0)
+    buffer = ReplayBuffer(3, image_shape=(4, 5, 2), n_joints=7, n_heads=8, seed=0, privileged_size=2)
     stored = buffer.state_dict()["arrays"]
     assert {name: (array.dtype.name, array.shape[1:]) for name, array in stored.items()} == {
         "image": ("uint8", (4, 5, 2)),
@@ -90,4 +90,5 @@ def test_batch_stacks_exactly_the_transition_fields_and_storage_follows_their_ty
         "terminated": ("bool", ()),
         "next_mode": ("int64", ()),
         "steps": ("int64", ()),
+        "privileged": ("float32", (2,)),
     }

@@ -17,7 +17,7 @@ from marl_switch.experiments.compare import comparison_specs
 from marl_switch.experiments.controllers import CONTROLLERS
 from marl_switch.experiments.runs import RunError, execute_run
 from marl_switch.train.config_io import ConfigError
-from marl_switch.train.variants import VARIANTS
+from marl_switch.train.variants import COMPARED_VARIANTS
 from tests.train.helpers import FAST
 
 TINY = PROFILES["tiny"]
@@ -36,7 +36,7 @@ def results(tmp_path_factory):
 
 
 def test_comparison_trains_and_evaluates_every_agent_and_seed(results):
-    for agent in VARIANTS:
+    for agent in COMPARED_VARIANTS:
         for seed in range(TINY.seeds):
             run = results / "runs" / f"{agent}-seed{seed}"
             assert len((run / "metrics.csv").read_text().splitlines()) == TINY.episodes + 1
@@ -50,7 +50,7 @@ def test_figures_have_one_line_per_agent_and_one_per_reference_controller(result
     references = {f"reference:{name}" for name in CONTROLLERS}
     for name in ("reward", "tracking_error"):
         assert (results / "figures" / f"{name}.png").stat().st_size > 5_000
-        assert plotted_series(results / "figures" / f"{name}.csv") == set(VARIANTS) | references
+        assert plotted_series(results / "figures" / f"{name}.csv") == set(COMPARED_VARIANTS) | references
     for name in ("camera_usage", "closed_loop"):
         assert (results / "figures" / f"{name}.png").is_file()
     with open(results / "figures" / "camera_usage.csv", newline="") as file:
