@@ -1,5 +1,6 @@
-"""The two switching controls: random-switch (the camera drawn at random) and extrinsic-switch
-(the switcher trained on r_ext); both train, resume exactly and evaluate at tiny budgets."""
+"""The switching controls: random-switch (the camera drawn at random), extrinsic-switch (the switcher
+trained on r_ext) and the diagnostic rule-switch (diagnose's switching rule picks the camera); they
+train, resume exactly and evaluate at tiny budgets."""
 
 from __future__ import annotations
 
@@ -8,11 +9,14 @@ import dataclasses
 import numpy as np
 import pytest
 
+from marl_switch.envs.faults import CameraFaults, FaultConfig
+from marl_switch.envs.system import SystemView
 from marl_switch.results import CHECKPOINT
 from marl_switch.sim.cameras import CAMERA_NAMES
 from marl_switch.train import config_io
 from marl_switch.train.config import EVALUATION_SEED, TrainConfig
-from marl_switch.train.trainer import evaluate, train
+from marl_switch.train.episode import run_episode
+from marl_switch.train.trainer import build_env, build_policy, evaluate, train
 from tests.train.helpers import FAST, fast
 
 
@@ -48,7 +52,7 @@ def test_random_switch_looks_through_the_cameras_its_own_generator_draws(tmp_pat
     assert [row["camera"] for row in learned] != [row["camera"] for row in steps]
 
 
-@pytest.mark.parametrize("agent", ["random-switch", "extrinsic-switch"])
+@pytest.mark.parametrize("agent", ["random-switch", "extrinsic-switch", "rule-switch"])
 def test_the_controls_resume_exactly_and_evaluate(tmp_path, agent):
     config = fast(variant=agent, episodes=4, checkpoint_every=2)
     train(config, tmp_path / "whole", progress=False)
@@ -59,3 +63,57 @@ def test_the_controls_resume_exactly_and_evaluate(tmp_path, agent):
     again = evaluate(tmp_path / "split" / CHECKPOINT, episodes=2, progress=False)
     assert first.rows == again.rows
     assert first.closed_loop is not None
+
+
+def test_rule_switch_looks_through_the_camera_the_switching_rule_picks(monkeypatch):
+    """The camera of step k + 1 is the one diagnose's switching-perception controller, fed the same
+    observations and infos afresh, picks at step k; the stored switcher action is that camera (the
+    switcher head learns the rule's switches). Rejects the learned switcher's choice and a rule
+    that keeps one controller's estimate across envs or episodes."""
+    from marl_switch.experiments.controllers import make_controller
+    from marl_switch.experiments.reaching import ArmModel
+
+    blackouts = FaultConfig(head=CameraFaults(kind="blackout", mean_steps_between=6.0, mean_outage=4.0))
+    config = fast(variant="rule-switch", episodes=2, env=dataclasses.replace(FAST.env, max_cycles=30, faults=blackouts))
+    assert config.variant_spec.diagnostic and config.run_env.cameras == "switch"
+    env = build_env(config)
+    policy = build_policy(config, SystemView(env), np.random.default_rng(0))
+    stored: list[np.ndarray] = []
+    real_store = policy.learner.store
+    monkeypatch.setattr(
+        policy.learner, "store", lambda mode, t, **kw: (stored.append(t.actions), real_store(mode, t, **kw))[1]
+    )
+    seen: list[tuple[dict, dict]] = []
+    real_reset, real_step = env.reset, env.step
+    first = env.possible_agents[0]
+
+    def recording_reset(**kwargs):
+        observations, infos = real_reset(**kwargs)
+        seen.append((observations[first], infos[first]))
+        return observations, infos
+
+    def recording_step(actions):
+        result = real_step(actions)
+        seen.append((result[0][first], result[4][first]))
+        return result
+
+    monkeypatch.setattr(env, "reset", recording_reset)
+    monkeypatch.setattr(env, "step", recording_step)
+    for episode in (0, 1):
+        run_episode(
+            SystemView(env), policy, episode=episode, env_seed=5 + episode, epsilon=0.0, learn=True, total_steps=0
+        )
+    rule = make_controller("switching", config.run_env, ArmModel(config.run_env))
+    cameras = [info["camera"] for _, info in seen]
+    picks = []
+    for observation, info in seen:
+        picks.append(CAMERA_NAMES[int(rule.decide(observation, info)[-1])])
+    steps = [info["step"] for _, info in seen]
+    for k in range(len(seen) - 1):
+        if steps[k + 1] != 0:  # not across an episode's end
+            assert cameras[k + 1] == picks[k], k
+    assert [CAMERA_NAMES[int(actions[-1])] for actions in stored] == [
+        pick for k, pick in enumerate(picks[:-1]) if steps[k + 1] != 0
+    ]
+    assert 5 < cameras.count("hand") < len(cameras) - 5  # the rule switches both ways on these episodes
+    env.close()
