@@ -426,7 +426,8 @@ def build_parser() -> argparse.ArgumentParser:
     _experiment_args(compare_parser)
     compare_parser.add_argument(
         "--variants",
-        help=f"comma-separated subset of {','.join(VARIANTS)} (default: all but the diagnostic rule-switch)",
+        help=f"comma-separated subset of {','.join(VARIANTS)} "
+        f"(default: {','.join(COMPARED_VARIANTS)}; the others are learner-design cells, run by name)",
     )
     _add_config_args(compare_parser, "base config.json (variant, seed, episodes come from the profile)")
     compare_parser.set_defaults(handler=_compare)

@@ -70,7 +70,10 @@ class TrainConfig:
 
     variant: Variant = "switching"
     """``switching``: Algorithm 1 with head and hand networks and a switcher; ``random-switch``: the
-    same learner with the camera chosen uniformly at random every step; ``extrinsic-switch``: the
+    same learner with the camera chosen uniformly at random every step; ``rule-switch``: the same
+    with the camera chosen by diagnose's switching rule (a diagnostic: the rule reads the
+    segmentation mask); ``shared-switch``: one network for both cameras, the camera a one-hot input;
+    ``extrinsic-switch``: the
     same with the switcher trained on r_ext; ``head`` / ``hand``: one network on that camera only
     (the paper's baselines); ``both``: one network seeing both images; ``blind``: the same learner
     and network without the image input (joint angles only), the baseline a camera-using variant

@@ -29,6 +29,7 @@ from marl_switch.agents.replay import Transition
 from marl_switch.agents.switching_dqn import SwitchingDQN
 from marl_switch.envs.observations import Observation
 from marl_switch.envs.system import SystemStep
+from marl_switch.sim.cameras import CAMERA_NAMES
 from marl_switch.train.timing import LoopTimer
 
 Actions = NDArray[np.int64]
@@ -187,6 +188,7 @@ class LearnedPolicy:
         network_modes: Mapping[str, str],
         *,
         cube_state: bool = False,
+        camera_input: bool = False,
         privileged_bounds: tuple[ArrayLike, ArrayLike] | None = None,
         timer: LoopTimer | None = None,
     ) -> None:
@@ -194,6 +196,9 @@ class LearnedPolicy:
         self.network_modes = dict(network_modes)
         self.cube_state = cube_state
         """The privileged ``state`` variant: the true cube position (x, y, from the info) is read
+        beside the joint angles."""
+        self.camera_input = camera_input
+        """One network for both cameras (``shared-switch``): a one-hot of the observed camera is read
         beside the joint angles."""
         self.privileged_bounds = (
             None
@@ -209,11 +214,14 @@ class LearnedPolicy:
         """The env whose stored transition made each due update due, in the learner's order."""
 
     def features(self, observation: Observation, info: Mapping[str, Any]) -> NDArray[np.float32]:
-        """The network's non-image input: the joint angles, and with ``cube_state`` the cube's x, y."""
-        joints = np.asarray(observation["joints"], dtype=np.float32)
-        if not self.cube_state:
-            return joints
-        return np.concatenate([joints, np.asarray(info["cube"][:2], dtype=np.float32)])
+        """The network's non-image input: the joint angles, with ``cube_state`` the cube's x, y, and
+        with ``camera_input`` a one-hot of the observed camera."""
+        parts = [np.asarray(observation["joints"], dtype=np.float32)]
+        if self.cube_state:
+            parts.append(np.asarray(info["cube"][:2], dtype=np.float32))
+        if self.camera_input:
+            parts.append((np.arange(len(CAMERA_NAMES)) == CAMERA_NAMES.index(info["camera"])).astype(np.float32))
+        return parts[0] if len(parts) == 1 else np.concatenate(parts)
 
     def privileged(self, info: Mapping[str, Any]) -> NDArray[np.float32]:
         """The auxiliary head's target for the observation of ``info``: the cube's x, y scaled to

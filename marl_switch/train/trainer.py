@@ -35,6 +35,7 @@ from marl_switch.envs.config import MAX_EXTRINSIC_REWARD, SawyerSwitchConfig
 from marl_switch.envs.sawyer_switch import SawyerSwitchEnv
 from marl_switch.envs.system import System, SystemView
 from marl_switch.results import CHECKPOINT, RunDir, atomic_write_text
+from marl_switch.sim.cameras import CAMERA_NAMES
 from marl_switch.train import config_io
 from marl_switch.train.checkpoint import CheckpointError, CheckpointWriter, load_checkpoint
 from marl_switch.train.closed_loop import ClosedLoopFigures, EpisodeTrace, pair_figures, summarize, twin_options
@@ -107,6 +108,9 @@ def build_learner(config: TrainConfig, env: SawyerSwitchEnv | RemoteEnv) -> Swit
     if config.variant_spec.cube_state:  # the cube's x, y, scaled by the workspace it stays in
         low += [float(v) for v in config.env.workspace.low]
         high += [float(v) for v in config.env.workspace.high]
+    if config.variant_spec.camera_input:  # a one-hot of the observed camera, in [0, 1]
+        low += [0.0] * len(CAMERA_NAMES)
+        high += [1.0] * len(CAMERA_NAMES)
     layout = HeadLayout(
         image_shape=image_shape,
         joint_low=tuple(low),
@@ -150,6 +154,7 @@ def build_policy(
         build_learner(config, system.env),
         spec.network_modes,
         cube_state=spec.cube_state,
+        camera_input=spec.camera_input,
         privileged_bounds=(config.env.workspace.low, config.env.workspace.high) if privileged else None,
         timer=timer,
     )

@@ -13,7 +13,17 @@ from marl_switch.agents.config import SwitcherReward
 from marl_switch.envs.config import CameraSetup
 
 Variant = Literal[
-    "switching", "random-switch", "rule-switch", "extrinsic-switch", "head", "hand", "both", "blind", "state", "random"
+    "switching",
+    "random-switch",
+    "rule-switch",
+    "shared-switch",
+    "extrinsic-switch",
+    "head",
+    "hand",
+    "both",
+    "blind",
+    "state",
+    "random",
 ]
 CameraChoice = Literal["learned", "random", "rule"]
 
@@ -43,8 +53,14 @@ class VariantSpec:
     else look where the estimate lies), which reads the observed camera's segmentation mask, so
     the variant is a diagnostic (the switcher head is trained on the rule's switches)."""
     diagnostic: bool = False
-    """Reads more than the agents' observations (``rule``): not in a comparison unless named
-    (``--variants``), and never a result."""
+    """Reads more than the agents' observations (``rule``): never a result."""
+    camera_input: bool = False
+    """Its one network reads which camera the image came from (a one-hot over the cameras beside
+    the joint angles): one network and replay buffer for both cameras, against Algorithm 1's one
+    per mode."""
+    in_default_comparison: bool = True
+    """Whether ``compare`` runs it when no ``--variants`` are named (the learner-design cells of
+    docs/learning.md are run by name)."""
     switcher_reward: SwitcherReward = "intrinsic"
     """What the switcher head learns from (``LearnerConfig.switcher_reward``, which a run of this
     variant holds)."""
@@ -90,8 +106,19 @@ VARIANT_SPECS: dict[Variant, VariantSpec] = {
             image_input=True,
             camera_choice="rule",
             diagnostic=True,
+            in_default_comparison=False,
             label="rule switching (diagnostic: the camera from the segmentation mask)",
             color="C7",
+        ),
+        VariantSpec(
+            name="shared-switch",
+            cameras="switch",
+            network_modes={"head": "shared", "hand": "shared"},
+            image_input=True,
+            camera_input=True,
+            in_default_comparison=False,
+            label="switching, one network for both cameras",
+            color="C3",
         ),
         VariantSpec(
             name="extrinsic-switch",
@@ -158,5 +185,7 @@ VARIANT_SPECS: dict[Variant, VariantSpec] = {
 VARIANTS: tuple[Variant, ...] = tuple(VARIANT_SPECS)
 """The variants in display order (a test checks it is ``Variant``'s)."""
 
-COMPARED_VARIANTS: tuple[Variant, ...] = tuple(name for name, spec in VARIANT_SPECS.items() if not spec.diagnostic)
-"""What a comparison runs unless told (``--variants``): every variant but the diagnostics."""
+COMPARED_VARIANTS: tuple[Variant, ...] = tuple(
+    name for name, spec in VARIANT_SPECS.items() if spec.in_default_comparison
+)
+"""What a comparison runs unless told (``--variants``): every variant but the learner-design cells."""

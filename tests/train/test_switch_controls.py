@@ -117,3 +117,39 @@ def test_rule_switch_looks_through_the_camera_the_switching_rule_picks(monkeypat
     ]
     assert 5 < cameras.count("hand") < len(cameras) - 5  # the rule switches both ways on these episodes
     env.close()
+
+
+def test_shared_switch_has_one_network_that_reads_the_observed_camera(monkeypatch):
+    """One network and one buffer serve both cameras; its non-image input is the joint angles and a
+    one-hot of the camera each observation came from (read here from the infos). Rejects a one-hot
+    of the next camera, a missing camera input, and a network per mode."""
+    config = fast(variant="shared-switch")
+    assert config.modes == ("shared",) and not config.variant_spec.in_default_comparison
+    env = build_env(config)
+    policy = build_policy(config, SystemView(env), np.random.default_rng(0))
+    assert set(policy.learner.online) == {"shared"} and set(policy.learner.buffers) == {"shared"}
+    kept: list = []
+    monkeypatch.setattr(policy.learner, "store", lambda mode, t, **_: kept.append((mode, t)))
+    cameras: list[str] = []
+    real_reset, real_step = env.reset, env.step
+    first = env.possible_agents[0]
+
+    def recording_reset(**kwargs):
+        observations, infos = real_reset(**kwargs)
+        cameras.append(infos[first]["camera"])
+        return observations, infos
+
+    def recording_step(actions):
+        result = real_step(actions)
+        cameras.append(result[4][first]["camera"])
+        return result
+
+    monkeypatch.setattr(env, "reset", recording_reset)
+    monkeypatch.setattr(env, "step", recording_step)
+    run_episode(SystemView(env), policy, episode=0, env_seed=1, epsilon=1.0, learn=True, total_steps=0)
+    env.close()
+    assert {mode for mode, _ in kept} == {"shared"} and {"head", "hand"} <= set(cameras)
+    for k, (_, stored) in enumerate(kept):
+        assert stored.joints.shape == (9,) and stored.next_mode == 0
+        np.testing.assert_array_equal(stored.joints[7:], [cameras[k] == "head", cameras[k] == "hand"])
+        np.testing.assert_array_equal(stored.next_joints[7:], [cameras[k + 1] == "head", cameras[k + 1] == "hand"])
