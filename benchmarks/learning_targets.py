@@ -10,12 +10,19 @@ rewards on the same episodes (the reference has no seeds), and, beside it, a one
 t-test of the seeds' scores against the reference's mean (treating it as known): the stricter
 of the two decides. The follow gain is the mean over seeds of each seed's gain.
 
-    python benchmarks/learning_targets.py results/learning/targets [--markdown F]
+    python benchmarks/learning_targets.py results/learning/targets [MORE FOLDERS ...] [--markdown F]
+
+Several folders (issue 31's cells, each a compare folder of its own) give one table, each row
+named by its folder and marked "privileged training" where the run's learner had the auxiliary
+cube-position loss (``learner.privileged_auxiliary_weight`` > 0 in its config.json), and a
+camera-use table for the variants that choose a camera: how often the camera looked through sees
+the cube, against how often the head camera alone would have on the same steps.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import statistics
 from pathlib import Path
 
@@ -28,15 +35,29 @@ from marl_switch.train.closed_loop import CLOSED_LOOP, summarize
 ALPHA = 0.01
 MIN_FOLLOW_GAIN = 0.5
 MIN_STATE_SUCCESS = 0.8
-CAMERA_VARIANTS = ("head", "switching")
+CAMERA_VARIANTS = ("head", "switching", "rule-switch", "shared-switch")
+CAMERA_CHOOSERS = ("switching", "rule-switch", "shared-switch")
+
+
+def runs_of(folder: Path, variant: str) -> list[Path]:
+    """The finished runs (with an evaluation) of ``variant`` in ``folder``."""
+    return [
+        run
+        for run in sorted(ResultsDir(folder).runs_folder.glob(f"{variant}-seed*"))
+        if (run / "evaluation.csv").exists()
+    ]
+
+
+def privileged(run: Path) -> bool:
+    """Whether the run trained with the privileged auxiliary loss (its config.json's learner)."""
+    learner = json.loads((run / "config.json").read_text()).get("learner", {})
+    return float(learner.get("privileged_auxiliary_weight", 0.0)) > 0
 
 
 def seeds_of(folder: Path, variant: str) -> list[tuple[float, float, float, str]]:
     """(reward, success, follow gain, verdict) of each finished seed of ``variant``."""
     found = []
-    for run in sorted(ResultsDir(folder).runs_folder.glob(f"{variant}-seed*")):
-        if not (run / "evaluation.csv").exists():
-            continue
+    for run in runs_of(folder, variant):
         rows = read_numeric_rows(run / "evaluation.csv")
         figures = summarize(rows)
         found.append(
@@ -59,20 +80,61 @@ def mark(ok: bool) -> str:
     return "met" if ok else "**not met**"
 
 
-def report(folder: Path) -> str:
+def camera_use(folder: Path, variant: str) -> tuple[float, float, float] | None:
+    """(hand fraction, share of steps whose observed camera sees the cube, share of the same steps
+    in which the head camera does) over every evaluation step of the variant's runs."""
+    steps = [row for run in runs_of(folder, variant) for row in read_text_rows(run / "evaluation_steps.csv")]
+    if not steps:
+        return None
+    hand = statistics.fmean(row["camera"] == "hand" for row in steps)
+    chosen = statistics.fmean(row[f"{row['camera']}_visible"] == "1" for row in steps)
+    head = statistics.fmean(row["head_visible"] == "1" for row in steps)
+    return hand, chosen, head
+
+
+def report(folders: list[Path]) -> str:
+    """The targets table over ``folders`` (the first one's reference rows head it), then camera use."""
+    lines = reference_line(folders[0])
+    lines += [
+        "| cell | variant | seeds | reward per seed (m) | success | follow gain | verdict per seed "
+        "| reward > blind: Welch p / one-sample p | targets |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    use = ["", "| cell | variant | looks through the hand camera | chosen camera sees the cube | head camera would |"]
+    use.append("|---|---|---|---|---|")
+    for folder in folders:
+        lines += target_rows(folder)
+        for variant in CAMERA_CHOOSERS:
+            figures = camera_use(folder, variant)
+            if figures is not None:
+                use.append(f"| {cell(folder, variant)} | {variant} | " + " | ".join(f"{v:.2f}" for v in figures) + " |")
+    return "\n".join(lines + (use if len(use) > 2 else []))
+
+
+def cell(folder: Path, variant: str) -> str:
+    """The row's name: its folder, marked where its runs had privileged training."""
+    runs = runs_of(folder, variant)
+    return folder.name + (" (privileged training)" if runs and any(privileged(run) for run in runs) else "")
+
+
+def reference_line(folder: Path) -> list[str]:
+    blind_rewards, blind_success = reference(folder, "blind")
+    head_rewards, head_success = reference(folder, "head")
+    blind, head = statistics.fmean(blind_rewards), statistics.fmean(head_rewards)
+    return [
+        f"Reference rows on the same {len(blind_rewards)} episodes: blind fixed reach {blind:.3f} m "
+        f"(success {blind_success:.2f}), head-perception {head:.3f} m (success {head_success:.2f}); halfway: "
+        f"{(blind + head) / 2:.3f} m and success {(blind_success + head_success) / 2:.2f}.",
+        "",
+    ]
+
+
+def target_rows(folder: Path) -> list[str]:
     blind_rewards, blind_success = reference(folder, "blind")
     head_rewards, head_success = reference(folder, "head")
     blind, head = statistics.fmean(blind_rewards), statistics.fmean(head_rewards)
     half_reward, half_success = (blind + head) / 2, (blind_success + head_success) / 2
-    lines = [
-        f"Reference rows on the same {len(blind_rewards)} episodes: blind fixed reach {blind:.3f} m "
-        f"(success {blind_success:.2f}), head-perception {head:.3f} m (success {head_success:.2f}); halfway: "
-        f"{half_reward:.3f} m and success {half_success:.2f}.",
-        "",
-        "| variant | seeds | reward per seed (m) | success | follow gain | verdict per seed "
-        "| reward > blind: Welch p / one-sample p | targets |",
-        "|---|---|---|---|---|---|---|---|",
-    ]
+    lines = []
     for variant in ("state", *CAMERA_VARIANTS):
         seeds = seeds_of(folder, variant)
         if not seeds:
@@ -97,20 +159,20 @@ def report(folder: Path) -> str:
             checks.append(f"reward >= {half_reward:.3f}: {mark(statistics.fmean(rewards) >= half_reward)}")
             checks.append(f"success >= {half_success:.2f}: {mark(success >= half_success)}")
         lines.append(
-            f"| {variant} | {len(seeds)} | {', '.join(f'{r:.3f}' for r in rewards)} (mean "
+            f"| {cell(folder, variant)} | {variant} | {len(seeds)} | {', '.join(f'{r:.3f}' for r in rewards)} (mean "
             f"{statistics.fmean(rewards):.3f}) | {success:.2f} | {gain:.3f} | {', '.join(verdicts)} | {tests} | "
             + "; ".join(checks)
             + " |"
         )
-    return "\n".join(lines)
+    return lines
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("folder", type=Path, help="a compare folder with state, head and switching runs")
+    parser.add_argument("folders", type=Path, nargs="+", help="compare folders (state, head, switching... runs)")
     parser.add_argument("--markdown", type=Path, help="also write the table here")
     args = parser.parse_args()
-    text = report(args.folder)
+    text = report(args.folders)
     print(text)
     if args.markdown is not None:
         args.markdown.write_text(text + "\n")
