@@ -93,7 +93,8 @@ def camera_use(folder: Path, variant: str) -> tuple[float, float, float] | None:
 
 
 def report(folders: list[Path]) -> str:
-    """The targets table over ``folders`` (the first one's reference rows head it), then camera use."""
+    """The targets table over ``folders``, every row against the first one's reference rows (a folder
+    evaluated on other episodes is refused), then camera use."""
     lines = reference_line(folders[0])
     lines += [
         "| cell | variant | seeds | reward per seed (m) | success | follow gain | verdict per seed "
@@ -103,7 +104,7 @@ def report(folders: list[Path]) -> str:
     use = ["", "| cell | variant | looks through the hand camera | chosen camera sees the cube | head camera would |"]
     use.append("|---|---|---|---|---|")
     for folder in folders:
-        lines += target_rows(folder)
+        lines += target_rows(folder, folders[0])
         for variant in CAMERA_CHOOSERS:
             figures = camera_use(folder, variant)
             if figures is not None:
@@ -129,9 +130,21 @@ def reference_line(folder: Path) -> list[str]:
     ]
 
 
-def target_rows(folder: Path) -> list[str]:
-    blind_rewards, blind_success = reference(folder, "blind")
-    head_rewards, head_success = reference(folder, "head")
+def same_episodes(folder: Path, reference_folder: Path) -> None:
+    """Refuse a folder whose runs were evaluated on other episodes than ``reference_folder``'s reference rows."""
+    wanted = [int(row["seed"]) for row in read_text_rows(reference_folder / "reference" / "episodes.csv")]
+    wanted = list(dict.fromkeys(wanted))
+    for run in (run for variant in ("state", *CAMERA_VARIANTS) for run in runs_of(folder, variant)):
+        evaluated = [int(float(row["env_seed"])) for row in read_text_rows(run / "evaluation.csv")]
+        if evaluated != wanted:
+            raise SystemExit(f"{run} was evaluated on other episodes than {reference_folder}'s reference rows")
+
+
+def target_rows(folder: Path, reference_folder: Path) -> list[str]:
+    """One row per variant of ``folder``, against the reference rows of ``reference_folder`` (the same episodes)."""
+    same_episodes(folder, reference_folder)
+    blind_rewards, blind_success = reference(reference_folder, "blind")
+    head_rewards, head_success = reference(reference_folder, "head")
     blind, head = statistics.fmean(blind_rewards), statistics.fmean(head_rewards)
     half_reward, half_success = (blind + head) / 2, (blind_success + head_success) / 2
     lines = []
