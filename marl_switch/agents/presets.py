@@ -16,18 +16,24 @@ from marl_switch.agents.config import LearnerConfig
 PRESET_CHANGES: dict[str, dict[str, Any]] = {
     "paper": {},
     "replay": {"updates_per_trigger": 8},
+    "privileged": {"updates_per_trigger": 8, "privileged_auxiliary_weight": 0.1},
 }
 """Preset name -> the fields it changes from ``LearnerConfig()`` (the paper's). ``replay``: 8
 gradient steps per D new transitions (replay ratio 8), the one change of docs/learning.md's
 causes that turned the head-only learner closed-loop at 600 episodes (follow gain 0.05 -> 0.50,
 2 seeds), and the privileged one from 0.41 to 0.53 m; a bigger buffer and a linear epsilon
-schedule did not help either at that budget."""
+schedule did not help either at that budget. ``privileged``: ``replay`` plus privileged training
+(``privileged_auxiliary_weight`` 0.1: an auxiliary head regresses the cube's position during
+training; the policy acts from images and joint angles alone), which turned head-only and
+switching closed-loop (docs/learning.md section 7). It reads the cube's position from the infos
+while it trains, so its results are labelled "privileged training" and never stand in for a
+camera result; it needs a variant that reads images."""
 
 PRESETS: tuple[str, ...] = tuple(PRESET_CHANGES)
 
 DEFAULT_PRESET = "replay"
-"""The learner ``marl-switch train`` runs without flags: the preset that learned best
-(docs/learning.md). The paper's is ``--learner.preset paper``."""
+"""The learner ``marl-switch train`` runs without flags: the preset that learned best without
+privileged information (docs/learning.md). The paper's is ``--learner.preset paper``."""
 
 
 def learner_preset(name: str) -> LearnerConfig:

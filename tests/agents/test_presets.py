@@ -59,3 +59,14 @@ def test_the_default_learner_is_the_default_preset_and_train_says_so(tmp_path, c
     assert "switching: learner preset 'replay'" in capsys.readouterr().out
     assert cli.main([*argv[:2], str(tmp_path / "paper"), *argv[3:], "--learner.preset", "paper"]) == 0
     assert "switching: learner preset 'paper'" in capsys.readouterr().out
+
+
+def test_the_privileged_preset_is_replay_with_the_auxiliary_loss_and_needs_an_image_variant():
+    from marl_switch.train.config import TrainConfig
+
+    privileged = learner_preset("privileged")
+    assert privileged == dataclasses.replace(learner_preset("replay"), privileged_auxiliary_weight=0.1)
+    assert describe(privileged) == "learner preset 'privileged'"
+    TrainConfig(variant="switching", learner=privileged)
+    with pytest.raises(ValueError, match="trains an image trunk, and variant 'blind' has none"):
+        TrainConfig(variant="blind", learner=privileged)
