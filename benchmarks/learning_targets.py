@@ -10,7 +10,7 @@ rewards on the same episodes (the reference has no seeds), and, beside it, a one
 t-test of the seeds' scores against the reference's mean (treating it as known): the stricter
 of the two decides. The follow gain is the mean over seeds of each seed's gain.
 
-    python benchmarks/learning_targets.py results/learning/targets [MORE FOLDERS ...] [--markdown F]
+    python -m benchmarks.learning_targets results/learning/targets [MORE FOLDERS ...] [--markdown F] [--figure F]
 
 Several folders (issue 31's cells, each a compare folder of its own) give one table, each row
 named by its folder and marked "privileged training" where the run's learner had the auxiliary
@@ -28,6 +28,7 @@ from pathlib import Path
 
 from scipy import stats as scipy_stats
 
+from benchmarks.learning_causes import WINDOW, training_curves
 from marl_switch.experiments.stats import welch
 from marl_switch.results import ResultsDir, read_numeric_rows, read_text_rows
 from marl_switch.train.closed_loop import CLOSED_LOOP, summarize
@@ -180,15 +181,46 @@ def target_rows(folder: Path, reference_folder: Path) -> list[str]:
     return lines
 
 
+def draw(folders: list[Path], path: Path) -> None:
+    """Training reward of every (cell, variant) against env steps, one panel per variant, the
+    blind fixed reach's held-out reward as a dashed line (the target to beat)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    variants = [v for v in CAMERA_VARIANTS if any(runs_of(folder, v) for folder in folders)]
+    blind = statistics.fmean(reference(folders[0], "blind")[0])
+    figure, axes = plt.subplots(1, len(variants), figsize=(5.5 * len(variants), 3.6), squeeze=False)
+    for axis, variant in zip(axes[0], variants, strict=True):
+        for index, folder in enumerate(folders):
+            curves = training_curves(folder, variant, "return_ext")
+            if curves is not None:
+                seeds = len(runs_of(folder, variant))
+                axis.plot(curves[0], curves[2], color=f"C{index}", label=f"{cell(folder, variant)}, {seeds} seeds")
+        axis.axhline(blind, color="0.4", linestyle="--", label="blind fixed reach (held-out)")
+        axis.set_title(f"{variant}: training reward, mean of seeds, {WINDOW}-episode windows", fontsize=9)
+        axis.set_xlabel("env steps")
+        axis.set_ylabel("reward (m)")
+        axis.legend(fontsize=7)
+    figure.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    figure.savefig(path, dpi=90)
+    print(f"wrote {path}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("folders", type=Path, nargs="+", help="compare folders (state, head, switching... runs)")
     parser.add_argument("--markdown", type=Path, help="also write the table here")
+    parser.add_argument("--figure", type=Path, help="draw the training reward curves here")
     args = parser.parse_args()
     text = report(args.folders)
     print(text)
     if args.markdown is not None:
         args.markdown.write_text(text + "\n")
+    if args.figure is not None:
+        draw(args.folders, args.figure)
 
 
 if __name__ == "__main__":
