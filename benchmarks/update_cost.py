@@ -78,6 +78,7 @@ def build(setting: str) -> SwitchingDQN:
                 next_joints=rng.uniform(-1, 1, n_joints).astype(np.float32),
                 terminated=False,
                 next_mode=int(rng.integers(len(dqn.modes))),
+                privileged=rng.uniform(-1, 1, layout.privileged_size).astype(np.float32),
             )
         )
     return dqn
