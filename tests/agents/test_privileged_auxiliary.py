@@ -18,6 +18,7 @@ from marl_switch.agents.replay import Transition
 from marl_switch.envs.system import SystemView
 from marl_switch.train.config import TrainConfig
 from marl_switch.train.episode import run_episode
+from marl_switch.train.policy import LearnedPolicy
 from marl_switch.train.trainer import build_env, build_policy
 from tests.agents.helpers import TINY_NETWORK, layout, transition
 from tests.train.helpers import FAST, fast
@@ -37,7 +38,7 @@ def privileged_learner(weight: float = 0.1, *, seed: int = 0, **fields) -> Switc
 def with_target(rng: np.random.Generator) -> Transition:
     """A transition whose image holds one bright pixel, and whose target is that pixel's place in [-1, 1].
     Terminal, so that the TD targets are the rewards (random next images would make them diverge)."""
-    base = transition(rng, terminated=True)
+    base: Transition = transition(rng, terminated=True)
     image = np.zeros((16, 16, 1), np.uint8)
     row, column = rng.integers(0, 16, 2)
     image[row, column] = 255
@@ -104,6 +105,7 @@ def test_a_policy_stores_the_cube_position_of_the_observation_it_acted_on_scaled
     config = fast(variant="head", learner=dataclasses.replace(FAST.learner, privileged_auxiliary_weight=0.1))
     env = build_env(config)
     policy = build_policy(config, SystemView(env), np.random.default_rng(0))
+    assert isinstance(policy, LearnedPolicy)
     kept: list[Transition] = []
     monkeypatch.setattr(policy.learner, "store", lambda mode, t, **_: kept.append(t))
     cubes: list[np.ndarray] = []

@@ -16,6 +16,7 @@ from marl_switch.sim.cameras import CAMERA_NAMES
 from marl_switch.train import config_io
 from marl_switch.train.config import EVALUATION_SEED, TrainConfig
 from marl_switch.train.episode import run_episode
+from marl_switch.train.policy import ControllerCameras, LearnedPolicy
 from marl_switch.train.trainer import build_env, build_policy, evaluate, train
 from tests.train.helpers import FAST, fast
 
@@ -78,11 +79,15 @@ def test_rule_switch_looks_through_the_camera_the_switching_rule_picks(monkeypat
     assert config.variant_spec.diagnostic and config.run_env.cameras == "switch"
     env = build_env(config)
     policy = build_policy(config, SystemView(env), np.random.default_rng(0))
+    assert isinstance(policy, ControllerCameras)
     stored: list[np.ndarray] = []
     real_store = policy.learner.store
-    monkeypatch.setattr(
-        policy.learner, "store", lambda mode, t, **kw: (stored.append(t.actions), real_store(mode, t, **kw))[1]
-    )
+
+    def store(mode, t, **kw):
+        stored.append(t.actions)
+        return real_store(mode, t, **kw)
+
+    monkeypatch.setattr(policy.learner, "store", store)
     seen: list[tuple[dict, dict]] = []
     real_reset, real_step = env.reset, env.step
     first = env.possible_agents[0]
@@ -127,6 +132,7 @@ def test_shared_switch_has_one_network_that_reads_the_observed_camera(monkeypatc
     assert config.modes == ("shared",) and not config.variant_spec.in_default_comparison
     env = build_env(config)
     policy = build_policy(config, SystemView(env), np.random.default_rng(0))
+    assert isinstance(policy, LearnedPolicy)
     assert set(policy.learner.online) == {"shared"} and set(policy.learner.buffers) == {"shared"}
     kept: list = []
     monkeypatch.setattr(policy.learner, "store", lambda mode, t, **_: kept.append((mode, t)))
