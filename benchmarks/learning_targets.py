@@ -189,17 +189,26 @@ def draw(folders: list[Path], path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    variants = [v for v in CAMERA_VARIANTS if any(runs_of(folder, v) for folder in folders)]
+    panels = [
+        (title, [v for v in group if any(runs_of(folder, v) for folder in folders)])
+        for title, group in (("head-only", ("head",)), ("camera-choosing variants", CAMERA_CHOOSERS))
+    ]
+    panels = [(title, group) for title, group in panels if group]
     blind = statistics.fmean(reference(folders[0], "blind")[0])
-    figure, axes = plt.subplots(1, len(variants), figsize=(5.5 * len(variants), 3.6), squeeze=False)
-    for axis, variant in zip(axes[0], variants, strict=True):
-        for index, folder in enumerate(folders):
-            curves = training_curves(folder, variant, "return_ext")
-            if curves is not None:
+    figure, axes = plt.subplots(1, len(panels), figsize=(6.5 * len(panels), 4.0), squeeze=False)
+    color = 0
+    for axis, (title, group) in zip(axes[0], panels, strict=True):
+        for folder in folders:
+            for variant in group:
+                curves = training_curves(folder, variant, "return_ext")
+                if curves is None:
+                    continue
                 seeds = len(runs_of(folder, variant))
-                axis.plot(curves[0], curves[2], color=f"C{index}", label=f"{cell(folder, variant)}, {seeds} seeds")
+                label = f"{variant}: {cell(folder, variant)}, {seeds} seeds"
+                axis.plot(curves[0], curves[2], color=f"C{color % 10}", label=label)
+                color += 1
         axis.axhline(blind, color="0.4", linestyle="--", label="blind fixed reach (held-out)")
-        axis.set_title(f"{variant}: training reward, mean of seeds, {WINDOW}-episode windows", fontsize=9)
+        axis.set_title(f"{title}: training reward, mean of seeds, {WINDOW}-episode windows", fontsize=9)
         axis.set_xlabel("env steps")
         axis.set_ylabel("reward (m)")
         axis.legend(fontsize=7)
