@@ -324,74 +324,26 @@ class LearnedPolicy:
         self.learner.load_weights(state)
 
 
-class RandomCameras:
-    """The random-switch control: a ``LearnedPolicy`` whose switcher action (the camera of the
-    next observation) is drawn uniformly from ``rng`` every step instead of the learner's choice.
+class CameraOverride(ABC):
+    """A ``LearnedPolicy`` whose switcher action (the camera of the next observation) another
+    source sets every step, while the joints act and learn as usual.
 
-    The draw replaces the entry in the array the learned policy returned, which is the array it
+    The choice replaces the entry in the array the learned policy returned, which is the array it
     stores, so the replay buffer holds the camera that was used and the switcher head is trained
-    on the random switches.
+    on those switches (the shared trunk gets a switcher's gradients), but its own choice is never used.
     """
 
-    def __init__(self, policy: LearnedPolicy, rng: np.random.Generator) -> None:
+    def __init__(self, policy: LearnedPolicy) -> None:
         switcher = policy.learner.switcher_head
         if switcher is None:
-            raise ValueError("random cameras need a learner with a switcher head (a switching variant)")
+            raise ValueError(f"{type(self).__name__} needs a learner with a switcher head (a switching variant)")
         self.policy = policy
         self.learner = policy.learner
-        self.rng = rng
         self._switcher = switcher
-        self._cameras = policy.learner.layout.head_actions[switcher]
 
-    def act(
-        self,
-        observations: Mapping[int, Observation],
-        infos: Mapping[int, Mapping[str, Any]],
-        epsilon: Mapping[int, float],
-    ) -> dict[int, Actions]:
-        actions = self.policy.act(observations, infos, epsilon)
-        for env_actions in actions.values():
-            env_actions[self._switcher] = self.rng.integers(self._cameras)
-        return actions
-
-    def observe(self, steps: Mapping[int, SystemStep], *, learn: bool) -> dict[int, Feedback]:
-        return self.policy.observe(steps, learn=learn)
-
-    def update(self, *, wait: bool = False) -> list[tuple[int, float]]:
-        return self.policy.update(wait=wait)
-
-    def state_dict(self) -> dict[str, Any]:
-        return {**self.policy.state_dict(), "camera_rng": copy.deepcopy(self.rng.bit_generator.state)}
-
-    def load_state_dict(self, state: dict[str, Any]) -> None:
-        self.policy.load_state_dict(state)
-        self.rng.bit_generator.state = state["camera_rng"]
-
-    def load_weights(self, state: dict[str, Any]) -> None:
-        self.policy.load_weights(state)
-
-
-class ControllerCameras:
-    """The fixed-switcher diagnostic: a ``LearnedPolicy`` whose switcher action (the camera of the
-    next observation) is a controller's every step, while the joints act and learn as usual.
-
-    Each env gets its own controller from ``make_controller`` (a reference controller keeps an
-    estimate over one env's episode and starts afresh at its first step). As for
-    ``RandomCameras``, the choice replaces the entry the learner stores, so the switcher head is
-    trained on the controller's switches and the trunk gets a switcher's gradients, but its choice
-    is never used. The controller may read more than the agents do (diagnose's switching rule reads
-    the observed camera's segmentation mask): a run with it is a diagnostic, not a result.
-    """
-
-    def __init__(self, policy: LearnedPolicy, make_controller: Callable[[], Controller]) -> None:
-        switcher = policy.learner.switcher_head
-        if switcher is None:
-            raise ValueError("controller cameras need a learner with a switcher head (a switching variant)")
-        self.policy = policy
-        self.learner = policy.learner
-        self._make_controller = make_controller
-        self._controllers: dict[int, Controller] = {}
-        self._switcher = switcher
+    @abstractmethod
+    def camera(self, env: int, observation: Observation, info: Mapping[str, Any]) -> int:
+        """The switcher action for env ``env``'s observation."""
 
     def act(
         self,
@@ -401,8 +353,7 @@ class ControllerCameras:
     ) -> dict[int, Actions]:
         actions = self.policy.act(observations, infos, epsilon)
         for env, env_actions in actions.items():
-            controller = self._controllers.get(env) or self._controllers.setdefault(env, self._make_controller())
-            env_actions[self._switcher] = controller.decide(observations[env], infos[env])[self._switcher]
+            env_actions[self._switcher] = self.camera(env, observations[env], infos[env])
         return actions
 
     def observe(self, steps: Mapping[int, SystemStep], *, learn: bool) -> dict[int, Feedback]:
@@ -412,12 +363,54 @@ class ControllerCameras:
         return self.policy.update(wait=wait)
 
     def state_dict(self) -> dict[str, Any]:
-        """The learner's: a controller's estimate lasts one episode, and checkpoints fall between episodes."""
         return self.policy.state_dict()
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         self.policy.load_state_dict(state)
-        self._controllers.clear()
 
     def load_weights(self, state: dict[str, Any]) -> None:
         self.policy.load_weights(state)
+
+
+class RandomCameras(CameraOverride):
+    """The random-switch control: the camera is drawn uniformly from ``rng`` every step instead of
+    the learner's choice (its stream is saved in checkpoints)."""
+
+    def __init__(self, policy: LearnedPolicy, rng: np.random.Generator) -> None:
+        super().__init__(policy)
+        self.rng = rng
+        self._cameras = policy.learner.layout.head_actions[self._switcher]
+
+    def camera(self, env: int, observation: Observation, info: Mapping[str, Any]) -> int:
+        return int(self.rng.integers(self._cameras))
+
+    def state_dict(self) -> dict[str, Any]:
+        return {**self.policy.state_dict(), "camera_rng": copy.deepcopy(self.rng.bit_generator.state)}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.policy.load_state_dict(state)
+        self.rng.bit_generator.state = state["camera_rng"]
+
+
+class ControllerCameras(CameraOverride):
+    """The fixed-switcher diagnostic: the camera is a controller's choice every step.
+
+    Each env gets its own controller from ``make_controller`` (a reference controller keeps an
+    estimate over one env's episode and starts afresh at its first step; its estimate lasts one
+    episode, and checkpoints fall between episodes, so nothing of it is saved). The controller may
+    read more than the agents do (diagnose's switching rule reads the observed camera's
+    segmentation mask): a run with it is a diagnostic, not a result.
+    """
+
+    def __init__(self, policy: LearnedPolicy, make_controller: Callable[[], Controller]) -> None:
+        super().__init__(policy)
+        self._make_controller = make_controller
+        self._controllers: dict[int, Controller] = {}
+
+    def camera(self, env: int, observation: Observation, info: Mapping[str, Any]) -> int:
+        controller = self._controllers.get(env) or self._controllers.setdefault(env, self._make_controller())
+        return int(controller.decide(observation, info)[self._switcher])
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.policy.load_state_dict(state)
+        self._controllers.clear()
