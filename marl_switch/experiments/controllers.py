@@ -279,21 +279,35 @@ class ReferenceController(Controller):
         self._reacher = GreedyReacher(model, config.joint_step)
 
     def decide(self, observation: Observation, info: Mapping[str, Any]) -> NDArray[np.int64]:
+        joints = self._observe(observation, info)
+        deltas = self._reacher.deltas(joints, self.source.target(info))
+        actions = list(joint_actions_from_deltas(deltas, self.config.joint_step))
+        if self.config.has_switcher:  # the switcher is the last agent (envs.actions.agent_names)
+            actions.append(self._switcher_action(joints, info))
+        return np.array(actions, dtype=np.int64)
+
+    def camera_action(self, observation: Observation, info: Mapping[str, Any]) -> int:
+        """The switcher action ``decide`` would return, without planning the joints: for a learner
+        whose camera this controller chooses (the ``rule-switch`` variant). It needs a switcher."""
+        if not self.config.has_switcher:
+            raise ValueError(f"the {self.name} controller chooses no camera: its env has no switcher")
+        return self._switcher_action(self._observe(observation, info), info)
+
+    def _observe(self, observation: Observation, info: Mapping[str, Any]) -> FloatArray:
+        """Update the target source with this observation (a fresh estimate at an episode's first
+        step); the joint angles."""
         joints = _joints(observation)
         frame = _latest_frame(observation, self.config)
         if info["step"] == 0:  # a new episode: forget the last one's estimate
             self.source.reset(joints, frame, info)
         else:
             self.source.update(joints, frame, info)
-        deltas = self._reacher.deltas(joints, self.source.target(info))
-        actions = list(joint_actions_from_deltas(deltas, self.config.joint_step))
-        if self.config.has_switcher:  # the switcher is the last agent (envs.actions.agent_names)
-            current = _camera_index(info)
-            wanted = self._camera_rule(joints, info)
-            actions.append(
-                switcher_action_for(current, current if wanted is None else wanted, self.config.switcher_actions)
-            )
-        return np.array(actions, dtype=np.int64)
+        return joints
+
+    def _switcher_action(self, joints: FloatArray, info: Mapping[str, Any]) -> int:
+        current = _camera_index(info)
+        wanted = self._camera_rule(joints, info)
+        return int(switcher_action_for(current, current if wanted is None else wanted, self.config.switcher_actions))
 
 
 def prior_mean(config: SawyerSwitchConfig) -> FloatArray:

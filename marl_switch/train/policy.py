@@ -392,25 +392,34 @@ class RandomCameras(CameraOverride):
         self.rng.bit_generator.state = state["camera_rng"]
 
 
+class CameraChooser(Protocol):
+    """What picks the camera for ``ControllerCameras``: a reference controller's camera rule."""
+
+    def camera_action(self, observation: Observation, info: Mapping[str, Any]) -> int:
+        """The switcher action for this observation."""
+        ...
+
+
 class ControllerCameras(CameraOverride):
     """The fixed-switcher diagnostic: the camera is a controller's choice every step.
 
-    Each env gets its own controller from ``make_controller`` (a reference controller keeps an
-    estimate over one env's episode and starts afresh at its first step; its estimate lasts one
-    episode, and checkpoints fall between episodes, so nothing of it is saved). The controller may
-    read more than the agents do (diagnose's switching rule reads the observed camera's
-    segmentation mask): a run with it is a diagnostic, not a result.
+    Each env gets its own chooser from ``make_chooser`` (a reference controller keeps an estimate
+    over one env's episode and starts afresh at its first step; its estimate lasts one episode, and
+    checkpoints fall between episodes, so nothing of it is saved). Only the camera is asked for, so
+    the controller plans no joint moves. It may read more than the agents do (diagnose's switching
+    rule reads the observed camera's segmentation mask): a run with it is a diagnostic, not a result.
     """
 
-    def __init__(self, policy: LearnedPolicy, make_controller: Callable[[], Controller]) -> None:
+    def __init__(self, policy: LearnedPolicy, make_chooser: Callable[[], CameraChooser]) -> None:
         super().__init__(policy)
-        self._make_controller = make_controller
-        self._controllers: dict[int, Controller] = {}
+        self._make_chooser = make_chooser
+        self._choosers: dict[int, CameraChooser] = {}
 
     def camera(self, env: int, observation: Observation, info: Mapping[str, Any]) -> int:
-        controller = self._controllers.get(env) or self._controllers.setdefault(env, self._make_controller())
-        return int(controller.decide(observation, info)[self._switcher])
+        if env not in self._choosers:
+            self._choosers[env] = self._make_chooser()
+        return self._choosers[env].camera_action(observation, info)
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         self.policy.load_state_dict(state)
-        self._controllers.clear()
+        self._choosers.clear()

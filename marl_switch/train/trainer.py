@@ -59,7 +59,7 @@ __all__ = [
 ]
 from marl_switch.train.metrics import MetricsLog, metrics_columns
 from marl_switch.train.policy import (
-    Controller,
+    CameraChooser,
     ControllerCameras,
     LearnedPolicy,
     Policy,
@@ -165,7 +165,7 @@ def build_policy(
     return policy
 
 
-def switching_rule_controller(env: SawyerSwitchConfig) -> Controller:
+def switching_rule_controller(env: SawyerSwitchConfig) -> CameraChooser:
     """diagnose's switching-perception controller for ``env`` (the ``rule-switch`` variant's cameras).
 
     Imported here, not at the top: the reference controllers live with the experiments, which
