@@ -101,7 +101,8 @@ def execute_run(spec: RunSpec, on_checkpoint: Callable[[Path], None] | None = No
         return {"name": spec.name, "run_dir": spec.run_dir}
     done = finished_episodes(run_dir)
     started = time.perf_counter()
-    if done < config.episodes:
+    trained = done < config.episodes
+    if trained:
         train(
             config,
             run_dir,
@@ -116,7 +117,8 @@ def execute_run(spec: RunSpec, on_checkpoint: Callable[[Path], None] | None = No
             files.timing,
             json.dumps({"episodes": config.episodes - done, "seconds": seconds}, indent=2) + "\n",
         )
-    if count_rows(files.evaluation) != spec.evaluation_episodes:
+    # a run extended here (more episodes than its folder held) has an evaluation of its older checkpoint
+    if trained or count_rows(files.evaluation) != spec.evaluation_episodes:
         if not files.checkpoint.is_file():
             raise RunError(
                 f"{run_dir}: its evaluation has {count_rows(files.evaluation)} episodes, not "

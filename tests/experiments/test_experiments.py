@@ -216,3 +216,20 @@ def test_seeds_accumulate_in_one_folder_and_committed_runs_are_kept(tmp_path):
     with pytest.raises(RunError, match="without a checkpoint"):  # an incomplete committed run is not retrained
         execute_run(comparison_specs(folder, TINY, ["head"], [0], FAST, False)[0])
     assert (run / "metrics.csv").read_bytes() == kept["metrics.csv"]
+
+
+def test_a_run_extended_to_more_episodes_is_the_run_trained_that_long_and_evaluated_again(tmp_path):
+    """A finished run whose folder joins a bigger budget (as ``medium`` runs copied into a ``long``
+    folder) trains on from its checkpoint and replaces its evaluation: both then equal those of the
+    run trained to the bigger budget from the start."""
+    longer = dataclasses.replace(TINY, episodes=2 * TINY.episodes)
+    extended, fresh = tmp_path / "extended", tmp_path / "fresh"
+    execute_run(comparison_specs(extended, TINY, ["head"], [0], FAST, False)[0])
+    run = extended / "runs" / "head-seed0"
+    short_evaluation = (run / "evaluation.csv").read_bytes()
+    execute_run(comparison_specs(extended, longer, ["head"], [0], FAST, False)[0])
+    execute_run(comparison_specs(fresh, longer, ["head"], [0], FAST, False)[0])
+    other = fresh / "runs" / "head-seed0"
+    assert (run / "metrics.csv").read_bytes() == (other / "metrics.csv").read_bytes()
+    assert (run / "evaluation.csv").read_bytes() == (other / "evaluation.csv").read_bytes()
+    assert (run / "evaluation.csv").read_bytes() != short_evaluation
