@@ -145,8 +145,9 @@ CURVES = (("return_ext", "reward (m)"), ("success", "success rate"))
 
 
 def training_curves(folder: Path, variant: str, column: str) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-    """(env steps, wall minutes, ``column``) per WINDOW episodes, averaged over seeds (wall time
-    spread evenly over a run's episodes: timing.json has the run's total)."""
+    """(env steps, wall minutes, ``column``) per WINDOW episodes, averaged over seeds. Wall time
+    is spread evenly over a run's env steps at its measured rate: timing.json holds the seconds of
+    the episodes trained in its last call (all of them, or the extension of a run that grew)."""
     curves = []
     for run in sorted(ResultsDir(folder).runs_folder.glob(f"{variant}-seed*")):
         if not (run / "timing.json").exists():
@@ -154,7 +155,8 @@ def training_curves(folder: Path, variant: str, column: str) -> tuple[np.ndarray
         rows = sorted(read_numeric_rows(run / "metrics.csv"), key=lambda row: row["episode"])
         usable = len(rows) // WINDOW * WINDOW
         steps = np.cumsum([row["steps"] for row in rows])[WINDOW - 1 : usable : WINDOW]
-        minutes = json.loads((run / "timing.json").read_text())["seconds"] / 60 * steps / steps[-1]
+        timing = json.loads((run / "timing.json").read_text())
+        minutes = timing["seconds"] / timing["episodes"] * len(rows) / 60 * steps / steps[-1]
         values = np.array([row[column] for row in rows[:usable]]).reshape(-1, WINDOW).mean(axis=1)
         curves.append((steps, minutes, values))
     if not curves:

@@ -182,8 +182,9 @@ def target_rows(folder: Path, reference_folder: Path) -> list[str]:
 
 
 def draw(folders: list[Path], path: Path) -> None:
-    """Training reward of every (cell, variant) against env steps, one panel per variant, the
-    blind fixed reach's held-out reward as a dashed line (the target to beat)."""
+    """Training reward of every (cell, variant) against env steps (top row) and wall time (bottom
+    row, at each run's measured rate, 2 runs side by side on the 2 cores), one column per group of
+    variants, the blind fixed reach's held-out reward as a dashed line (the target to beat)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -195,9 +196,9 @@ def draw(folders: list[Path], path: Path) -> None:
     ]
     panels = [(title, group) for title, group in panels if group]
     blind = statistics.fmean(reference(folders[0], "blind")[0])
-    figure, axes = plt.subplots(1, len(panels), figsize=(6.5 * len(panels), 4.0), squeeze=False)
+    figure, axes = plt.subplots(2, len(panels), figsize=(6.5 * len(panels), 8.0), squeeze=False)
     color = 0
-    for axis, (title, group) in zip(axes[0], panels, strict=True):
+    for column, (title, group) in enumerate(panels):
         for folder in folders:
             for variant in group:
                 curves = training_curves(folder, variant, "return_ext")
@@ -205,13 +206,15 @@ def draw(folders: list[Path], path: Path) -> None:
                     continue
                 seeds = len(runs_of(folder, variant))
                 label = f"{variant}: {cell(folder, variant)}, {seeds} seeds"
-                axis.plot(curves[0], curves[2], color=f"C{color % 10}", label=label)
+                axes[0][column].plot(curves[0], curves[2], color=f"C{color % 10}", label=label)
+                axes[1][column].plot(curves[1] / 60, curves[2], color=f"C{color % 10}", label=label)
                 color += 1
-        axis.axhline(blind, color="0.4", linestyle="--", label="blind fixed reach (held-out)")
-        axis.set_title(f"{title}: training reward, mean of seeds, {WINDOW}-episode windows", fontsize=9)
-        axis.set_xlabel("env steps")
-        axis.set_ylabel("reward (m)")
-        axis.legend(fontsize=7)
+        for axis, xlabel in zip(axes[:, column], ("env steps", "wall hours (2 runs on 2 cores)"), strict=True):
+            axis.axhline(blind, color="0.4", linestyle="--", label="blind fixed reach (held-out)")
+            axis.set_title(f"{title}: training reward, mean of seeds, {WINDOW}-episode windows", fontsize=9)
+            axis.set_xlabel(xlabel)
+            axis.set_ylabel("reward (m)")
+            axis.legend(fontsize=7)
     figure.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     figure.savefig(path, dpi=90)
