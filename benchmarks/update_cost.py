@@ -12,16 +12,18 @@ with the torch CPU capability (bfloat16 is only fast where the CPU has AVX512-BF
         [--updates 20] [--acts 50] [--repeats 3] [--envs 4]
 
 A setting is a comma-separated list of ``LearnerConfig`` fields and ``network.``-prefixed
-``NetworkConfig`` fields (``field=value``, e.g. ``precision=bfloat16,augment_shift=4`` or
-``network.coordinate_channels=true``), checked as a config file's sections are. The
-learner is built as ``train`` builds it for the default switching run (``build_learner``: the
-heads and shapes read off the env's spaces), with one torch thread (``threads`` changes it).
+``NetworkConfig`` fields (``field=value``, e.g. ``precision=bfloat16,augment_shift=4``,
+``network.coordinate_channels=true`` or ``network.conv_channels=[16,32,16]``), checked as a
+config file's sections are. The learner is built as ``train`` builds it for the default
+switching run (``build_learner``: the heads and shapes read off the env's spaces), with one
+torch thread (``threads`` changes it).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import re
 import statistics
 import time
 import warnings
@@ -38,9 +40,10 @@ from marl_switch.train.trainer import build_env, build_learner
 
 
 def parse_setting(text: str) -> dict[str, Any]:
-    """``field=value,...`` -> LearnerConfig fields; a value is read as JSON (4, true, 0.5) or else as a string."""
+    """``field=value,...`` -> LearnerConfig fields; a value is read as JSON (4, true, 0.5, a list
+    such as [16,32,16], whose commas do not split the setting) or else as a string."""
     fields: dict[str, Any] = {}
-    for item in filter(None, text.split(",")):
+    for item in filter(None, re.split(r",(?![^\[]*\])", text)):
         name, _, value = item.partition("=")
         try:
             fields[name] = json.loads(value)
