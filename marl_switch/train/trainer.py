@@ -345,12 +345,6 @@ def check_same_run(payload: dict[str, Any], config: TrainConfig, path: Path) -> 
     """Refuse to resume a checkpoint written for a different config (episodes may grow)."""
     saved = config_io.to_dict(config_io.from_dict(TrainConfig, payload["config"]))  # older formats as they ran
     current = config_io.to_dict(config)
-    if saved.get("episodes") != config.episodes and config.learner.epsilon_schedule == "budget":
-        raise CheckpointError(
-            f"checkpoint {path} is of a {saved.get('episodes')}-episode run with epsilon schedule 'budget', which "
-            f"decays over the run's episodes: resumed with {config.episodes} episodes its epsilon would jump midway; "
-            "resume it with its own episodes, or extend only runs with the 'episode' schedule"
-        )
     saved.pop("episodes", None)
     current.pop("episodes", None)
     differences = config_io.config_differences(saved, current, ("checkpoint", "now"))

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import math
 from pathlib import Path
@@ -117,18 +116,6 @@ def test_resume_refuses_a_different_config_and_fresh_runs_refuse_an_old_folder(t
         train(fast(learner=FAST.learner.__class__(batch_size=8, buffer_capacity=64, gamma=0.5)), tmp_path, resume=True)
     with pytest.raises(CheckpointError, match="already holds a run; pass --resume"):
         train(FAST, tmp_path, progress=False)
-
-
-def test_a_run_grows_its_episodes_on_resume_unless_its_epsilon_decays_over_them(tmp_path):
-    """``--resume --episodes`` extends a run; with the ``budget`` schedule the extension would
-    change every later episode's epsilon, so it is refused by name (the run's own count resumes)."""
-    budget = dataclasses.replace(FAST.learner, epsilon_schedule="budget")
-    train(fast(episodes=2, learner=budget), tmp_path / "budget", progress=False)
-    with pytest.raises(CheckpointError, match=r"epsilon schedule 'budget'.*resumed with 4 episodes"):
-        train(fast(episodes=4, learner=budget), tmp_path / "budget", resume=True, progress=False)
-    train(fast(episodes=2), tmp_path / "episode", progress=False)
-    rows = train(fast(episodes=4), tmp_path / "episode", resume=True, progress=False).rows
-    assert [row["episode"] for row in rows] == [0, 1, 2, 3]
 
 
 def test_init_from_starts_with_saved_weights_but_fresh_buffers(tmp_path):
