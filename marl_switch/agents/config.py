@@ -10,6 +10,7 @@ documented on the field.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Any, ClassVar, Literal
 
@@ -23,6 +24,7 @@ SwitcherReward = Literal["intrinsic", "extrinsic"]
 """What the learner trains its switcher head on (the env's ``SwitcherAgentReward`` is what the
 env hands the switcher agent, another choice)."""
 Precision = Literal["float32", "bfloat16"]
+Optimizer = Literal["rmsprop", "adam"]
 
 
 def _positive_ints(name: str, values: tuple[int, ...], length: int | None = None) -> None:
@@ -94,17 +96,23 @@ class LearnerConfig:
         "augment_shift": 0,
         "precision": "float32",
         "privileged_auxiliary_weight": 0.0,
+        "optimizer": "rmsprop",
     }
     """Fields added since 0.1 (field -> the value runs had before): older ``config.json`` files load as they ran."""
 
     gamma: float = 0.9
     """Discount factor (paper: 0.9)."""
+    optimizer: Optimizer = "rmsprop"
+    """Each mode network's optimiser: ``rmsprop``, plain RMSprop with ``rms_rho`` and ``rms_eps``
+    (the paper); ``adam``, ``torch.optim.Adam`` with PyTorch's defaults (betas 0.9 and 0.999,
+    eps 1e-8), the optimiser of most DQN work since Rainbow and of the localisation screen
+    (``benchmarks/localisation.py``). Both take ``learning_rate``."""
     learning_rate: float = 0.001
-    """RMSprop learning rate (paper: 0.001)."""
+    """Learning rate of the optimiser (paper: RMSprop, 0.001)."""
     rms_rho: float = 0.9
-    """RMSprop smoothing constant rho (paper: 0.9; PyTorch calls it alpha)."""
+    """RMSprop smoothing constant rho (paper: 0.9; PyTorch calls it alpha); ``rmsprop`` only."""
     rms_eps: float = 1e-7
-    """RMSprop epsilon (Keras' default, as the paper used Keras-style settings)."""
+    """RMSprop epsilon (Keras' default, as the paper used Keras-style settings); ``rmsprop`` only."""
     batch_size: int = 32
     """D: a mode's network is updated on a minibatch of D whenever its buffer grew by D."""
     buffer_capacity: int = 2000
@@ -235,6 +243,15 @@ class LearnerConfig:
         check_choice("LearnerConfig.intrinsic_state", self.intrinsic_state, IntrinsicState)
         check_choice("LearnerConfig.switcher_reward", self.switcher_reward, SwitcherReward)
         check_choice("LearnerConfig.precision", self.precision, Precision)
+        check_choice("LearnerConfig.optimizer", self.optimizer, Optimizer)
+        if self.optimizer != "rmsprop":  # RMSprop's own constants would be ignored: refuse them by name
+            defaults = {field.name: field.default for field in dataclasses.fields(self)}
+            for name in ("rms_rho", "rms_eps"):
+                if getattr(self, name) != defaults[name]:
+                    raise ValueError(
+                        f"LearnerConfig.{name}={getattr(self, name)!r} is RMSprop's, but the optimizer is "
+                        f"{self.optimizer!r}: leave it at {defaults[name]!r} or choose optimizer 'rmsprop'"
+                    )
         if self.n_step > 1 and self.switcher_reward == "extrinsic" and self.switcher_gamma != self.gamma:
             raise ValueError(
                 f"LearnerConfig.n_step={self.n_step} with a switcher trained on r_ext needs switcher_gamma == gamma "

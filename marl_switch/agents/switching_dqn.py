@@ -49,6 +49,15 @@ def td_target(rewards: Tensor, next_values: Tensor, terminated: Tensor, gamma: f
     return rewards + gamma * keep * next_values
 
 
+def build_optimizer(net: nn.Module, learner: LearnerConfig) -> RMSprop | torch.optim.Adam:
+    """The optimiser ``learner.optimizer`` names over ``net``'s parameters. RMSprop is the
+    project's allocation-free copy of ``torch.optim.RMSprop``; Adam is PyTorch's own (building it
+    imports ``torch._dynamo`` once, about 2 s, which only runs that choose it pay)."""
+    if learner.optimizer == "adam":
+        return torch.optim.Adam(net.parameters(), lr=learner.learning_rate)
+    return RMSprop(net.parameters(), lr=learner.learning_rate, alpha=learner.rms_rho, eps=learner.rms_eps)
+
+
 @torch.no_grad()
 def soft_update(target: nn.Module, online: nn.Module, weight: float) -> None:
     """phi_t <- weight * phi + (1 - weight) * phi_t, for every parameter."""
@@ -140,10 +149,7 @@ class SwitchingDQN:
         """The networks that act and give the intrinsic reward: the online ones, or with
         ``background_updates`` copies of them as the last finished update left them."""
         self._background: _BackgroundUpdates | None = None
-        self.optimizers = {
-            mode: RMSprop(net.parameters(), lr=learner.learning_rate, alpha=learner.rms_rho, eps=learner.rms_eps)
-            for mode, net in self.online.items()
-        }
+        self.optimizers = {mode: build_optimizer(net, learner) for mode, net in self.online.items()}
         self.buffers = {
             mode: ReplayBuffer(
                 learner.buffer_capacity,
