@@ -63,7 +63,7 @@ sized to fit a working session on a 2-core machine (results/medium/timing.md has
 time per episode); later calls with ``--seeds`` add seeds to the same folder until
 ``target_seeds``. Evaluation on 100 held-out episodes (each with its twin). ``paper``: 18000
 simulated episodes as the paper (section 4) and 6000 of fine-tuning, as its real-robot phase;
-``long``: 2000 episodes, 3 seeds, for the learner's budget question (docs/learning.md section 8),
+``long``: 2000 episodes, 3 seeds, for the learner's budget question (docs/learning.md section 9),
 evaluated as ``medium`` is (the same 100 held-out episodes) and checkpointed as often, so that a
 ``medium`` run's folder copied into a ``long`` results folder is extended from its 600-episode
 checkpoint, the same run as one trained to 2000 episodes from the start (epsilon's ``episode``
