@@ -14,7 +14,8 @@ updates, beside the same head on the joint angles alone and the training mean (n
 the ms per update measured in the same run:
 
     python benchmarks/localisation.py [--train 5000] [--test 1000] [--checkpoints 250 1000 4000]
-        [--pose-noise 0.5] [--near D] [--network.conv-channels 16 32 4 ...] [--out results/localisation]
+        [--pose-noise 0.5] [--near D] [--network.conv-channels 16 32 4 ...] [--reconstruction-weight W]
+        [--out results/localisation]
 
 The dataset is cached under ``out/localisation/`` (ignored by git); results go to ``--out``
 (``errors.csv``, one row per input and checkpoint; written atomically) and a figure of error
@@ -145,11 +146,17 @@ def fit(
     checkpoints: list[int],
     seed: int,
     joints: JointRange,
+    reconstruction_weight: float = 0.0,
 ) -> tuple[list[float], float]:
-    """Held-out error (cm) after each checkpoint's updates, and the ms per update."""
+    """Held-out error (cm) after each checkpoint's updates, and the ms per update.
+
+    ``reconstruction_weight`` > 0 (with a camera): the regression's loss plus that weight times the
+    squared error of the learner's image decoder (``LearnerConfig.reconstruction_weight``), as an
+    RL update adds it to the TD loss."""
     height, width = train.images.shape[1:3]
     torch.manual_seed(seed)
-    model = QNetwork(layout_for((height, width, 1) if camera is not None else None, joints), network)
+    decoder = reconstruction_weight > 0 and camera is not None
+    model = QNetwork(layout_for((height, width, 1) if camera is not None else None, joints), network, decoder=decoder)
     optimizer = torch.optim.Adam(model.parameters(), lr=1e-3)
     mean, scale = train.vectors.mean(axis=0), train.vectors.std(axis=0)
     targets = torch.from_numpy((train.vectors - mean) / scale)
@@ -174,8 +181,12 @@ def fit(
         for _ in range(checkpoint - done):
             rows = rng.integers(0, len(targets), 32)
             images = torch.from_numpy(np.ascontiguousarray(train.images[rows][:, :, :, channel]))
-            prediction = model(images, torch.from_numpy(train.joints[rows]))[:, 0]
-            loss = torch.nn.functional.mse_loss(prediction, targets[rows])
+            q, _, reconstructed = model.forward_for_training(images, torch.from_numpy(train.joints[rows]))
+            loss = torch.nn.functional.mse_loss(q[:, 0], targets[rows])
+            if reconstructed is not None:
+                size = reconstructed.shape[2:]
+                pixels = images[:, : size[0], : size[1]].permute(0, 3, 1, 2).float() / 255.0
+                loss = loss + reconstruction_weight * torch.nn.functional.mse_loss(reconstructed, pixels)
             optimizer.zero_grad()
             loss.backward()  # type: ignore[no-untyped-call]
             optimizer.step()
@@ -263,6 +274,12 @@ def main() -> None:
         default=list(INPUTS[:-1]),
         help="what to regress from (default: all)",
     )
+    parser.add_argument(
+        "--reconstruction-weight",
+        type=float,
+        default=0.0,
+        help="add the image decoder's squared error, times this, to each camera's loss (SAC-AE; default 0: none)",
+    )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--out", type=Path, default=Path("results/localisation"))
@@ -283,7 +300,7 @@ def main() -> None:
     points = [Point("the mean", 0, mean_error, 0.0)]
     for name in args.inputs:
         camera = CAMERA_NAMES.index(name) if name in CAMERA_NAMES else None
-        errors, ms = fit(camera, train, test, network, checkpoints, args.seed, joints)
+        errors, ms = fit(camera, train, test, network, checkpoints, args.seed, joints, args.reconstruction_weight)
         points += [Point(name, n, error, ms) for n, error in zip(checkpoints, errors, strict=True)]
         print(f"{name}: " + ", ".join(f"{e:.1f} cm after {n}" for n, e in zip(checkpoints, errors, strict=True)))
     args.out.mkdir(parents=True, exist_ok=True)
@@ -293,6 +310,7 @@ def main() -> None:
         f"cube {'anywhere' if args.near is None else f'within {args.near} m of the tip'};\n"
         f"conv {network.conv_channels}, heads {network.head_hidden}"
         + (", coordinate channels" if network.coordinate_channels else "")
+        + (f", image reconstruction x {args.reconstruction_weight}" if args.reconstruction_weight else "")
     )
     draw(points, args.figure or args.out / "localisation.png", title)
     print(table(points, checkpoints))

@@ -97,6 +97,7 @@ class LearnerConfig:
         "precision": "float32",
         "privileged_auxiliary_weight": 0.0,
         "optimizer": "rmsprop",
+        "reconstruction_weight": 0.0,
     }
     """Fields added since 0.1 (field -> the value runs had before): older ``config.json`` files load as they ran."""
 
@@ -148,6 +149,12 @@ class LearnerConfig:
     policy still acts from the image and joint angles alone, and the auxiliary head's output is
     never an input. A run with it is "privileged training" in every table: it never stands in for
     a camera result. 0: no auxiliary head (the paper). Needs a variant that reads images."""
+    reconstruction_weight: float = 0.0
+    """Image reconstruction (SAC-AE, Yarats et al., 2021): weight of an auxiliary squared-error loss,
+    added to every update's TD loss, of a decoder (the trunk's blocks in reverse) that rebuilds the
+    sampled image x_k from the trunk's features, so that the trunk keeps what the image holds, the
+    cube included, without being told where it is. Needs no privileged data. 0: no decoder (the
+    paper). Needs a variant that reads images."""
     target_update: float = 0.1
     """Soft target update weight: phi_t <- w * phi + (1 - w) * phi_t after each update (paper: 0.1)."""
     switcher_gamma: float = 0.9
@@ -210,6 +217,7 @@ class LearnerConfig:
             ("switcher_gamma", 0 <= self.switcher_gamma < 1, "[0, 1)"),
             ("switcher_loss_weight", self.switcher_loss_weight >= 0, "[0, inf)"),
             ("privileged_auxiliary_weight", self.privileged_auxiliary_weight >= 0, "[0, inf)"),
+            ("reconstruction_weight", self.reconstruction_weight >= 0, "[0, inf)"),
             ("learning_rate", 0 < self.learning_rate < 1, "(0, 1)"),
             ("rms_rho", 0 < self.rms_rho < 1, "(0, 1)"),
             ("rms_eps", 0 < self.rms_eps < 1, "(0, 1)"),

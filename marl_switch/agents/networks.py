@@ -119,10 +119,24 @@ class QNetwork(nn.Module):
     sigmoid_rows: Tensor
     trunk: nn.Sequential | None
 
-    def __init__(self, layout: HeadLayout, config: NetworkConfig, *, trunk_autocast: torch.dtype | None = None) -> None:
+    def __init__(
+        self,
+        layout: HeadLayout,
+        config: NetworkConfig,
+        *,
+        trunk_autocast: torch.dtype | None = None,
+        decoder: bool = False,
+    ) -> None:
         """``trunk_autocast``: run the trunk under ``torch.autocast`` in this dtype (its features
-        return as float32 to the heads, whose weights and outputs stay float32); None: float32."""
+        return as float32 to the heads, whose weights and outputs stay float32); None: float32.
+        ``decoder``: add ``ImageDecoder``, which reconstructs the image from the trunk's features
+        (``LearnerConfig.reconstruction_weight``); it needs the trunk (``layout.image_input``)."""
         super().__init__()
+        if decoder and not layout.image_input:
+            raise ValueError(
+                "QNetwork(decoder=True) needs layout.image_input: the decoder reconstructs the image from the trunk's "
+                "features, and a network without a trunk has none"
+            )
         self.layout = layout
         self.trunk = self._trunk(layout, config) if layout.image_input else None
         self.trunk_autocast = trunk_autocast
@@ -132,6 +146,8 @@ class QNetwork(nn.Module):
         self.hidden = nn.ModuleList(HeadStack(layout.n_heads, a, b) for a, b in itertools.pairwise(widths))
         self.output = HeadStack(layout.n_heads, widths[-1], layout.max_actions)
         self.auxiliary = self._auxiliary(widths[0], config.auxiliary_hidden, layout.privileged_size)
+        self.decoder = ImageDecoder(layout, config) if decoder else None
+        """Built after every other layer, so that a network without it draws the same initial weights."""
         low = torch.tensor(layout.joint_low, dtype=torch.float32)
         high = torch.tensor(layout.joint_high, dtype=torch.float32)
         self.register_buffer("joint_mid", (high + low) / 2)
@@ -176,12 +192,16 @@ class QNetwork(nn.Module):
         """``images``: uint8 (B, H, W, C), not read without ``image_input``; ``joints``: (B, n_joints) in rad."""
         return self._heads(self._inputs(images, joints))
 
-    def forward_with_auxiliary(self, images: Tensor, joints: Tensor) -> tuple[Tensor, Tensor]:
-        """Q-values and the auxiliary head's prediction (B, privileged_size), from one trunk pass."""
-        if self.auxiliary is None:
-            raise ValueError("this network has no auxiliary head (HeadLayout.privileged_size is 0)")
+    def forward_for_training(self, images: Tensor, joints: Tensor) -> tuple[Tensor, Tensor | None, Tensor | None]:
+        """Q-values, the auxiliary head's prediction (or None without one) and the decoder's
+        reconstruction of the image (B, C, H, W) in [0, 1] units (or None), from one trunk pass."""
         x = self._inputs(images, joints)
-        return self._heads(x), self.auxiliary(x)
+        predicted = None if self.auxiliary is None else self.auxiliary(x)
+        reconstructed = None
+        if self.decoder is not None:
+            features = x[:, : self.decoder.features]  # the trunk's, before the joint angles
+            reconstructed = self.decoder(features)
+        return self._heads(x), predicted, reconstructed
 
     def _inputs(self, images: Tensor, joints: Tensor) -> Tensor:
         """What every head reads: the trunk's features beside the scaled joint angles (B, features)."""
@@ -207,3 +227,38 @@ class QNetwork(nn.Module):
         with torch.autocast(pixels.device.type, dtype=autocast or torch.bfloat16, enabled=autocast is not None):
             features: Tensor = trunk(pixels)
         return features.float()  # float32 already: the same tensor, no copy
+
+
+class ImageDecoder(nn.Module):
+    """Reconstructs the trunk's input image from its flattened features: the trunk's blocks in
+    reverse, each nearest-neighbour upsampling by ``pool`` then a 'same' convolution, back to the
+    image's channels (linear output, in the [0, 1] units of the trunk's input). The auxiliary
+    decoder of SAC-AE (Yarats et al., 2021), which trains a convolutional encoder for RL from
+    pixels with a reconstruction loss beside the TD loss; here the decoder mirrors the paper's
+    trunk instead of SAC-AE's, and without its small L2 penalties on the latent and the decoder."""
+
+    def __init__(self, layout: HeadLayout, config: NetworkConfig) -> None:
+        super().__init__()
+        height, width, channels = layout.image_shape
+        for _ in config.conv_channels:
+            height, width = height // config.pool, width // config.pool
+        self.shape = (config.conv_channels[-1], height, width)
+        self.features = flattened_size(layout, config)
+        outputs = (channels, *config.conv_channels[:-1])  # block i reconstructs block i's input
+        blocks: list[nn.Module] = []
+        for index in reversed(range(len(config.conv_channels))):
+            kernel = config.kernel_sizes[index]
+            blocks += [
+                nn.Upsample(scale_factor=config.pool, mode="nearest"),
+                nn.Conv2d(config.conv_channels[index], outputs[index], kernel, padding=kernel // 2),
+            ]
+            if index:
+                blocks.append(nn.ReLU(inplace=True))
+        self.blocks = nn.Sequential(*blocks)
+        scale = config.pool ** len(config.conv_channels)
+        self.output_shape = (channels, height * scale, width * scale)
+        """(C, H, W) of the reconstruction: the image's, less the rows and columns the poolings' floors dropped."""
+
+    def forward(self, features: Tensor) -> Tensor:
+        reconstructed: Tensor = self.blocks(features.reshape(-1, *self.shape))
+        return reconstructed

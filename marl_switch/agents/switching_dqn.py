@@ -137,8 +137,10 @@ class SwitchingDQN:
         with torch.random.fork_rng(devices=[]):  # seeded init without touching the caller's torch RNG
             torch.manual_seed(seed)
             autocast = torch.bfloat16 if learner.precision == "bfloat16" else None
+            decoder = learner.reconstruction_weight > 0
             self.online = {
-                mode: QNetwork(layout, network, trunk_autocast=autocast).to(self.device) for mode in self.modes
+                mode: QNetwork(layout, network, trunk_autocast=autocast, decoder=decoder).to(self.device)
+                for mode in self.modes
             }
         self.target = {mode: copy.deepcopy(net).requires_grad_(False) for mode, net in self.online.items()}
         self.acting = (
@@ -282,10 +284,15 @@ class SwitchingDQN:
         """One gradient step of ``mode``'s network on ``batch``, then its soft target update.
 
         Returns the TD loss (the weighted mean of ``errors``), the same quantity with or without
-        the privileged auxiliary loss, which is added to what the step minimises only."""
-        errors, auxiliary = self._losses(mode, batch)
+        the auxiliary losses (privileged, reconstruction), which are added to what the step
+        minimises only."""
+        errors, auxiliary, reconstruction = self._losses(mode, batch)
         loss = (errors * self._loss_weights).mean()
-        total = loss if auxiliary is None else loss + self.config.privileged_auxiliary_weight * auxiliary
+        total = loss
+        if auxiliary is not None:
+            total = total + self.config.privileged_auxiliary_weight * auxiliary
+        if reconstruction is not None:
+            total = total + self.config.reconstruction_weight * reconstruction
         optimizer = self.optimizers[mode]
         optimizer.zero_grad()
         total.backward()  # type: ignore[no-untyped-call]
@@ -307,23 +314,40 @@ class SwitchingDQN:
             raise ValueError("this learner has no auxiliary head (LearnerConfig.privileged_auxiliary_weight is 0)")
         return float(auxiliary.item())
 
-    def _losses(self, mode: str, batch: Batch, *, auxiliary: bool = True) -> tuple[Tensor, Tensor | None]:
-        """``errors`` and, with an auxiliary head, its mean squared error, from one forward pass."""
+    def reconstruction_error(self, mode: str, batch: Batch) -> float:
+        """Mean squared error of ``mode``'s image decoder on ``batch``'s images x_k (pixels in [0, 1])."""
+        if self.config.reconstruction_weight == 0:
+            raise ValueError("this learner has no image decoder (LearnerConfig.reconstruction_weight is 0)")
+        with torch.no_grad():
+            reconstruction = self._losses(mode, batch)[2]
+        assert reconstruction is not None
+        return float(reconstruction.item())
+
+    def _losses(
+        self, mode: str, batch: Batch, *, auxiliary: bool = True
+    ) -> tuple[Tensor, Tensor | None, Tensor | None]:
+        """``errors`` and, with an auxiliary head and a decoder, their mean squared errors, from one
+        forward pass (``auxiliary=False``: the Q-values' pass alone)."""
         device = self.device
         images = torch.from_numpy(batch.image).to(device)
         joints = torch.from_numpy(batch.joints).to(device)
         actions = torch.from_numpy(batch.actions).to(device)
         network = self.online[mode]
-        predicted = None
-        if auxiliary and self.layout.privileged_size:
-            q, predicted = network.forward_with_auxiliary(images, joints)
+        predicted = reconstructed = None
+        if auxiliary and (self.layout.privileged_size or self.config.reconstruction_weight > 0):
+            q, predicted, reconstructed = network.forward_for_training(images, joints)
         else:
             q = network(images, joints)
         q_taken = q.gather(2, actions.unsqueeze(2)).squeeze(2)
         errors = functional.huber_loss(q_taken, self.targets(batch), delta=self.config.huber_delta, reduction="none")
-        if predicted is None:
-            return errors, None
-        return errors, functional.mse_loss(predicted, torch.from_numpy(batch.privileged).to(device))
+        auxiliary_loss = reconstruction_loss = None
+        if predicted is not None:
+            auxiliary_loss = functional.mse_loss(predicted, torch.from_numpy(batch.privileged).to(device))
+        if reconstructed is not None:
+            _, height, width = reconstructed.shape[1:]
+            pixels = images[:, :height, :width].permute(0, 3, 1, 2).float().mul_(1.0 / 255.0)
+            reconstruction_loss = functional.mse_loss(reconstructed, pixels)
+        return errors, auxiliary_loss, reconstruction_loss
 
     @torch.no_grad()
     def targets(self, batch: Batch) -> Tensor:

@@ -132,6 +132,11 @@ class TrainConfig:
                 f"TrainConfig.learner.privileged_auxiliary_weight={self.learner.privileged_auxiliary_weight} trains "
                 f"an image trunk, and variant {self.variant!r} has none; use 0 or a variant that reads images"
             )
+        if self.learner.reconstruction_weight > 0 and not (spec.image_input and spec.learns):
+            raise ValueError(
+                f"TrainConfig.learner.reconstruction_weight={self.learner.reconstruction_weight} trains an image "
+                f"trunk, and variant {self.variant!r} has none; use 0 or a variant that reads images"
+            )
         unused_auxiliary = self.network.auxiliary_hidden != NetworkConfig().auxiliary_hidden
         if self.learner.privileged_auxiliary_weight == 0 and unused_auxiliary:
             raise ValueError(

@@ -168,7 +168,9 @@ class TableQ(nn.Module):
 
     valid: Tensor
 
-    def __init__(self, layout: HeadLayout, config: object, *, trunk_autocast: object = None) -> None:
+    def __init__(
+        self, layout: HeadLayout, config: object, *, trunk_autocast: object = None, decoder: bool = False
+    ) -> None:
         super().__init__()
         self.theta = nn.Parameter(0.1 * torch.arange(layout.max_actions, dtype=torch.float32).repeat(layout.n_heads, 1))
         self.register_buffer(

@@ -37,7 +37,7 @@ def first_step(optimizer: str) -> tuple[dict[str, torch.Tensor], dict[str, torch
     batch = dqn.buffers["head"].sample(8)
     net = dqn.online["head"]
     before = {name: value.detach().clone() for name, value in net.named_parameters()}
-    errors, _ = dqn._losses("head", batch)
+    errors = dqn.errors("head", batch)
     net.zero_grad()
     (errors * dqn._loss_weights).mean().backward()  # type: ignore[no-untyped-call]
     grads = {name: value.grad.detach().clone() for name, value in net.named_parameters() if value.grad is not None}
