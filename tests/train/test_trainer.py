@@ -174,6 +174,11 @@ def test_cli_train_then_evaluate(tmp_path, capsys):
     assert report["closed_loop"]["verdict"] in VERDICTS
     rows = read_csv(evaluation_csv)
     assert len(rows) == 1 and rows[0]["twin_shared_steps"] >= 1 and 0 <= rows[0]["twin_action_divergence"] <= 1
+    plain_csv = tmp_path / "plain.csv"  # without the twins: the same episode's row, no twin columns
+    assert cli.main(["evaluate", str(run_dir), "--episodes", "1", "--csv", str(plain_csv), "--no-closed-loop"]) == 0
+    plain = read_csv(plain_csv)
+    assert len(plain) == 1 and "twin_shared_steps" not in plain[0]
+    assert plain[0]["return_ext"] == rows[0]["return_ext"] and plain[0]["steps"] == rows[0]["steps"]
     assert cli.main(["train", "--run-dir", str(run_dir), "--resume", "--episodes", "3", "--no-progress"]) == 0
     assert len(read_csv(run_dir / "metrics.csv")) == 3
 
