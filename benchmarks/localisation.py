@@ -183,9 +183,8 @@ def fit(
             images = torch.from_numpy(np.ascontiguousarray(train.images[rows][:, :, :, channel]))
             q, _, reconstructed = model.forward_for_training(images, torch.from_numpy(train.joints[rows]))
             loss = torch.nn.functional.mse_loss(q[:, 0], targets[rows])
-            if reconstructed is not None:
-                size = reconstructed.shape[2:]
-                pixels = images[:, : size[0], : size[1]].permute(0, 3, 1, 2).float() / 255.0
+            if reconstructed is not None and model.decoder is not None:
+                pixels = model.decoder.target(images)
                 loss = loss + reconstruction_weight * torch.nn.functional.mse_loss(reconstructed, pixels)
             optimizer.zero_grad()
             loss.backward()  # type: ignore[no-untyped-call]

@@ -262,3 +262,9 @@ class ImageDecoder(nn.Module):
     def forward(self, features: Tensor) -> Tensor:
         reconstructed: Tensor = self.blocks(features.reshape(-1, *self.shape))
         return reconstructed
+
+    def target(self, images: Tensor) -> Tensor:
+        """What the reconstruction is compared with: uint8 images (B, H, W, C) as (B, C, H', W')
+        floats in [0, 1], cropped to ``output_shape``."""
+        _, height, width = self.output_shape
+        return images[:, :height, :width].permute(0, 3, 1, 2).float().mul_(1.0 / 255.0)

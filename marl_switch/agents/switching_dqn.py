@@ -343,10 +343,8 @@ class SwitchingDQN:
         auxiliary_loss = reconstruction_loss = None
         if predicted is not None:
             auxiliary_loss = functional.mse_loss(predicted, torch.from_numpy(batch.privileged).to(device))
-        if reconstructed is not None:
-            _, height, width = reconstructed.shape[1:]
-            pixels = images[:, :height, :width].permute(0, 3, 1, 2).float().mul_(1.0 / 255.0)
-            reconstruction_loss = functional.mse_loss(reconstructed, pixels)
+        if reconstructed is not None and network.decoder is not None:
+            reconstruction_loss = functional.mse_loss(reconstructed, network.decoder.target(images))
         return errors, auxiliary_loss, reconstruction_loss
 
     @torch.no_grad()

@@ -62,6 +62,8 @@ def test_the_reconstruction_has_the_images_shape_less_what_the_poolings_drop(hei
     q, predicted, reconstructed = network.forward_for_training(images, torch.zeros((2, 7)))
     assert predicted is None and q.shape == (2, 8, 3)
     assert reconstructed is not None and reconstructed.shape == (2, 1, height // 8 * 8, width // 8 * 8)
+    assert network.decoder is not None and network.decoder.output_shape == reconstructed.shape[1:]
+    assert network.decoder.target(images).shape == reconstructed.shape
 
 
 def test_the_reconstruction_loss_trains_the_trunk_and_leaves_the_q_heads_as_the_td_loss_moves_them():
