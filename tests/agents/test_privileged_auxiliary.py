@@ -20,7 +20,7 @@ from marl_switch.train.config import TrainConfig
 from marl_switch.train.episode import run_episode
 from marl_switch.train.policy import LearnedPolicy
 from marl_switch.train.trainer import build_env, build_policy
-from tests.agents.helpers import TINY_NETWORK, layout, transition
+from tests.agents.helpers import TINY_NETWORK, assert_only_the_trunk_moves_differently, layout, transition
 from tests.train.helpers import FAST, fast
 
 
@@ -67,15 +67,7 @@ def test_the_auxiliary_loss_trains_the_trunk_and_leaves_the_q_heads_as_the_td_lo
     batch = batch_source.buffers["head"].sample(8)
     plain = privileged_learner(0.0, batch_size=8, buffer_capacity=16)
     auxiliary = privileged_learner(0.1, batch_size=8, buffer_capacity=16)
-    td = (plain.errors("head", batch) * plain._loss_weights).mean().item()
-    assert plain.update("head", batch) == pytest.approx(td) == pytest.approx(auxiliary.update("head", batch))
-    after_plain, after_auxiliary = plain.online["head"].state_dict(), auxiliary.online["head"].state_dict()
-    trunk = [name for name in after_plain if name.startswith("trunk.")]
-    heads = [name for name in after_plain if name.startswith(("hidden.", "output."))]
-    assert trunk and heads
-    assert any(not torch.equal(after_plain[name], after_auxiliary[name]) for name in trunk)
-    for name in heads:
-        torch.testing.assert_close(after_auxiliary[name], after_plain[name], rtol=0, atol=1e-7)
+    assert_only_the_trunk_moves_differently(plain, auxiliary, batch)
 
 
 def test_the_auxiliary_head_learns_where_a_bright_pixel_is():

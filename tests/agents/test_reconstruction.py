@@ -18,7 +18,7 @@ from marl_switch.agents import LearnerConfig, NetworkConfig, SwitchingDQN
 from marl_switch.agents.networks import QNetwork
 from marl_switch.agents.replay import Transition
 from marl_switch.train.config import TrainConfig
-from tests.agents.helpers import TINY_NETWORK, layout, transition
+from tests.agents.helpers import TINY_NETWORK, assert_only_the_trunk_moves_differently, layout, transition
 from tests.train.helpers import FAST, fast
 
 
@@ -77,15 +77,7 @@ def test_the_reconstruction_loss_trains_the_trunk_and_leaves_the_q_heads_as_the_
     batch = batch_source.buffers["head"].sample(8)
     plain = reconstructing_learner(0.0, batch_size=8, buffer_capacity=16)
     reconstructing = reconstructing_learner(0.1, batch_size=8, buffer_capacity=16)
-    td = (plain.errors("head", batch) * plain._loss_weights).mean().item()
-    assert plain.update("head", batch) == pytest.approx(td) == pytest.approx(reconstructing.update("head", batch))
-    after_plain, after_reconstructing = plain.online["head"].state_dict(), reconstructing.online["head"].state_dict()
-    trunk = [name for name in after_plain if name.startswith("trunk.")]
-    heads = [name for name in after_plain if name.startswith(("hidden.", "output."))]
-    assert trunk and heads
-    assert any(not torch.equal(after_plain[name], after_reconstructing[name]) for name in trunk)
-    for name in heads:
-        torch.testing.assert_close(after_reconstructing[name], after_plain[name], rtol=0, atol=1e-7)
+    assert_only_the_trunk_moves_differently(plain, reconstructing, batch)
 
 
 def test_the_decoder_learns_where_a_bright_square_is():
