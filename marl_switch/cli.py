@@ -147,6 +147,7 @@ def _evaluate(args: argparse.Namespace) -> int:
         closed_loop=not args.no_closed_loop,
         video=video,
         video_episodes=args.video_episodes,
+        epsilon=args.epsilon,
     )
     report: dict[str, Any] = {
         "checkpoint": str(checkpoint),
@@ -154,9 +155,11 @@ def _evaluate(args: argparse.Namespace) -> int:
         "mean_return": result.mean_return,
         "mean_tracking_error": result.mean_tracking_error,
         "success_rate": result.success_rate,
+        "epsilon": args.epsilon,
     }
+    played = "greedy" if args.epsilon == 0 else f"epsilon {args.epsilon:g}"
     print(
-        f"{result.episodes} greedy episodes: mean reward {result.mean_return:+.4f} m, "
+        f"{result.episodes} {played} episodes: mean reward {result.mean_return:+.4f} m, "
         f"tracking error {result.mean_tracking_error:.5f}, success rate {result.success_rate:.3f}"
     )
     if result.closed_loop is not None:
@@ -177,6 +180,16 @@ def _video_path(text: str) -> Path:
     if path.suffix.lower() not in VIDEO_SUFFIXES:
         raise argparse.ArgumentTypeError(f"a video path ends in one of {', '.join(VIDEO_SUFFIXES)}, got {text!r}")
     return path
+
+
+def _epsilon(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"epsilon is a number in [0, 1], got {text!r}") from None
+    if not 0.0 <= value <= 1.0:
+        raise argparse.ArgumentTypeError(f"epsilon must be in [0, 1], got {text!r}")
+    return value
 
 
 def _episode_list(text: str) -> list[int]:
@@ -397,6 +410,12 @@ def build_parser() -> argparse.ArgumentParser:
     eval_parser = commands.add_parser("evaluate", help="run a checkpoint greedily on held-out episodes")
     eval_parser.add_argument("checkpoint", help="a checkpoint file or a run folder")
     eval_parser.add_argument("--episodes", type=int, default=20, help="held-out episodes (default: 20)")
+    eval_parser.add_argument(
+        "--epsilon",
+        type=_epsilon,
+        default=0.0,
+        help="explore as training does with this epsilon (default 0: greedy, as compare evaluates)",
+    )
     eval_parser.add_argument("--json", metavar="FILE", help="also write the summary here")
     eval_parser.add_argument(
         "--csv",

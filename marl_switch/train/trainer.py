@@ -385,10 +385,13 @@ def evaluate(
     closed_loop: bool = True,
     video: EpisodeRecorder | None = None,
     video_episodes: Collection[int] = (0,),
+    epsilon: float = 0.0,
 ) -> Evaluation:
     """Run a checkpoint greedily (epsilon 0, no learning) on held-out env seeds.
 
     ``config`` overrides the checkpoint's (e.g. to evaluate in a shifted domain).
+    ``epsilon`` > 0 explores as training does (the learner's epsilon-greedy rule), to tell the
+    greedy policy's figures from those of the policy that trained.
     ``closed_loop`` also runs every episode's twin (same start pose and policy randomness,
     another cube; seeds from TWIN_SEED) for the closed-loop check (see closed_loop.py).
     ``video`` records the episodes ``video_episodes`` (indices; not their twins); the env
@@ -411,6 +414,7 @@ def evaluate(
         closed_loop=closed_loop,
         video=video,
         video_episodes=video_episodes,
+        epsilon=epsilon,
     )
 
 
@@ -424,10 +428,13 @@ def evaluate_policy(
     closed_loop: bool = True,
     video: EpisodeRecorder | None = None,
     video_episodes: Collection[int] = (0,),
+    epsilon: float = 0.0,
 ) -> Evaluation:
     """``evaluate`` for any policy (``make_policy`` builds it for the system of ``config.run_env``):
     the same held-out episodes, twins and figures, so that another library's agent wrapped as a
     ``Policy`` is measured exactly as the learner's checkpoints are."""
+    if not 0.0 <= epsilon <= 1.0:
+        raise ValueError(f"evaluation epsilon must be in [0, 1], got {epsilon!r}")
     env = build_env(config, render_mode="rgb_array" if video is not None else None)
     if video is not None:
         video.bind(env.render, float(env.metadata["render_fps"]))
@@ -436,19 +443,19 @@ def evaluate_policy(
     rows = []
     log = [StepLog(step_log)] if step_log is not None else []
     for index in tqdm(range(episodes), desc="evaluate", unit="ep", disable=not progress):
-        greedy = partial(run_episode, system, policy, episode=index, epsilon=0.0, learn=False)
+        play = partial(run_episode, system, policy, episode=index, epsilon=epsilon, learn=False)
         at_start = policy.state_dict() if closed_loop else {}  # the twin starts from the same policy state
         trace = EpisodeTrace() if closed_loop else None
         filmed = [video] if video is not None and index in video_episodes else []
         for recorder in filmed:
             recorder.start(f"{config.variant}, evaluation episode {index}")
         observers: list[EpisodeObserver] = [*log, *([trace] if trace else []), *filmed]
-        row = asdict(greedy(env_seed=episode_seed(EVALUATION_SEED, index), observers=observers))
+        row = asdict(play(env_seed=episode_seed(EVALUATION_SEED, index), observers=observers))
         if trace is not None:
             after = policy.state_dict()
             policy.load_state_dict(at_start)
             twin = EpisodeTrace()
-            greedy(env_seed=episode_seed(TWIN_SEED, index), observers=[twin], reset_options=twin_options(trace))
+            play(env_seed=episode_seed(TWIN_SEED, index), observers=[twin], reset_options=twin_options(trace))
             policy.load_state_dict(after)  # the next episode goes on from this one, not from its twin
             row.update(pair_figures(trace, twin))
         rows.append(row)

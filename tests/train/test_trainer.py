@@ -147,6 +147,24 @@ def test_evaluate_is_greedy_and_on_held_out_episodes(tmp_path):
     assert first.mean_return == pytest.approx(sum(r["return_ext"] for r in first.rows) / 2)
 
 
+def test_evaluate_can_explore_as_training_does(tmp_path, capsys):
+    """``epsilon`` > 0 plays the held-out episodes with the learner's exploration: every row records
+    it, the episodes differ from the greedy ones (epsilon 1: random actions), and the same call gives
+    the same rows (the exploration is seeded). Bad values are refused by name, in the API and the CLI."""
+    train(FAST, tmp_path, progress=False)
+    greedy = evaluate(tmp_path / CHECKPOINT, episodes=2, progress=False, closed_loop=False)
+    explored = evaluate(tmp_path / CHECKPOINT, episodes=2, progress=False, closed_loop=False, epsilon=1.0)
+    again = evaluate(tmp_path / CHECKPOINT, episodes=2, progress=False, closed_loop=False, epsilon=1.0)
+    assert all(row["epsilon"] == 1.0 for row in explored.rows) and explored.rows == again.rows
+    assert [row["env_seed"] for row in explored.rows] == [row["env_seed"] for row in greedy.rows]
+    assert [row["return_ext"] for row in explored.rows] != [row["return_ext"] for row in greedy.rows]
+    with pytest.raises(ValueError, match=r"evaluation epsilon must be in \[0, 1\], got 1.5"):
+        evaluate(tmp_path / CHECKPOINT, episodes=1, progress=False, epsilon=1.5)
+    with pytest.raises(SystemExit):
+        cli.main(["evaluate", str(tmp_path), "--epsilon", "-0.1"])
+    assert "epsilon must be in [0, 1], got '-0.1'" in capsys.readouterr().err
+
+
 def test_cli_train_then_evaluate(tmp_path, capsys):
     config_file = tmp_path / "base.json"
     config_file.write_text(json.dumps({"episodes": 2, "tensorboard": False, "env": {"image_size": [24, 24]}}))
