@@ -39,7 +39,8 @@ def with_square(rng: np.random.Generator) -> Transition:
     image = np.zeros((16, 16, 1), np.uint8)
     row, column = rng.integers(0, 13, 2)
     image[row : row + 4, column : column + 4] = 255
-    return dataclasses.replace(transition(rng, terminated=True), image=image)
+    base: Transition = transition(rng, terminated=True)
+    return dataclasses.replace(base, image=image)
 
 
 def test_without_the_option_the_network_and_its_initial_weights_are_the_papers():
