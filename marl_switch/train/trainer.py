@@ -387,7 +387,7 @@ def evaluate(
     video_episodes: Collection[int] = (0,),
     epsilon: float = 0.0,
 ) -> Evaluation:
-    """Run a checkpoint greedily (epsilon 0, no learning) on held-out env seeds.
+    """Run a checkpoint on held-out env seeds, without learning: greedily unless ``epsilon`` > 0.
 
     ``config`` overrides the checkpoint's (e.g. to evaluate in a shifted domain).
     ``epsilon`` > 0 explores as training does (the learner's epsilon-greedy rule), to tell the
