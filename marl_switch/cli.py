@@ -48,8 +48,6 @@ try:
     from marl_switch.train.checkpoint import CheckpointError
     from marl_switch.train.config import TrainConfig
     from marl_switch.train.config_io import ConfigError, ConfigFlags, add_dashed_flag
-    from marl_switch.train.metrics import COLUMNS as METRIC_COLUMNS
-    from marl_switch.train.metrics import EVALUATION_COLUMNS
     from marl_switch.train.trainer import evaluate, load_run_config, train
     from marl_switch.train.variants import COMPARED_VARIANTS, VARIANTS
     from marl_switch.train.video import VIDEO_SUFFIXES, EpisodeRecorder
@@ -167,9 +165,8 @@ def _evaluate(args: argparse.Namespace) -> int:
         print(result.closed_loop.describe())
     if video is not None:
         print(f"wrote {video.save(args.video, progress=not args.no_progress)} ({len(video.frames)} frames)")
-    if args.csv:  # without the closed-loop check the rows have no twin figures
-        columns = EVALUATION_COLUMNS if result.closed_loop is not None else METRIC_COLUMNS
-        atomic_write_text(Path(args.csv), records_csv(columns, result.rows))
+    if args.csv:
+        atomic_write_text(Path(args.csv), records_csv(result.columns, result.rows))
     if args.json:
         atomic_write_text(Path(args.json), json.dumps(report, indent=2) + "\n")
     return 0

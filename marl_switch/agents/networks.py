@@ -68,8 +68,8 @@ class HeadLayout:
         return np.arange(self.max_actions)[None, :] < np.asarray(self.head_actions)[:, None]
 
 
-def flattened_size(layout: HeadLayout, config: NetworkConfig) -> int:
-    """Features out of the trunk: each block keeps the size ('same' conv), then pools."""
+def trunk_output_shape(layout: HeadLayout, config: NetworkConfig) -> tuple[int, int, int]:
+    """(C, H, W) out of the trunk, before flattening: each block keeps the size ('same' conv), then pools."""
     height, width, _ = layout.image_shape
     for _ in config.conv_channels:
         height, width = height // config.pool, width // config.pool
@@ -77,7 +77,17 @@ def flattened_size(layout: HeadLayout, config: NetworkConfig) -> int:
         raise ValueError(
             f"image {layout.image_shape[:2]} is too small for {len(config.conv_channels)} poolings of {config.pool}"
         )
-    return config.conv_channels[-1] * height * width
+    return config.conv_channels[-1], height, width
+
+
+def flattened_size(layout: HeadLayout, config: NetworkConfig) -> int:
+    """Features out of the trunk."""
+    return math.prod(trunk_output_shape(layout, config))
+
+
+def as_pixels(images: Tensor) -> Tensor:
+    """uint8 images (B, H, W, C) as float (B, C, H, W) in [0, 1]: a channels-last view, then one copy."""
+    return images.permute(0, 3, 1, 2).float().mul_(1.0 / 255.0)
 
 
 class HeadStack(nn.Module):
@@ -208,8 +218,7 @@ class QNetwork(nn.Module):
         scaled_joints = (joints - self.joint_mid) / self.joint_half
         if self.trunk is None:
             return scaled_joints
-        pixels = images.permute(0, 3, 1, 2).float().mul_(1.0 / 255.0)  # a channels-last view, no copy
-        return torch.cat([self._features(self.trunk, pixels), scaled_joints], dim=1)
+        return torch.cat([self._features(self.trunk, as_pixels(images)), scaled_joints], dim=1)
 
     def _heads(self, inputs: Tensor) -> Tensor:
         x = inputs.unsqueeze(0).expand(self.layout.n_heads, -1, -1)
@@ -239,11 +248,9 @@ class ImageDecoder(nn.Module):
 
     def __init__(self, layout: HeadLayout, config: NetworkConfig) -> None:
         super().__init__()
-        height, width, channels = layout.image_shape
-        for _ in config.conv_channels:
-            height, width = height // config.pool, width // config.pool
-        self.shape = (config.conv_channels[-1], height, width)
-        self.features = flattened_size(layout, config)
+        channels = layout.image_shape[2]
+        self.shape = trunk_output_shape(layout, config)
+        self.features = math.prod(self.shape)
         outputs = (channels, *config.conv_channels[:-1])  # block i reconstructs block i's input
         blocks: list[nn.Module] = []
         for index in reversed(range(len(config.conv_channels))):
@@ -256,7 +263,7 @@ class ImageDecoder(nn.Module):
                 blocks.append(nn.ReLU(inplace=True))
         self.blocks = nn.Sequential(*blocks)
         scale = config.pool ** len(config.conv_channels)
-        self.output_shape = (channels, height * scale, width * scale)
+        self.output_shape = (channels, self.shape[1] * scale, self.shape[2] * scale)
         """(C, H, W) of the reconstruction: the image's, less the rows and columns the poolings' floors dropped."""
 
     def forward(self, features: Tensor) -> Tensor:
@@ -267,4 +274,4 @@ class ImageDecoder(nn.Module):
         """What the reconstruction is compared with: uint8 images (B, H, W, C) as (B, C, H', W')
         floats in [0, 1], cropped to ``output_shape``."""
         _, height, width = self.output_shape
-        return images[:, :height, :width].permute(0, 3, 1, 2).float().mul_(1.0 / 255.0)
+        return as_pixels(images[:, :height, :width])

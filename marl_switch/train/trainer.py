@@ -57,7 +57,8 @@ __all__ = [
     "run_episodes",
     "train",
 ]
-from marl_switch.train.metrics import MetricsLog, metrics_columns
+from marl_switch.train.metrics import COLUMNS as METRIC_COLUMNS
+from marl_switch.train.metrics import EVALUATION_COLUMNS, MetricsLog, metrics_columns
 from marl_switch.train.policy import (
     CameraChooser,
     ControllerCameras,
@@ -373,6 +374,11 @@ class Evaluation:
     """One row per episode: EpisodeMetrics' fields, plus closed_loop.CLOSED_LOOP_COLUMNS when checked."""
     closed_loop: ClosedLoopFigures | None = None
     """The closed-loop check over these episodes and their twins (None when not run)."""
+
+    @property
+    def columns(self) -> tuple[str, ...]:
+        """The columns of ``rows``: evaluation.csv's, without the twin figures when the check did not run."""
+        return EVALUATION_COLUMNS if self.closed_loop is not None else METRIC_COLUMNS
 
 
 def evaluate(
