@@ -38,7 +38,11 @@ def _positive_ints(name: str, values: tuple[int, ...], length: int | None = None
 class NetworkConfig:
     """Shape of each mode's Q-network: a shared CNN trunk, then one head per agent."""
 
-    ADDED_FIELDS: ClassVar[dict[str, Any]] = {"coordinate_channels": False, "auxiliary_hidden": (128,)}
+    ADDED_FIELDS: ClassVar[dict[str, Any]] = {
+        "coordinate_channels": False,
+        "auxiliary_hidden": (128,),
+        "spatial_softmax": False,
+    }
     """Fields added since 0.1 (field -> the value runs had before): older ``config.json`` files load as they ran."""
 
     conv_channels: tuple[int, ...] = (16, 32, 4)
@@ -58,6 +62,13 @@ class NetworkConfig:
     first convolution (CoordConv, Liu et al. 2018): convolutions are translation-equivariant and
     pooling throws away where a feature was, so the trunk gets where-in-the-image for free, which
     a regression of the cube's position needs. Not in the paper (False: its trunk)."""
+    spatial_softmax: bool = False
+    """End the trunk in a spatial softmax instead of the last block's pooling and flattening: each
+    of the last convolution's channels becomes a distribution over its pixels (a softmax with one
+    learned temperature), read out as its expected column and row in [-1, 1], so the heads get 2
+    features per channel, each a keypoint's position in the image (Levine et al. 2016, "End-to-end
+    training of deep visuomotor policies"). The keypoints are read at the resolution the earlier
+    blocks' poolings leave (``pool`` 1: the full image's). Not in the paper (False: its trunk)."""
     auxiliary_hidden: tuple[int, ...] = (128,)
     """Dense layers (ReLU) of the privileged-training auxiliary head, which regresses the cube's
     position from the trunk's features and the joint angles; it exists only when
@@ -78,10 +89,9 @@ class NetworkConfig:
         _positive_ints("NetworkConfig.head_hidden", self.head_hidden)
         _positive_ints("NetworkConfig.auxiliary_hidden", self.auxiliary_hidden)
         check_choice("NetworkConfig.switcher_output", self.switcher_output, SwitcherOutput)
-        if not isinstance(self.coordinate_channels, bool):
-            raise ValueError(
-                f"NetworkConfig.coordinate_channels must be true or false, got {self.coordinate_channels!r}"
-            )
+        for name in ("coordinate_channels", "spatial_softmax"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"NetworkConfig.{name} must be true or false, got {getattr(self, name)!r}")
 
 
 @dataclass(frozen=True, kw_only=True)

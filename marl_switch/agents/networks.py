@@ -69,20 +69,21 @@ class HeadLayout:
 
 
 def trunk_output_shape(layout: HeadLayout, config: NetworkConfig) -> tuple[int, int, int]:
-    """(C, H, W) out of the trunk, before flattening: each block keeps the size ('same' conv), then pools."""
+    """(C, H, W) of the trunk's last feature map: each block keeps the size ('same' conv), then
+    pools, except the last block before a spatial softmax, which reads its map unpooled."""
     height, width, _ = layout.image_shape
-    for _ in config.conv_channels:
+    poolings = len(config.conv_channels) - (1 if config.spatial_softmax else 0)
+    for _ in range(poolings):
         height, width = height // config.pool, width // config.pool
     if height < 1 or width < 1:
-        raise ValueError(
-            f"image {layout.image_shape[:2]} is too small for {len(config.conv_channels)} poolings of {config.pool}"
-        )
+        raise ValueError(f"image {layout.image_shape[:2]} is too small for {poolings} poolings of {config.pool}")
     return config.conv_channels[-1], height, width
 
 
 def flattened_size(layout: HeadLayout, config: NetworkConfig) -> int:
-    """Features out of the trunk."""
-    return math.prod(trunk_output_shape(layout, config))
+    """Features out of the trunk: the last map flattened, or each channel's keypoint (x, y)."""
+    channels, height, width = trunk_output_shape(layout, config)
+    return SpatialSoftmax.FEATURES_PER_CHANNEL * channels if config.spatial_softmax else channels * height * width
 
 
 def as_pixels(images: Tensor) -> Tensor:
@@ -120,6 +121,30 @@ class CoordinateChannels(nn.Module):
         return torch.cat([pixels, grid], dim=1).contiguous(memory_format=torch.channels_last)
 
 
+class SpatialSoftmax(nn.Module):
+    """Each channel's map (B, C, H, W) as a distribution over its pixels, softmax(map / T) with
+    one learned temperature T (initially 1), read as the expected column and row in [-1, 1]:
+    (B, 2C) features, all the channels' columns, then their rows (``NetworkConfig.spatial_softmax``)."""
+
+    FEATURES_PER_CHANNEL = 2
+    columns: Tensor
+    rows: Tensor
+
+    def __init__(self, height: int, width: int) -> None:
+        super().__init__()
+        self.log_temperature = nn.Parameter(torch.zeros(()))
+        self.register_buffer("columns", torch.linspace(-1.0, 1.0, width), persistent=False)
+        self.register_buffer("rows", torch.linspace(-1.0, 1.0, height), persistent=False)
+
+    def forward(self, maps: Tensor) -> Tensor:
+        batch, channels, height, width = maps.shape
+        logits = maps.float().reshape(batch, channels, height * width) / self.log_temperature.exp()
+        weights = torch.softmax(logits, dim=-1).view(batch, channels, height, width)
+        columns = (weights.sum(dim=2) * self.columns).sum(dim=-1)
+        rows = (weights.sum(dim=3) * self.rows).sum(dim=-1)
+        return torch.cat([columns, rows], dim=1)
+
+
 class QNetwork(nn.Module):
     """Q-values of every agent's actions: (B, n_heads, max_actions), -inf where a head has fewer."""
 
@@ -146,6 +171,11 @@ class QNetwork(nn.Module):
             raise ValueError(
                 "QNetwork(decoder=True) needs layout.image_input: the decoder reconstructs the image from the trunk's "
                 "features, and a network without a trunk has none"
+            )
+        if decoder and config.spatial_softmax:
+            raise ValueError(
+                "QNetwork(decoder=True) needs NetworkConfig.spatial_softmax false: the decoder mirrors the trunk's "
+                "pooled feature maps, and a spatial softmax leaves only keypoint positions"
             )
         self.layout = layout
         self.trunk = self._trunk(layout, config) if layout.image_input else None
@@ -183,7 +213,12 @@ class QNetwork(nn.Module):
                 nn.ReLU(inplace=True),
             ]
             channels = out_channels
-        trunk = nn.Sequential(*blocks, nn.Flatten())
+        if config.spatial_softmax:  # the last convolution's raw map feeds the keypoints
+            _, map_height, map_width = trunk_output_shape(layout, config)
+            blocks[-2:] = [SpatialSoftmax(map_height, map_width)]
+        else:
+            blocks.append(nn.Flatten())
+        trunk = nn.Sequential(*blocks)
         trunk.to(memory_format=torch.channels_last)  # type: ignore[call-overload]
         return trunk
 

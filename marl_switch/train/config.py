@@ -137,6 +137,12 @@ class TrainConfig:
                 f"TrainConfig.learner.reconstruction_weight={self.learner.reconstruction_weight} trains an image "
                 f"trunk, and variant {self.variant!r} has none; use 0 or a variant that reads images"
             )
+        if self.learner.reconstruction_weight > 0 and self.network.spatial_softmax:
+            raise ValueError(
+                f"TrainConfig.learner.reconstruction_weight={self.learner.reconstruction_weight} needs "
+                "network.spatial_softmax false: the image decoder mirrors the trunk's pooled feature maps, and a "
+                "spatial softmax leaves only keypoint positions"
+            )
         unused_auxiliary = self.network.auxiliary_hidden != NetworkConfig().auxiliary_hidden
         if self.learner.privileged_auxiliary_weight == 0 and unused_auxiliary:
             raise ValueError(
