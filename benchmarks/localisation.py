@@ -309,6 +309,7 @@ def main() -> None:
         f"cube {'anywhere' if args.near is None else f'within {args.near} m of the tip'};\n"
         f"conv {network.conv_channels}, heads {network.head_hidden}"
         + (", coordinate channels" if network.coordinate_channels else "")
+        + (", spatial softmax" if network.spatial_softmax else "")
         + (f", image reconstruction x {args.reconstruction_weight}" if args.reconstruction_weight else "")
     )
     draw(points, args.figure or args.out / "localisation.png", title)
