@@ -1,7 +1,8 @@
 """Issue 22's targets, checked on one compare folder: does the learner close the loop, and how well?
 
 For the privileged ``state`` variant: the closed-loop verdict on every seed, follow gain >= 0.5
-and success >= 0.8. For ``head`` and ``switching``: the closed-loop verdict on every seed,
+and success >= 0.8. For the camera variants (``head`` and ``switching``, whose targets these are,
+and ``hand`` and the switching controls beside them): the closed-loop verdict on every seed,
 follow gain >= 0.5, evaluation reward above the blind fixed reach reference with p < 0.01, and
 reward and success at least halfway from the blind fixed reach to the head-perception
 reference. Scores are per seed (a seed's mean over the held-out evaluation episodes); the
@@ -36,7 +37,7 @@ from marl_switch.train.closed_loop import CLOSED_LOOP, summarize
 ALPHA = 0.01
 MIN_FOLLOW_GAIN = 0.5
 MIN_STATE_SUCCESS = 0.8
-CAMERA_VARIANTS = ("head", "switching", "rule-switch", "shared-switch")
+CAMERA_VARIANTS = ("head", "hand", "switching", "rule-switch", "shared-switch")
 CAMERA_CHOOSERS = ("switching", "rule-switch", "shared-switch")
 
 
@@ -192,7 +193,7 @@ def draw(folders: list[Path], path: Path) -> None:
 
     panels = [
         (title, [v for v in group if any(runs_of(folder, v) for folder in folders)])
-        for title, group in (("head-only", ("head",)), ("camera-choosing variants", CAMERA_CHOOSERS))
+        for title, group in (("one camera", ("head", "hand")), ("camera-choosing variants", CAMERA_CHOOSERS))
     ]
     panels = [(title, group) for title, group in panels if group]
     blind = statistics.fmean(reference(folders[0], "blind")[0])
