@@ -205,18 +205,16 @@ class QNetwork(nn.Module):
         if config.coordinate_channels:
             blocks.append(CoordinateChannels(height, width))
             channels += CoordinateChannels.CHANNELS
-        for out_channels, kernel in zip(config.conv_channels, config.kernel_sizes, strict=True):
-            # max-pool then ReLU equals ReLU then max-pool (both monotone), on a quarter of the data
-            blocks += [
-                nn.Conv2d(channels, out_channels, kernel, padding=kernel // 2),
-                nn.MaxPool2d(config.pool),
-                nn.ReLU(inplace=True),
-            ]
+        last = len(config.conv_channels) - 1
+        for index, (out_channels, kernel) in enumerate(zip(config.conv_channels, config.kernel_sizes, strict=True)):
+            blocks.append(nn.Conv2d(channels, out_channels, kernel, padding=kernel // 2))
             channels = out_channels
-        if config.spatial_softmax:  # the last convolution's raw map feeds the keypoints
-            _, map_height, map_width = trunk_output_shape(layout, config)
-            blocks[-2:] = [SpatialSoftmax(map_height, map_width)]
-        else:
+            if index == last and config.spatial_softmax:  # the last convolution's raw map feeds the keypoints
+                _, map_height, map_width = trunk_output_shape(layout, config)
+                blocks.append(SpatialSoftmax(map_height, map_width))
+            else:  # max-pool then ReLU equals ReLU then max-pool (both monotone), on a quarter of the data
+                blocks += [nn.MaxPool2d(config.pool), nn.ReLU(inplace=True)]
+        if not config.spatial_softmax:
             blocks.append(nn.Flatten())
         trunk = nn.Sequential(*blocks)
         trunk.to(memory_format=torch.channels_last)  # type: ignore[call-overload]
