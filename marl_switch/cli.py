@@ -146,6 +146,7 @@ def _evaluate(args: argparse.Namespace) -> int:
         video=video,
         video_episodes=args.video_episodes,
         epsilon=args.epsilon,
+        online_weights=args.online_weights,
     )
     report: dict[str, Any] = {
         "checkpoint": str(checkpoint),
@@ -154,8 +155,11 @@ def _evaluate(args: argparse.Namespace) -> int:
         "mean_tracking_error": result.mean_tracking_error,
         "success_rate": result.success_rate,
         "epsilon": args.epsilon,
+        "online_weights": args.online_weights,
     }
     played = "greedy" if args.epsilon == 0 else f"epsilon {args.epsilon:g}"
+    if args.online_weights:
+        played += " (online weights)"
     print(
         f"{result.episodes} {played} episodes: mean reward {result.mean_return:+.4f} m, "
         f"tracking error {result.mean_tracking_error:.5f}, success rate {result.success_rate:.3f}"
@@ -412,6 +416,13 @@ def build_parser() -> argparse.ArgumentParser:
         type=_epsilon,
         default=0.0,
         help="explore as training does with this epsilon (default 0: greedy, as compare evaluates)",
+    )
+    add_dashed_flag(
+        eval_parser,
+        "--online-weights",
+        action="store_true",
+        help="play the run's final online weights instead of its averaged policy (runs trained with "
+        "--learner.policy-average; without it the two are the same)",
     )
     eval_parser.add_argument("--json", metavar="FILE", help="also write the summary here")
     eval_parser.add_argument(

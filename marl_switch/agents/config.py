@@ -108,6 +108,7 @@ class LearnerConfig:
         "privileged_auxiliary_weight": 0.0,
         "optimizer": "rmsprop",
         "reconstruction_weight": 0.0,
+        "policy_average": 0.0,
     }
     """Fields added since 0.1 (field -> the value runs had before): older ``config.json`` files load as they ran."""
 
@@ -165,6 +166,17 @@ class LearnerConfig:
     sampled image x_k from the trunk's features, so that the trunk keeps what the image holds, the
     cube included, without being told where it is. Needs no privileged data. 0: no decoder (the
     paper). Needs a variant that reads images."""
+    policy_average: float = 0.0
+    """Polyak averaging of the learned policy (Polyak and Juditsky, 1992): weight w of an
+    exponential moving average of each mode's online weights, phi_avg <- w * phi + (1 - w) *
+    phi_avg after every update (about the last 1 / w updates). The policy a checkpoint hands to
+    evaluation, videos and ``--init-from`` is the averaged network. Training acts, bootstraps and
+    computes r_int from the online and target networks exactly as without it, so a run's training
+    is the same bit for bit. Why: a DQN's greedy policy churns from update to update, so the final
+    weights' policy is a draw (greedy returns of the test task's switching learner swung from
+    -0.18 to +0.43 m between checkpoints 10 episodes apart), and which draw a run ends on is
+    decided by the CPU's rounding (docs/learning.md section 11). 0: the final online weights (the
+    paper)."""
     target_update: float = 0.1
     """Soft target update weight: phi_t <- w * phi + (1 - w) * phi_t after each update (paper: 0.1)."""
     switcher_gamma: float = 0.9
@@ -232,6 +244,7 @@ class LearnerConfig:
             ("rms_rho", 0 < self.rms_rho < 1, "(0, 1)"),
             ("rms_eps", 0 < self.rms_eps < 1, "(0, 1)"),
             ("target_update", 0 < self.target_update <= 1, "(0, 1]"),
+            ("policy_average", 0 <= self.policy_average <= 1, "[0, 1]"),
             ("huber_delta", self.huber_delta > 0, "> 0"),
             ("epsilon_start", 0 <= self.epsilon_start <= 1, "[0, 1]"),
             ("epsilon_decay", 0 < self.epsilon_decay <= 1, "(0, 1]"),

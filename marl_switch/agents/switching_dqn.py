@@ -143,6 +143,13 @@ class SwitchingDQN:
                 for mode in self.modes
             }
         self.target = {mode: copy.deepcopy(net).requires_grad_(False) for mode, net in self.online.items()}
+        self.averaged = (
+            {mode: copy.deepcopy(net).requires_grad_(False) for mode, net in self.online.items()}
+            if learner.policy_average > 0
+            else None
+        )
+        """``LearnerConfig.policy_average``'s moving average of the online weights, which a checkpoint
+        hands out as the learned policy (``load_weights``); it never acts while the run trains."""
         self.acting = (
             {mode: copy.deepcopy(net).requires_grad_(False) for mode, net in self.online.items()}
             if learner.background_updates
@@ -298,6 +305,8 @@ class SwitchingDQN:
         total.backward()  # type: ignore[no-untyped-call]
         optimizer.step()
         soft_update(self.target[mode], self.online[mode], self.config.target_update)
+        if self.averaged is not None:
+            soft_update(self.averaged[mode], self.online[mode], self.config.policy_average)
         self.updates += 1
         return float(loss.item())
 
@@ -391,6 +400,7 @@ class SwitchingDQN:
             "modes": list(self.modes),
             "online": {mode: net.state_dict() for mode, net in self.online.items()},
             "target": {mode: net.state_dict() for mode, net in self.target.items()},
+            **({"averaged": {mode: net.state_dict() for mode, net in self.averaged.items()}} if self.averaged else {}),
             "optimizers": {mode: opt.state_dict() for mode, opt in self.optimizers.items()},
             "buffers": {mode: buffer.state_dict() for mode, buffer in self.buffers.items()},
             "rng": self.rng.bit_generator.state,
@@ -400,7 +410,8 @@ class SwitchingDQN:
         }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
-        self.load_weights(state)
+        """Everything ``state_dict`` saved, exactly (``--resume``): the online weights stay online."""
+        self._load_networks(state, deployed=False)
         for mode in self.modes:
             self.optimizers[mode].load_state_dict(state["optimizers"][mode])
             self.buffers[mode].load_state_dict(state["buffers"][mode])
@@ -412,13 +423,25 @@ class SwitchingDQN:
         self._pending = {mode: int(state["pending"][mode]) for mode in self.modes}
 
     def load_weights(self, state: dict[str, Any]) -> None:
-        """Networks and targets only (``--init-from``): optimisers, buffers and counters start fresh."""
+        """The learned policy only (evaluation, ``--init-from``): networks and targets; optimisers,
+        buffers and counters start fresh. With ``policy_average`` the online networks take the saved
+        averaged weights, the policy the run delivers (a checkpoint saved without them is refused)."""
+        self._load_networks(state, deployed=self.averaged is not None)
+
+    def _load_networks(self, state: dict[str, Any], *, deployed: bool) -> None:
         saved = list(state["modes"])
         if saved != list(self.modes):
             raise ValueError(f"checkpoint has networks for modes {saved}, this learner needs {list(self.modes)}")
+        if self.averaged is not None and "averaged" not in state:
+            raise ValueError(
+                f"LearnerConfig.policy_average={self.config.policy_average}, but the checkpoint holds no averaged "
+                "networks (it was saved by a learner without policy averaging)"
+            )
         for mode in self.modes:
-            self.online[mode].load_state_dict(state["online"][mode])
+            self.online[mode].load_state_dict(state["averaged" if deployed else "online"][mode])
             self.target[mode].load_state_dict(state["target"][mode])
+            if self.averaged is not None:
+                self.averaged[mode].load_state_dict(state["averaged"][mode])
         if self.config.background_updates:
             self._publish()
 

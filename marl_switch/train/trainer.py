@@ -8,6 +8,7 @@ exactly, and the training curves.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import json
 import os
 import statistics
@@ -392,10 +393,13 @@ def evaluate(
     video: EpisodeRecorder | None = None,
     video_episodes: Collection[int] = (0,),
     epsilon: float = 0.0,
+    online_weights: bool = False,
 ) -> Evaluation:
     """Run a checkpoint on held-out env seeds, without learning: greedily unless ``epsilon`` > 0.
 
     ``config`` overrides the checkpoint's (e.g. to evaluate in a shifted domain).
+    ``online_weights``: play the final online weights of a run trained with
+    ``LearnerConfig.policy_average`` instead of its averaged policy (the one a checkpoint hands out).
     ``epsilon`` > 0 explores as training does (the learner's epsilon-greedy rule), to tell the
     greedy policy's figures from those of the policy that trained.
     ``closed_loop`` also runs every episode's twin (same start pose and policy randomness,
@@ -405,6 +409,8 @@ def evaluate(
     """
     payload = load_checkpoint(checkpoint)
     config = config or config_io.from_dict(TrainConfig, payload["config"])
+    if online_weights:  # a learner without averaging loads the online weights
+        config = dataclasses.replace(config, learner=dataclasses.replace(config.learner, policy_average=0.0))
 
     def checkpointed(system: System) -> Policy:
         policy = build_policy(config, system, np.random.default_rng(EVALUATION_SEED + config.seed))
