@@ -14,7 +14,8 @@ import pytest
 import torch
 
 from marl_switch import cli
-from marl_switch.agents import LearnerConfig
+from marl_switch.agents import LearnerConfig, SwitchingDQN
+from marl_switch.agents.replay import Batch
 from marl_switch.results import records_csv
 from marl_switch.train import evaluate, train
 from marl_switch.train.checkpoint import load_checkpoint
@@ -44,7 +45,8 @@ def test_the_average_is_the_exponential_moving_average_of_the_online_weights_aft
     assert not np.allclose(flat(dqn.averaged["head"]), flat(dqn.online["head"]))
 
 
-def batch_of(dqn, mode, rng):
+def batch_of(dqn: SwitchingDQN, mode: str, rng: np.random.Generator) -> Batch:
+    """A minibatch of 4 from ``mode``'s buffer after 4 new transitions."""
     for _ in range(4):
         dqn.buffers[mode].add(transition(rng))
     return dqn.buffers[mode].sample(4)

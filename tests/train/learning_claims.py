@@ -12,13 +12,22 @@ how far above, as a share of the threshold: (figure - threshold) / |threshold|.
 The setting is simpler than the default so that the runs fit the suite: marl-switch v0's task
 (the ``v0`` preset: bare flange, centre-crop images, the open table, one start distribution)
 with a static cube, 40 x 40 images, kinematic joints and smaller heads. Runs are seeded, but
-float rounding differs between CPUs and a few thousand DQN updates amplify it, so a run's
-outcome is fixed only per platform: that is why the margins are measured over seeds.
+float rounding differs between CPUs: the runs of two CPUs part at the first greedy action the
+rounding flips (after about 50 updates) and are then two draws of one random process. So a run's
+outcome is fixed only per platform, and the margins are measured over seeds and numerics paths
+(``numerics_paths.py``).
+
+The learner averages its policy (``policy_average`` 0.01): a DQN's greedy policy churns from
+update to update, and which policy the last update leaves is a draw that the CPU's rounding
+decides; without the average the switching claim failed on 4 of 10 seeds on an AVX-512 CPU and
+on none on AVX2 kernels (docs/learning.md section 11). Training is the same with or without it.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import json
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,6 +37,7 @@ from marl_switch.envs.presets import task_preset
 from marl_switch.train import TrainConfig, evaluate, train
 from marl_switch.train.closed_loop import CLOSED_LOOP, ClosedLoopCriteria
 from marl_switch.train.trainer import CHECKPOINT, Evaluation
+from tests.train.numerics_paths import PATHS, kernels
 
 SIMPLE = TrainConfig(
     episodes=100,
@@ -41,7 +51,7 @@ SIMPLE = TrainConfig(
         sim=dataclasses.replace(task_preset("v0").sim, control="kinematic"),
     ),
     network=NetworkConfig(head_hidden=(64, 32)),
-    learner=LearnerConfig(epsilon_decay=0.97),
+    learner=LearnerConfig(epsilon_decay=0.97, policy_average=0.01),
 )
 EVALUATION_EPISODES = 10
 """Held-out episodes (the same for every run: evaluation seeds do not depend on the run's seed)."""
@@ -81,8 +91,11 @@ class Claim:
     judge: Callable[[Evaluation, Evaluation], list[Outcome]]
     """(learned, random reference) -> the outcomes that must all hold."""
 
-    def at(self, seed: int) -> TrainConfig:
-        return dataclasses.replace(self.config, seed=seed)
+    def at(self, seed: int, path: str = "native") -> TrainConfig:
+        """The run at ``seed``, with the learner fields numerics ``path`` changes (numerics_paths.py)."""
+        changes = PATHS[path].learner_changes
+        learner = dataclasses.replace(self.config.learner, **changes) if changes else self.config.learner
+        return dataclasses.replace(self.config, seed=seed, learner=learner)
 
 
 def trained(config: TrainConfig, folder: Path) -> Evaluation:
@@ -98,9 +111,11 @@ def random_reference(folder: Path) -> Evaluation:
     return trained(dataclasses.replace(SIMPLE, variant="random", episodes=REFERENCE_EPISODES, seed=0), folder)
 
 
-def outcomes(claim: Claim, seed: int, folder: Path) -> list[Outcome]:
-    """Train and judge ``claim`` at ``seed`` (its run and the reference in sub-folders of ``folder``)."""
-    return claim.judge(trained(claim.at(seed), folder / claim.name), random_reference(folder / "random"))
+def outcomes(claim: Claim, seed: int, folder: Path, path: str = "native") -> list[Outcome]:
+    """Train and judge ``claim`` at ``seed`` (its run and the reference in sub-folders of ``folder``),
+    with numerics ``path``'s learner fields; its environment variables are the caller's to set
+    (``numerics_paths.run_claim`` runs a path in a process of its own)."""
+    return claim.judge(trained(claim.at(seed, path), folder / claim.name), random_reference(folder / "random"))
 
 
 def reward_gain(minimum: float) -> Callable[[Evaluation, Evaluation], list[Outcome]]:
@@ -152,3 +167,25 @@ STATE_CLOSED_LOOP = Claim(
     closes_the_loop(0.1),
 )
 CLAIMS = {claim.name: claim for claim in (HEAD_REWARD, SWITCHING_REWARD, STATE_CLOSED_LOOP)}
+
+
+def main(arguments: list[str]) -> None:
+    """``python -m tests.train.learning_claims CLAIM SEED PATH FOLDER``: one claim's outcomes and the
+    kernels that computed them, as one JSON line (what ``numerics_paths.run_claim`` reads). For a
+    learner with ``policy_average`` it also judges the same run's final online weights
+    (``online_outcomes``, not part of the claim): what the claim would say without the average."""
+    name, seed, path, where = arguments
+    claim, folder = CLAIMS[name], Path(where)
+    found = outcomes(claim, int(seed), folder, path)
+    result: dict[str, object] = {"outcomes": [dataclasses.asdict(outcome) for outcome in found], "kernels": kernels()}
+    if claim.at(int(seed), path).learner.policy_average > 0:
+        online = evaluate(
+            folder / claim.name / CHECKPOINT, episodes=EVALUATION_EPISODES, progress=False, online_weights=True
+        )
+        reference = evaluate(folder / "random" / CHECKPOINT, episodes=EVALUATION_EPISODES, progress=False)
+        result["online_outcomes"] = [dataclasses.asdict(outcome) for outcome in claim.judge(online, reference)]
+    print(json.dumps(result))
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])

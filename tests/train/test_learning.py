@@ -11,12 +11,26 @@ reference returns -0.235 m on the 10 held-out episodes. Rerun the script after c
 
 from __future__ import annotations
 
-from tests.train.learning_claims import HEAD_REWARD, STATE_CLOSED_LOOP, SWITCHING_REWARD, Claim, outcomes
+import pytest
+
+from tests.train.learning_claims import (
+    CLAIMS,
+    HEAD_REWARD,
+    STATE_CLOSED_LOOP,
+    SWITCHING_REWARD,
+    Claim,
+    Outcome,
+    outcomes,
+)
+from tests.train.numerics_paths import kernels, run_claim, second_path
+
+
+def assert_holds(found: list[Outcome], where: str) -> None:
+    assert all(outcome.holds for outcome in found), f"{where}: " + "; ".join(outcome.describe() for outcome in found)
 
 
 def assert_claim(claim: Claim, folder) -> None:
-    found = outcomes(claim, 0, folder)
-    assert all(outcome.holds for outcome in found), "; ".join(outcome.describe() for outcome in found)
+    assert_holds(outcomes(claim, 0, folder), "native kernels")
 
 
 def test_single_camera_dqn_earns_clearly_more_reward_than_random(tmp_path):
@@ -50,3 +64,16 @@ def test_a_privileged_learner_closes_the_loop_which_an_open_loop_policy_cannot(t
     0.20 to 0.45 m against 0.1 (worst +98 %).
     """
     assert_claim(STATE_CLOSED_LOOP, tmp_path)
+
+
+@pytest.mark.parametrize("name", sorted(CLAIMS))
+def test_every_claim_holds_on_a_second_numerics_path(name, tmp_path):
+    """The same claim at seed 0 on a numerics path other than this CPU's own (``second_path``: the
+    AVX2 kernels on an AVX-512 CPU, no SIMD on any other; tests/train/numerics_paths.py), in a
+    process of its own: a claim whose outcome held only on the CPU it was written on fails here,
+    on any CPU. The margins over seeds and paths are in results/learning/test-margins.md."""
+    native = kernels()["capability"]
+    path = second_path(native)
+    result = run_claim(name, 0, path, tmp_path)
+    assert (result["kernels"]["capability"] != native) or path == "threads2", result["kernels"]
+    assert_holds([Outcome(**fields) for fields in result["outcomes"]], f"numerics path {path}")

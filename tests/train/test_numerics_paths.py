@@ -1,0 +1,41 @@
+"""The numerics paths of the learning claims really change the kernels a run computes with."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+from tests.train.numerics_paths import PATHS, VARIABLES, kernels, second_path
+
+
+def capability_on(path: str) -> str:
+    """torch's CPU capability in a fresh process with ``path``'s variables."""
+    environment = {key: value for key, value in os.environ.items() if key not in VARIABLES}
+    environment |= PATHS[path].environment
+    code = "import json, torch; print(json.dumps(torch.backends.cpu.get_cpu_capability()))"
+    done = subprocess.run([sys.executable, "-c", code], env=environment, capture_output=True, text=True, check=True)
+    capability: str = json.loads(done.stdout)
+    return capability
+
+
+def test_the_default_path_runs_torch_without_simd_and_the_native_one_as_this_process_does():
+    assert capability_on("default") == "DEFAULT"
+    assert capability_on("native") == kernels()["capability"]
+
+
+def test_the_avx2_path_caps_torch_at_avx2_where_the_cpu_has_more():
+    native = kernels()["capability"]
+    if not native.startswith(("AVX2", "AVX512")):
+        pytest.skip(f"this CPU's torch capability is {native}: no AVX2 kernels to cap at")
+    assert capability_on("avx2") == "AVX2"
+
+
+def test_the_second_path_of_the_suite_is_never_the_native_one():
+    assert second_path("AVX512") == "avx2"
+    assert second_path("AVX2") == "default"
+    assert second_path("DEFAULT") == "threads2"
+    assert PATHS["threads2"].learner_changes == {"threads": 2}
