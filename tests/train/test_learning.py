@@ -1,12 +1,15 @@
 """Learning happens: short runs do what a user needs of the learner, on held-out episodes.
 
 Each test trains one claim of ``learning_claims.py`` at seed 0 (the setting and why it is
-simpler than the default are there) and asserts every outcome of it. Each docstring gives the
-claim's figures over seeds 0-9 and its worst margin, measured with
-``python -m benchmarks.learning_test_margins --seeds 0 1 2 3 4 5 6 7 8 9`` on the 2-core
-reference machine (rows in results/learning/test-margins.csv, the trials that chose each budget
-in results/learning/test-margins.md; margin = (figure - threshold) / |threshold|). The random
-reference returns -0.235 m on the 10 held-out episodes. Rerun the script after changing a claim.
+simpler than the default are there) and asserts every outcome of it, on this CPU's kernels and,
+in a process of its own, on a second numerics path (``numerics_paths.py``), so that a claim that
+held only on the CPU it was written on fails on any CPU. Each docstring gives the claim's figures
+over seeds and numerics paths and its worst margin, measured with
+``python -m benchmarks.learning_test_margins --seeds 0 1 2 3 4 5 6 7 8 9 --paths native avx2 default``
+on a 2-core AMD EPYC with AVX-512 (rows in results/learning/test-margins.csv; the trials that
+chose each budget, and the CPUs and paths, in results/learning/test-margins.md; margin = (figure -
+threshold) / |threshold|). The random reference returns -0.235 m on the 10 held-out episodes on
+every path. Rerun the script after changing a claim.
 """
 
 from __future__ import annotations
@@ -48,7 +51,12 @@ def test_switching_dqn_earns_clearly_more_reward_than_random(tmp_path):
     more than 0.25 m. (It replaces a claim on the eq. 15 tracking error, which a policy that moved
     away from the cube, return -1.08 m, could pass.)
 
-    Seeds 0-9: 0.45 to 0.63 m above random; worst margin +81 % (seed 0).
+    With the averaged policy (``policy_average`` 0.01), seeds 0-9 on the native AVX-512, the AVX2
+    and the no-SIMD path: 30 of 30 hold, 0.53 to 0.68 m above random but one 0.28 m (path
+    ``default``, seed 4): worst margin +14 %, under the 20 % aim (the next worst is +111 %). It
+    is not made a majority of 3 seeds: that would add two runs on each path, about 3 minutes to
+    the suite. At the final online weights the same runs failed on 5 of 30, 4 of them on the
+    native AVX-512 path (docs/learning.md section 11).
     """
     assert_claim(SWITCHING_REWARD, tmp_path)
 
