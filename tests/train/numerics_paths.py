@@ -70,14 +70,17 @@ PATHS: dict[str, NumericsPath] = {
 }
 
 
-def second_path(native_capability: str) -> str:
-    """The path the suite runs every learning claim on beside the native one, for a CPU whose torch
+def second_path(native_capability: str, *, convolutions: bool = True) -> str:
+    """The path the suite runs a learning claim on beside the native one, for a CPU whose torch
     capability is ``native_capability``: one that rounds differently from it, so that a claim that
-    held only on the CPU it was written on fails there. ``avx2`` on an AVX-512 CPU (as fast as the
-    native kernels: 1.1-1.8 minutes a switching run against 2.7-3.0 on ``default``, measured side
-    by side in results/learning/test-margins.csv), ``default`` on any other, and ``threads2`` where
-    the native kernels are already torch's ``default`` ones."""
-    if native_capability.startswith("AVX512"):
+    held only on the CPU it was written on fails there. ``avx2`` on an AVX-512 CPU for a network
+    with a CNN trunk (as fast as the native kernels: 1.1-1.8 minutes a switching run against
+    2.7-3.0 on ``default``, side by side in results/learning/test-margins.csv); ``default``
+    otherwise. A network without convolutions (the ``state`` variant) computes its products in
+    MKL, whose kernels none of these variables cap: its ``avx2`` runs came out the same to the
+    last digit as its native ones. ``threads2`` where the native kernels are already torch's
+    ``default`` ones."""
+    if native_capability.startswith("AVX512") and convolutions:
         return "avx2"
     return "threads2" if native_capability == "DEFAULT" else "default"
 

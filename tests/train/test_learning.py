@@ -40,8 +40,10 @@ def test_single_camera_dqn_earns_clearly_more_reward_than_random(tmp_path):
     """Head-only, 200 episodes, 8 updates per trigger (the ``replay`` preset's ratio): greedy return
     above the random policy's by more than 0.25 m, i.e. the flange ends clearly closer to the cube.
 
-    Seeds 0-9: 0.35 to 0.63 m above random; worst margin +40 % (seed 4). At 150 episodes seed 9
-    collapsed (-0.33 m), and with the paper's one update per trigger 3 of 10 seeds failed.
+    With the averaged policy, seeds 0-9 native (AVX-512) and 0-4 each on the AVX2 and the no-SIMD
+    path: 0.50 to 0.66 m above random, worst margin +99 % (avx2, seed 2); the final online weights
+    held on all 20 too. Before the average, at 150 episodes seed 9 collapsed (-0.33 m on an AVX2
+    machine), and with the paper's one update per trigger 3 of 10 seeds failed.
     """
     assert_claim(HEAD_REWARD, tmp_path)
 
@@ -67,9 +69,11 @@ def test_a_privileged_learner_closes_the_loop_which_an_open_loop_policy_cannot(t
     another cube: actions that differ, a final flange that follows the cube), which an open-loop
     policy cannot get, and a return above 0.1 m.
 
-    Seeds 0-9, all closed-loop: follow gain 0.31 to 1.27 against the verdict's 0.25, worst margin
-    +26 % (seed 1, the claim's thinnest part); action divergence 0.74 to 0.96 against 0.05; return
-    0.20 to 0.45 m against 0.1 (worst +98 %).
+    With the averaged policy, seeds 0-9 native (AVX-512) and 0-4 each on the AVX2 and the no-SIMD
+    path, all closed-loop: follow gain 0.31 to 1.16 against the verdict's 0.25, worst margin +23 %
+    (seed 0, the claim's thinnest part; its AVX2 runs equal its native ones to the last digit, so
+    the second path here is the no-SIMD one); action divergence 0.78 to 0.94 against 0.05; return
+    0.35 to 0.44 m against 0.1.
     """
     assert_claim(STATE_CLOSED_LOOP, tmp_path)
 
@@ -77,11 +81,11 @@ def test_a_privileged_learner_closes_the_loop_which_an_open_loop_policy_cannot(t
 @pytest.mark.parametrize("name", sorted(CLAIMS))
 def test_every_claim_holds_on_a_second_numerics_path(name, tmp_path):
     """The same claim at seed 0 on a numerics path other than this CPU's own (``second_path``: the
-    AVX2 kernels on an AVX-512 CPU, no SIMD on any other; tests/train/numerics_paths.py), in a
+    AVX2 kernels on an AVX-512 CPU for a CNN, no SIMD otherwise; tests/train/numerics_paths.py), in a
     process of its own: a claim whose outcome held only on the CPU it was written on fails here,
     on any CPU. The margins over seeds and paths are in results/learning/test-margins.md."""
     native = kernels()["capability"]
-    path = second_path(native)
+    path = second_path(native, convolutions=CLAIMS[name].config.variant_spec.image_input)
     result = run_claim(name, 0, path, tmp_path)
     assert (result["kernels"]["capability"] != native) or path == "threads2", result["kernels"]
     assert_holds([Outcome(**fields) for fields in result["outcomes"]], f"numerics path {path}")

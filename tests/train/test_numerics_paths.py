@@ -36,6 +36,7 @@ def test_the_avx2_path_caps_torch_at_avx2_where_the_cpu_has_more():
 
 def test_the_second_path_of_the_suite_is_never_the_native_one():
     assert second_path("AVX512") == "avx2"
+    assert second_path("AVX512", convolutions=False) == "default"  # MKL's products are not capped at AVX2
     assert second_path("AVX2") == "default"
     assert second_path("DEFAULT") == "threads2"
     assert PATHS["threads2"].learner_changes == {"threads": 2}
