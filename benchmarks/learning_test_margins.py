@@ -33,7 +33,7 @@ from tqdm import tqdm
 
 from marl_switch.results import atomic_write_text, read_text_rows, records_csv
 from marl_switch.train import config_io
-from tests.train.learning_claims import CLAIMS
+from tests.train.learning_claims import CLAIMS, Outcome
 from tests.train.numerics_paths import PATHS, run_claim
 
 COLUMNS = (
@@ -69,8 +69,8 @@ def run_one(claim: str, seed: int, path: str) -> list[dict[str, object]]:
     with tempfile.TemporaryDirectory(prefix=f"{claim}-{path}-seed{seed}-") as folder:
         result = run_claim(claim, seed, path, Path(folder))
     minutes = (time.perf_counter() - start) / 60
-    judged = [(outcome["name"], outcome) for outcome in result["outcomes"]]
-    judged += [(ONLINE + outcome["name"], outcome) for outcome in result.get("online_outcomes", [])]
+    judged = [(fields["name"], Outcome(**fields)) for fields in result["outcomes"]]
+    judged += [(ONLINE + fields["name"], Outcome(**fields)) for fields in result.get("online_outcomes", [])]
     return [
         {
             "claim": claim,
@@ -79,14 +79,10 @@ def run_one(claim: str, seed: int, path: str) -> list[dict[str, object]]:
             "seed": seed,
             "config": fingerprint(claim, seed, path),
             "outcome": name,
-            "figure": outcome["figure"],
-            "threshold": outcome["threshold"],
-            "margin": (outcome["figure"] - outcome["threshold"]) / abs(outcome["threshold"]),
-            "holds": int(
-                outcome["figure"] >= outcome["threshold"]
-                if outcome["inclusive"]
-                else outcome["figure"] > outcome["threshold"]
-            ),
+            "figure": outcome.figure,
+            "threshold": outcome.threshold,
+            "margin": outcome.margin,
+            "holds": int(outcome.holds),
             "minutes": round(minutes, 2),
         }
         for name, outcome in judged
