@@ -424,24 +424,22 @@ class SwitchingDQN:
 
     def load_weights(self, state: dict[str, Any]) -> None:
         """The learned policy only (evaluation, ``--init-from``): networks and targets; optimisers,
-        buffers and counters start fresh. With ``policy_average`` the online networks take the saved
-        averaged weights, the policy the run delivers (a checkpoint saved without them is refused)."""
-        self._load_networks(state, deployed=self.averaged is not None)
+        buffers and counters start fresh. The policy a checkpoint delivers is its averaged networks
+        where it has them (saved with ``policy_average``) and this learner averages too; a learner
+        that averages and starts from a checkpoint without them starts its average at the saved
+        online weights."""
+        self._load_networks(state, deployed=self.averaged is not None and "averaged" in state)
 
     def _load_networks(self, state: dict[str, Any], *, deployed: bool) -> None:
         saved = list(state["modes"])
         if saved != list(self.modes):
             raise ValueError(f"checkpoint has networks for modes {saved}, this learner needs {list(self.modes)}")
-        if self.averaged is not None and "averaged" not in state:
-            raise ValueError(
-                f"LearnerConfig.policy_average={self.config.policy_average}, but the checkpoint holds no averaged "
-                "networks (it was saved by a learner without policy averaging)"
-            )
+        online = state["averaged" if deployed else "online"]
         for mode in self.modes:
-            self.online[mode].load_state_dict(state["averaged" if deployed else "online"][mode])
+            self.online[mode].load_state_dict(online[mode])
             self.target[mode].load_state_dict(state["target"][mode])
             if self.averaged is not None:
-                self.averaged[mode].load_state_dict(state["averaged"][mode])
+                self.averaged[mode].load_state_dict(state.get("averaged", online)[mode])
         if self.config.background_updates:
             self._publish()
 

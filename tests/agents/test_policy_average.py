@@ -103,13 +103,26 @@ def test_resume_keeps_the_online_weights_online_and_continues_the_average_exactl
                 assert torch.equal(tensor, parts[key][mode][name]), (key, mode, name)
 
 
-def test_bad_settings_and_a_checkpoint_without_an_average_are_refused_by_name():
+def test_bad_settings_are_refused_by_name():
     for bad in (-0.1, 1.5):
         with pytest.raises(ValueError, match=rf"LearnerConfig.policy_average must be in \[0, 1\], got {bad}"):
             LearnerConfig(policy_average=bad)
-    saved = learner().state_dict()
-    with pytest.raises(ValueError, match=r"policy_average=0\.1, but the checkpoint holds no averaged networks"):
-        learner(policy_average=0.1).load_weights(saved)
+
+
+def test_a_learner_that_averages_starts_from_a_checkpoint_without_an_average_at_its_online_weights():
+    """``--init-from`` a run made without averaging: online, target and average take the saved
+    weights (rejects a refusal, and an average left at the new learner's own initial weights)."""
+    source = learner(seed=1)
+    rng = np.random.default_rng(0)
+    source.update("head", batch_of(source, "head", rng))
+    saved = source.state_dict()
+    averaging = learner(seed=2, policy_average=0.1)
+    averaging.load_weights(saved)
+    assert averaging.averaged is not None
+    for mode in averaging.modes:
+        np.testing.assert_array_equal(flat(averaging.online[mode]), flat(source.online[mode]))
+        np.testing.assert_array_equal(flat(averaging.averaged[mode]), flat(source.online[mode]))
+        np.testing.assert_array_equal(flat(averaging.target[mode]), flat(source.target[mode]))
 
 
 def test_evaluate_on_the_command_line_plays_the_average_or_with_a_flag_the_online_weights(tmp_path):
