@@ -89,10 +89,15 @@ def run_one(claim: str, seed: int, path: str) -> list[dict[str, object]]:
     ]
 
 
+def _own(rows: list[dict[str, str]]) -> list[dict[str, str]]:
+    """The claim's own rows, without the online-weights ones."""
+    return [r for r in rows if not r["outcome"].startswith(ONLINE)]
+
+
 def _worst(found: list[dict[str, str]]) -> str:
     """The worst margin and the failing seeds of the claim's own rows (the online-weights rows apart)."""
     online = [r for r in found if r["outcome"].startswith(ONLINE)]
-    found = [r for r in found if not r["outcome"].startswith(ONLINE)]
+    found = _own(found)
     worst = min(found, key=lambda r: float(r["margin"]))
     seeds = sorted({int(r["seed"]) for r in found})
     failing = sorted({int(r["seed"]) for r in found if r["holds"] != "1"})
@@ -126,7 +131,7 @@ def report(rows: list[dict[str, str]]) -> str:
                     f"{float(row['threshold']):.4g}  margin {float(row['margin']):+7.0%}  {mark}"
                 )
             lines.append(f"    {_worst(on_path)}")
-        own = [r for r in found if not r["outcome"].startswith(ONLINE)]
+        own = _own(found)
         worst = min(own, key=lambda r: float(r["margin"]))
         lines.append(
             f"  over paths {sorted(by_path)}: worst margin {float(worst['margin']):+.0%} (path {worst['path']}, seed "

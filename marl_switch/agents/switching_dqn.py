@@ -400,7 +400,11 @@ class SwitchingDQN:
             "modes": list(self.modes),
             "online": {mode: net.state_dict() for mode, net in self.online.items()},
             "target": {mode: net.state_dict() for mode, net in self.target.items()},
-            **({"averaged": {mode: net.state_dict() for mode, net in self.averaged.items()}} if self.averaged else {}),
+            **(
+                {"averaged": {mode: net.state_dict() for mode, net in self.averaged.items()}}
+                if self.averaged is not None
+                else {}
+            ),
             "optimizers": {mode: opt.state_dict() for mode, opt in self.optimizers.items()},
             "buffers": {mode: buffer.state_dict() for mode, buffer in self.buffers.items()},
             "rng": self.rng.bit_generator.state,

@@ -176,13 +176,13 @@ def main(arguments: list[str]) -> None:
     (``online_outcomes``, not part of the claim): what the claim would say without the average."""
     name, seed, path, where = arguments
     claim, folder = CLAIMS[name], Path(where)
-    found = outcomes(claim, int(seed), folder, path)
+    config = claim.at(int(seed), path)
+    reference = random_reference(folder / "random")
+    found = claim.judge(trained(config, folder / claim.name), reference)
     result: dict[str, object] = {"outcomes": [dataclasses.asdict(outcome) for outcome in found], "kernels": kernels()}
-    if claim.at(int(seed), path).learner.policy_average > 0:
-        online = evaluate(
-            folder / claim.name / CHECKPOINT, episodes=EVALUATION_EPISODES, progress=False, online_weights=True
-        )
-        reference = evaluate(folder / "random" / CHECKPOINT, episodes=EVALUATION_EPISODES, progress=False)
+    if config.learner.policy_average > 0:
+        checkpoint = folder / claim.name / CHECKPOINT
+        online = evaluate(checkpoint, episodes=EVALUATION_EPISODES, progress=False, online_weights=True)
         result["online_outcomes"] = [dataclasses.asdict(outcome) for outcome in claim.judge(online, reference)]
     print(json.dumps(result))
 
