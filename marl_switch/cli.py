@@ -116,7 +116,9 @@ def _train(args: argparse.Namespace) -> int:
     else:
         config = _config_from(args)
     run_dir = Path(args.run_dir) if args.run_dir else Path("runs") / run_name(config.variant, config.seed)
-    print(f"{config.variant}: {describe(config.learner)}")
+    dropped = config.learner.privileged_auxiliary_weight > 0 and config.run_learner.privileged_auxiliary_weight == 0
+    note = " (this variant has no image trunk: it trains without the privileged auxiliary loss)" if dropped else ""
+    print(f"{config.variant}: {describe(config.learner)}{note}")
     result = train(
         config,
         run_dir,
@@ -307,11 +309,15 @@ def _transfer(args: argparse.Namespace) -> int:
 
 def _plot(args: argparse.Namespace) -> int:
     from marl_switch.experiments.figures import plot_all
+    from marl_switch.experiments.study import study_page, task_folders
 
     results = Path(args.results)
     if not results.is_dir():
         raise FileNotFoundError(f"no results folder {results}")
     report = plot_all(results)
+    if not report.written and task_folders(results):  # a study: a compare folder per task, then its page
+        written = [path for task in task_folders(results) for path in plot_all(task).written]
+        report = dataclasses.replace(report, written=[*written, *study_page(results)])
     if not report.written:
         raise FileNotFoundError(
             f"{results} holds no runs (expected VARIANT-seedS run folders in {ResultsDir(results).runs_folder})"
@@ -469,7 +475,11 @@ def build_parser() -> argparse.ArgumentParser:
     _add_config_args(transfer_parser, "base config.json (variant, seed, episodes come from the profile)")
     transfer_parser.set_defaults(handler=_transfer)
     plot_parser = commands.add_parser("plot", help="regenerate every figure and table from a results folder's CSVs")
-    plot_parser.add_argument("results", help="a results folder written by compare / transfer")
+    plot_parser.add_argument(
+        "results",
+        help="a results folder written by compare / transfer, or a study: a folder of compare folders, one per "
+        "task (each is plotted, then the study page side by side: experiments/study.py)",
+    )
     plot_parser.set_defaults(handler=_plot)
     diagnose_parser = commands.add_parser("diagnose", help="what each camera is worth: reference controllers")
     diagnose_parser.add_argument("--episodes", type=int, default=DEFAULT_EPISODES, help="per controller")

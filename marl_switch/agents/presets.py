@@ -17,6 +17,7 @@ PRESET_CHANGES: dict[str, dict[str, Any]] = {
     "paper": {},
     "replay": {"updates_per_trigger": 8},
     "privileged": {"updates_per_trigger": 8, "privileged_auxiliary_weight": 0.1},
+    "privileged-averaged": {"updates_per_trigger": 8, "privileged_auxiliary_weight": 0.1, "policy_average": 0.01},
 }
 """Preset name -> the fields it changes from ``LearnerConfig()`` (the paper's). ``replay``: 8
 gradient steps per D new transitions (replay ratio 8), the one change of docs/learning.md's
@@ -27,13 +28,22 @@ schedule did not help either at that budget. ``privileged``: ``replay`` plus pri
 training; the policy acts from images and joint angles alone), which turned head-only and
 switching closed-loop (docs/learning.md section 7). It reads the cube's position from the infos
 while it trains, so its results are labelled "privileged training" and never stand in for a
-camera result; it needs a variant that reads images."""
+camera result; a variant without an image trunk runs it without the auxiliary loss
+(``TrainConfig.run_learner``). ``privileged-averaged``: ``privileged`` whose checkpoints hand out
+the moving average of the online weights (``policy_average`` 0.01, docs/learning.md section 11):
+training is the same bit for bit, and the greedy policy no longer swings with the last updates,
+which on an AVX-512 machine had one of four 600-episode runs collapse at its final weights (0.21 m
+against 0.46 m averaged). ``privileged`` stays as it was, so the committed commands that name it
+reproduce their figures and resume their folders."""
 
 PRESETS: tuple[str, ...] = tuple(PRESET_CHANGES)
 
-DEFAULT_PRESET = "replay"
-"""The learner ``marl-switch train`` runs without flags: the preset that learned best without
-privileged information (docs/learning.md). The paper's is ``--learner.preset paper``."""
+DEFAULT_PRESET = "privileged-averaged"
+"""The learner ``marl-switch train`` runs without flags: the best learner measured (docs/learning.md
+sections 7 and 11). It trains with the cube's position, which the reward is computed from wherever
+this learner trains (the paper's sections 3.1-3.2), and acts from images and joint angles alone;
+its results are labelled "privileged training". The best one without position labels is
+``--learner.preset replay``; the paper's is ``--learner.preset paper``."""
 
 
 def learner_preset(name: str) -> LearnerConfig:

@@ -12,6 +12,7 @@ written through the Agg canvas, never pyplot, so no backend is chosen at import.
 from __future__ import annotations
 
 import io
+import json
 import math
 import statistics
 from collections.abc import Sequence
@@ -62,6 +63,30 @@ def label_of(name: str) -> str:
     if name in VARIANT_SPECS:
         return VARIANT_SPECS[name].label
     return TRANSFER_GROUPS[name][0] if name in TRANSFER_GROUPS else name
+
+
+PRIVILEGED_LABEL = "privileged training"
+"""Marks every row and curve of runs whose learner regressed the cube's position while it trained
+(``LearnerConfig.privileged_auxiliary_weight`` > 0): they compare sensors under that learner and
+never stand in for a learner without position labels."""
+
+
+def trained_with_privileged(runs: Sequence[Run]) -> bool:
+    """Whether any of ``runs`` ran privileged training, by its ``config.json`` (the learner that ran)."""
+    for run in runs:
+        if not run.path.config.is_file():
+            continue
+        recorded = json.loads(run.path.config.read_text())
+        learner = recorded.get("run", recorded)["learner"]
+        if learner.get("privileged_auxiliary_weight", 0.0) > 0:
+            return True
+    return False
+
+
+def group_label(name: str, runs: Sequence[Run]) -> str:
+    """``label_of(name)``, marked when the group's runs ran privileged training."""
+    label = label_of(name)
+    return f"{label} ({PRIVILEGED_LABEL})" if trained_with_privileged(runs) else label
 
 
 def color_of(name: str) -> str:
@@ -172,7 +197,7 @@ def plot_curves(
             means,
             color=color_of(name),
             linewidth=1.8,
-            label=f"{label_of(name)} ({len(groups[name])} seeds)",
+            label=f"{group_label(name, groups[name])} ({len(groups[name])} seeds)",
         )
         axis.fill_between(
             episodes,
@@ -367,7 +392,7 @@ def summary(
             cells.append(_fmt(interval, digits))
             rows.append((name, column, interval.mean, interval.low, interval.high, interval.n))
         episodes = sum(len(run.evaluation) for run in runs)
-        lines.append(f"| {label_of(name)} | {len(runs)} | {episodes} | " + " | ".join(cells) + " |")
+        lines.append(f"| {group_label(name, runs)} | {len(runs)} | {episodes} | " + " | ".join(cells) + " |")
     for name, episode_rows in (reference or {}).items():
         cells = []
         for column, _, digits in metrics:
@@ -422,7 +447,7 @@ def closed_loop_table(groups: dict[str, list[Run]]) -> str:
         verdicts = ", ".join(f"{figure.verdict}" for figure in figures)
         divergence = statistics.fmean(figure.action_divergence for figure in figures)
         gain = statistics.fmean(figure.follow_gain for figure in figures)
-        lines.append(f"| {label_of(name)} | {len(runs)} | {divergence:.1%} | {gain:.2f} | {verdicts} |")
+        lines.append(f"| {group_label(name, runs)} | {len(runs)} | {divergence:.1%} | {gain:.2f} | {verdicts} |")
     if not lines:
         return ""
     header = (
@@ -554,7 +579,6 @@ def transfer_summary(groups: dict[str, list[Run]], sources: Sequence[Run]) -> st
         evaluated = [run for run in runs if run.evaluation]
         evaluation = _fmt(mean_ci(_seed_scores(evaluated, "return_ext")), 3) if evaluated else "-"
         tracking = _fmt(mean_ci(_seed_scores(evaluated, "tracking_error")), 4) if evaluated else "-"
-        lines.append(
-            f"| {label_of(name)} | {len(runs)} | {_fmt(first, 3)} | {_fmt(last, 3)} | {evaluation} | {tracking} |"
-        )
+        label = group_label(name, runs)
+        lines.append(f"| {label} | {len(runs)} | {_fmt(first, 3)} | {_fmt(last, 3)} | {evaluation} | {tracking} |")
     return "\n".join(lines) + "\n"

@@ -79,6 +79,28 @@ def seeds_needed(difference: float, sd_a: float, sd_b: float, *, alpha: float = 
     return high
 
 
+def detectable_difference(
+    n: int, sd_a: float, sd_b: float, *, alpha: float = ALPHA, power: float = POWER, tolerance: float = 1e-6
+) -> float:
+    """Smallest true difference of means that ``n`` seeds per variant detect with probability
+    ``power`` (two-sided Welch at ``alpha``): what a "no difference" at these seeds rules out.
+    ``welch_power`` grows with the difference, so it is found by bisection."""
+    if n < 2:
+        raise ValueError(f"n must be >= 2 seeds per variant, got {n}")
+    if sd_a < 0 or sd_b < 0 or sd_a + sd_b == 0:
+        raise ValueError(f"standard deviations must be >= 0 and not both 0, got {sd_a!r}, {sd_b!r}")
+    low, high = 0.0, math.sqrt(sd_a**2 + sd_b**2)
+    while welch_power(high, sd_a, sd_b, n, alpha) < power:
+        low, high = high, 2 * high
+    while high - low > tolerance * high:
+        middle = (low + high) / 2
+        if welch_power(middle, sd_a, sd_b, n, alpha) >= power:
+            high = middle
+        else:
+            low = middle
+    return high
+
+
 def normal_approximation(
     difference: float, sd_a: float, sd_b: float, *, alpha: float = ALPHA, power: float = POWER
 ) -> float:
@@ -125,6 +147,8 @@ class PowerPlan:
     power: float = POWER
     source: str = ""
     """Where the seed scores come from (said on the page)."""
+    difference_source: str = ""
+    """What a given ``difference`` is (said on the page); empty: max(MIN_DIFFERENCE, headroom / 2)."""
 
     def markdown(self) -> str:
         lines = [
@@ -145,7 +169,8 @@ class PowerPlan:
             f"- pooled seed-level standard deviation s = sqrt(mean of the variances of {', '.join(self.pooled_over)}) "
             f"= {self.pooled_sd:.4f} m",
             f"- switching headroom (oracle minus the best single-camera reference controller) = {headroom}",
-            f"- difference to detect delta = max({MIN_DIFFERENCE} m, headroom / 2) = {self.difference:.4f} m",
+            f"- difference to detect delta = {self.difference_source or f'max({MIN_DIFFERENCE} m, headroom / 2)'} "
+            f"= {self.difference:.4f} m",
             f"- two-sided Welch t-test at alpha = {self.alpha}, power {self.power:.0%}, s on both sides: "
             "the smallest n "
             f"with P(|T| > t_crit) >= {self.power} for T noncentral t (noncentrality delta / sqrt(2 s^2 / n), "
@@ -177,17 +202,23 @@ def plan(
     *,
     source: str,
     pooled_over: Sequence[str] | None = None,
+    difference: float | None = None,
+    difference_source: str = "",
     alpha: float = ALPHA,
     power: float = POWER,
 ) -> PowerPlan:
     """The power calculation from per-agent seed scores (agents with fewer than 2 seeds are left
-    out); the spread is pooled over ``pooled_over`` (default: every agent given)."""
+    out); the spread is pooled over ``pooled_over`` (default: every agent given). ``difference``:
+    the effect to detect, when a measured one is given (for instance what switching-perception
+    earns over head-perception); by default ``difference_to_detect(headroom)``."""
+    if difference is not None and not difference > 0:
+        raise ValueError(f"difference must be > 0 (m), got {difference!r}")
     scores = {agent: list(values) for agent, values in seed_scores.items() if len(values) >= 2}
     pooled_agents = tuple(agent for agent in (pooled_over or scores) if agent in scores)
     if not pooled_agents:
         raise ValueError("the power analysis needs at least one pooled agent with 2 or more seeds")
     pooled = math.sqrt(statistics.fmean(statistics.variance(scores[agent]) for agent in pooled_agents))
-    difference = difference_to_detect(headroom)
+    difference = difference_to_detect(headroom) if difference is None else difference
     df = sum(len(scores[agent]) - 1 for agent in pooled_agents)
     low, high = sd_interval(pooled, df)
 
@@ -208,4 +239,5 @@ def plan(
         alpha=alpha,
         power=power,
         source=source,
+        difference_source=difference_source if difference is not None else "",
     )

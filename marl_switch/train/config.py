@@ -95,8 +95,9 @@ class TrainConfig:
     """Shape of each mode's Q-network."""
     learner: LearnerConfig = field(default_factory=lambda: learner_preset(DEFAULT_PRESET))
     """Constants of Algorithm 1 (its switcher reward follows ``variant``: ``run_learner``). By default
-    the ``replay`` preset (``agents.presets``: the paper's values with 8 updates per trigger), the one
-    that learned best; ``--learner.preset paper`` gives the paper's."""
+    the ``privileged-averaged`` preset (``agents.presets``: 8 updates per trigger, privileged
+    training, policy averaging), the one that learned best; ``--learner.preset replay`` is the best
+    without position labels, ``--learner.preset paper`` the paper's."""
     checkpoint_every: int = 25
     """Episodes between checkpoints (one is always written at the end)."""
     tensorboard: bool = True
@@ -127,11 +128,6 @@ class TrainConfig:
                     f"leave it at its default {default!r}"
                 )
         spec = self.variant_spec
-        if self.learner.privileged_auxiliary_weight > 0 and not (spec.image_input and spec.learns):
-            raise ValueError(
-                f"TrainConfig.learner.privileged_auxiliary_weight={self.learner.privileged_auxiliary_weight} trains "
-                f"an image trunk, and variant {self.variant!r} has none; use 0 or a variant that reads images"
-            )
         if self.learner.reconstruction_weight > 0 and not (spec.image_input and spec.learns):
             raise ValueError(
                 f"TrainConfig.learner.reconstruction_weight={self.learner.reconstruction_weight} trains an image "
@@ -161,8 +157,17 @@ class TrainConfig:
 
     @property
     def run_learner(self) -> LearnerConfig:
-        """The learner that runs: its switcher reward is the variant's."""
-        return dataclasses.replace(self.learner, switcher_reward=self.variant_spec.switcher_reward)
+        """The learner that runs: its switcher reward is the variant's, and privileged training only
+        where the variant has an image trunk that learns. The auxiliary loss teaches that trunk
+        where the cube is; ``blind``, ``state`` and ``random`` have none, so the default learner
+        (which trains with it) runs them without it, and ``config.json``'s ``run`` says so."""
+        spec = self.variant_spec
+        trains_a_trunk = spec.image_input and spec.learns
+        return dataclasses.replace(
+            self.learner,
+            switcher_reward=spec.switcher_reward,
+            privileged_auxiliary_weight=self.learner.privileged_auxiliary_weight if trains_a_trunk else 0.0,
+        )
 
     def record(self) -> dict[str, Any]:
         """What ``config.json`` holds: the choices, and (under ``run``) the env and learner that ran."""

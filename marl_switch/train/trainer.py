@@ -121,7 +121,7 @@ def build_learner(config: TrainConfig, env: SawyerSwitchEnv | RemoteEnv) -> Swit
         sigmoid_heads=tuple(agent == SWITCHER and config.network.switcher_output == "sigmoid" for agent in agents),
         **switcher_range(config.run_learner),
         image_input=config.image_input,
-        privileged_size=len(config.env.workspace.low) if config.learner.privileged_auxiliary_weight > 0 else 0,
+        privileged_size=len(config.env.workspace.low) if config.run_learner.privileged_auxiliary_weight > 0 else 0,
     )
     try:
         device = resolve_device(config.learner.device)
@@ -151,7 +151,7 @@ def build_policy(
     if not config.variant_spec.learns:
         return RandomPolicy(system.action_sizes, rng)
     spec = config.variant_spec
-    privileged = config.learner.privileged_auxiliary_weight > 0
+    privileged = config.run_learner.privileged_auxiliary_weight > 0
     policy = LearnedPolicy(
         build_learner(config, system.env),
         spec.network_modes,

@@ -51,22 +51,48 @@ def test_the_default_learner_is_the_default_preset_and_train_says_so(tmp_path, c
     from marl_switch.train.config import TrainConfig
 
     assert TrainConfig().learner == learner_preset(DEFAULT_PRESET) != LearnerConfig()
+    assert DEFAULT_PRESET == "privileged-averaged"
     assert learner_preset("replay").updates_per_trigger == 8
     argv = ["train", "--run-dir", str(tmp_path), "--episodes", "1", "--envs", "1", "--inline-env", "--no-progress",
             "--tensorboard", "false", "--env.max-cycles", "3", "--env.image-size", "16,16", "--network.conv-channels",
             "2,2", "--network.kernel-sizes", "3,3", "--network.head-hidden", "8,4"]  # fmt: skip
     assert cli.main(argv) == 0
-    assert "switching: learner preset 'replay'" in capsys.readouterr().out
+    assert capsys.readouterr().out.startswith("switching: learner preset 'privileged-averaged'\n")
     assert cli.main([*argv[:2], str(tmp_path / "paper"), *argv[3:], "--learner.preset", "paper"]) == 0
     assert "switching: learner preset 'paper'" in capsys.readouterr().out
 
 
-def test_the_privileged_preset_is_replay_with_the_auxiliary_loss_and_needs_an_image_variant():
+def test_the_privileged_presets_are_replay_with_the_auxiliary_loss_and_averaging_on_top():
     from marl_switch.train.config import TrainConfig
 
     privileged = learner_preset("privileged")
     assert privileged == dataclasses.replace(learner_preset("replay"), privileged_auxiliary_weight=0.1)
+    assert privileged.policy_average == 0  # the committed commands that name it reproduce their figures
+    averaged = learner_preset("privileged-averaged")
+    assert averaged == dataclasses.replace(privileged, policy_average=0.01)
     assert describe(privileged) == "learner preset 'privileged'"
-    TrainConfig(variant="switching", learner=privileged)
-    with pytest.raises(ValueError, match="trains an image trunk, and variant 'blind' has none"):
-        TrainConfig(variant="blind", learner=privileged)
+    assert describe(averaged) == "learner preset 'privileged-averaged'"
+    assert TrainConfig(variant="switching", learner=privileged).run_learner.privileged_auxiliary_weight == 0.1
+
+
+@pytest.mark.parametrize("variant", ["blind", "state", "random"])
+def test_a_variant_without_an_image_trunk_runs_the_default_learner_without_the_auxiliary_loss(
+    variant, tmp_path, capsys
+):
+    """The auxiliary loss teaches an image trunk where the cube is: a variant without one keeps
+    the rest of the learner (policy averaging included), and train's first line says so."""
+    from marl_switch.train.config import TrainConfig
+
+    config = TrainConfig(variant=variant)
+    assert config.learner.privileged_auxiliary_weight == 0.1  # what the user chose is stored
+    assert config.run_learner == dataclasses.replace(
+        config.learner, privileged_auxiliary_weight=0.0, switcher_reward=config.run_learner.switcher_reward
+    )
+    assert config.record()["run"]["learner"]["privileged_auxiliary_weight"] == 0.0
+    argv = ["train", "--variant", variant, "--run-dir", str(tmp_path), "--episodes", "1", "--envs", "1",
+            "--inline-env", "--no-progress", "--tensorboard", "false", "--env.max-cycles", "3", "--env.image-size",
+            "16,16", "--network.conv-channels", "2,2", "--network.kernel-sizes", "3,3", "--network.head-hidden",
+            "8,4"]  # fmt: skip
+    assert cli.main(argv) == 0
+    first_line = capsys.readouterr().out.splitlines()[0]
+    assert first_line.startswith(f"{variant}: learner preset 'privileged-averaged' (this variant has no image trunk")

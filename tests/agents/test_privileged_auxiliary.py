@@ -125,15 +125,12 @@ def test_a_policy_stores_the_cube_position_of_the_observation_it_acted_on_scaled
     assert not np.allclose(kept[0].privileged, kept[-1].privileged)  # the cube moved
 
 
-def test_bad_or_useless_privileged_settings_are_refused_by_name():
+def test_bad_privileged_settings_are_refused_by_name_and_useless_ones_dropped():
     with pytest.raises(ValueError, match=r"privileged_auxiliary_weight must be in \[0, inf\), got -0.1"):
         LearnerConfig(privileged_auxiliary_weight=-0.1)
     weighted = dataclasses.replace(FAST.learner, privileged_auxiliary_weight=0.1)
-    for variant in ("blind", "state"):
-        with pytest.raises(
-            ValueError, match=f"privileged_auxiliary_weight=0.1 trains an image trunk, and variant '{variant}'"
-        ):
-            TrainConfig(variant=variant, learner=weighted)
+    for variant in ("blind", "state"):  # no image trunk to teach: the run goes without the loss
+        assert TrainConfig(variant=variant, learner=weighted).run_learner.privileged_auxiliary_weight == 0
     with pytest.raises(ValueError, match="needs a layout with an auxiliary target"):
         SwitchingDQN(layout(), ("head",), switcher_head=7, network=TINY_NETWORK, learner=weighted, seed=0)
     with pytest.raises(ValueError, match="privileged_size > 0 needs image_input"):

@@ -35,6 +35,31 @@ def test_the_answer_is_the_smallest_n_with_enough_power_and_beats_the_normal_app
         power.seeds_needed(0.0, 1.0, 1.0)
 
 
+def test_the_detectable_difference_inverts_the_seed_count():
+    """Cohen's tables backwards: 64 per group detect effect size 0.5, 26 detect 0.8 (alpha 0.05,
+    power 0.8); at p < 0.01 the same seeds detect only a larger one."""
+    assert power.detectable_difference(64, 1.0, 1.0) == pytest.approx(0.5, abs=0.005)
+    assert power.detectable_difference(26, 1.0, 1.0) == pytest.approx(0.8, abs=0.01)
+    found = power.detectable_difference(5, 0.02, 0.03, alpha=0.01)
+    assert power.welch_power(found, 0.02, 0.03, 5, 0.01) >= 0.8 > power.welch_power(found * 0.99, 0.02, 0.03, 5, 0.01)
+    assert found > power.detectable_difference(5, 0.02, 0.03)
+    with pytest.raises(ValueError, match="n must be >= 2"):
+        power.detectable_difference(1, 1.0, 1.0)
+
+
+def test_a_measured_difference_replaces_the_headroom_rule_and_the_page_says_what_it_is():
+    scores = {"switching": [0.36, 0.33], "head": [0.30, 0.34]}
+    given = power.plan(
+        scores, 0.04, source="a pilot", difference=0.024, difference_source="switching-perception - head"
+    )
+    assert given.difference == 0.024
+    assert given.seeds == power.seeds_needed(0.024, given.pooled_sd, given.pooled_sd)
+    assert "switching-perception - head = 0.0240 m" in given.markdown()
+    assert "max(0.05 m, headroom / 2) = 0.0500 m" in power.plan(scores, 0.04, source="a pilot").markdown()
+    with pytest.raises(ValueError, match="difference must be > 0"):
+        power.plan(scores, 0.04, source="a pilot", difference=0.0)
+
+
 def test_difference_to_detect_and_headroom():
     assert power.switching_headroom({"oracle": 0.5, "head": 0.3, "hand": 0.4}) == pytest.approx(0.1)
     assert power.difference_to_detect(0.011) == power.MIN_DIFFERENCE
