@@ -176,7 +176,7 @@ class PowerPlan:
             f"with P(|T| > t_crit) >= {self.power} for T noncentral t (noncentrality delta / sqrt(2 s^2 / n), "
             "Welch-Satterthwaite degrees of freedom)",
             f"- **seeds needed per agent: {self.seeds}** (normal approximation "
-            f"(z_0.975 + z_0.8)^2 2 s^2 / delta^2 = {self.normal_seeds:.1f})",
+            f"(z_{1 - self.alpha / 2:g} + z_{self.power:g})^2 2 s^2 / delta^2 = {self.normal_seeds:.1f})",
             f"- s itself is uncertain: with {self.pooled_df} degrees of freedom its 95 % interval is "
             f"[{self.sd_interval[0]:.4f}, {self.sd_interval[1]:.4f}] m (s^2 df / sigma^2 is chi-square), so the "
             f"seeds needed lie in **[{self.seeds_interval[0]}, {self.seeds_interval[1]}]**",

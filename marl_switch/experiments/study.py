@@ -45,10 +45,17 @@ from marl_switch.experiments.figures import (
     load_runs,
 )
 from marl_switch.experiments.page import task_of
-from marl_switch.experiments.power import POWER, detectable_difference
+from marl_switch.experiments.power import POWER, detectable_difference, plan, switching_headroom
 from marl_switch.experiments.reference import evaluation_seeds
 from marl_switch.experiments.stats import mean_ci, welch
-from marl_switch.results import ResultsDir, atomic_write_bytes, atomic_write_text, csv_text, read_text_rows
+from marl_switch.results import (
+    ResultsDir,
+    atomic_write_bytes,
+    atomic_write_text,
+    csv_text,
+    read_numeric_rows,
+    read_text_rows,
+)
 from marl_switch.train import config_io
 from marl_switch.train.closed_loop import summarize
 from marl_switch.train.config import TrainConfig
@@ -175,6 +182,10 @@ def _test_cells(a: Sequence[float], b: Sequence[float], digits: int) -> tuple[st
     return comparison.text(f"+.{digits}f"), f"{comparison.p_value:.3g}", f"{detectable:.{digits}f}"
 
 
+ONLINE_WEIGHTS = "evaluation-online-weights.csv"
+"""A run's held-out episodes at its final online weights, where they were played (``marl-switch
+evaluate RUN --online-weights --csv RUN/evaluation-online-weights.csv``): the same run as the
+learner without policy averaging would have handed out (training is the same bit for bit)."""
 TEST_HEADER = (
     f"| comparison | metric | difference | p | detectable at p < {STUDY_ALPHA:g}, {POWER:.0%} power |",
     "|---|---|---|---|---|",
@@ -198,6 +209,17 @@ def final_section(task: Task) -> tuple[list[str], list[tuple[object, ...]]]:
         each = ", ".join(f"{seed['reward']:.3f}" for seed in per_seed)
         label = group_label(arm, task.arms[arm])
         lines.append(f"| {label} | {len(per_seed)} | " + " | ".join(cells) + f" | {each} |")
+    for arm, runs in task.arms.items():  # the same runs at their final online weights, where played
+        paths = [run.path.path / ONLINE_WEIGHTS for run in evaluated(runs)]
+        if not paths or not all(path.is_file() for path in paths):
+            continue
+        online = [read_numeric_rows(path) for path in paths]
+        reward = _interval([statistics.fmean(row["return_ext"] for row in rows) for rows in online], 3)
+        success = _interval([statistics.fmean(row["success"] for row in rows) for rows in online], 2)
+        tracking = _interval([statistics.fmean(row["tracking_error"] for row in rows) for rows in online], 4)
+        each = ", ".join(f"{statistics.fmean(row['return_ext'] for row in rows):.3f}" for rows in online)
+        label = f"{group_label(arm, runs)}, final online weights"
+        lines.append(f"| {label} | {len(online)} | {reward} | {success} | {tracking} | - | {each} |")
     for name in ("oracle", "blind", "head", "hand", "switching"):
         episodes = task.reference.get(name)
         if not episodes:
@@ -301,6 +323,36 @@ def camera_section(task: Task) -> tuple[list[str], list[tuple[object, ...]]]:
     return lines, rows
 
 
+POWER_ARMS = ("switching", "head")
+"""The arms whose seed spread sizes the study (the pilot's: issue 41)."""
+
+
+def power_section(task: Task) -> list[str]:
+    """Seeds per arm for the effect switching-perception shows over the better single-camera
+    perception on this task's episodes, at p < STUDY_ALPHA and 80 % power, from the spread of
+    ``POWER_ARMS``' seeds."""
+    scores = {arm: [final_scores(run)["reward"] for run in evaluated(task.arms.get(arm, []))] for arm in POWER_ARMS}
+    if any(len(values) < 2 for values in scores.values()) or "switching" not in task.reference:
+        return []
+    names = ("oracle", "switching", "head", "hand")
+    means = {name: statistics.fmean(row["reward"] for row in task.reference[name]) for name in names}
+    single = max(("head", "hand"), key=lambda name: means[name])
+    effect = means["switching"] - means[single]
+    if effect <= 0:
+        return [
+            f"Switching-perception earns no more than {REFERENCE_LABELS[single]} here: no effect to size seeds for."
+        ]
+    calculation = plan(
+        scores,
+        switching_headroom(means),
+        source=f"this task's {' and '.join(POWER_ARMS)} seeds",
+        difference=effect,
+        difference_source=f"switching-perception - {REFERENCE_LABELS[single]} on these episodes",
+        alpha=STUDY_ALPHA,
+    )
+    return calculation.markdown().splitlines()
+
+
 def plot_training(tasks: Sequence[Task], path: Path) -> tuple[Path, str]:
     """Training reward against episodes, mean over seeds with its 95 % band, one panel per task."""
     figure = Figure(figsize=(6.5 * len(tasks), 4.5))
@@ -359,6 +411,9 @@ def study_page(root: Path) -> list[Path]:
         camera, camera_rows = camera_section(task)
         lines += [f"## Task `{task_of(task.env) or task.name}` ({task.name}/)", "", "### Final performance", "",
                   *final, "", "### Learning speed", "", *speed, "", "### Camera use", "", *camera, ""]  # fmt: skip
+        sizing = power_section(task)
+        if sizing:
+            lines += ["### Seeds this task needs", "", *sizing, ""]
         numbers += [("final", *row) for row in final_rows] + [("speed", *row) for row in speed_rows]
         numbers += [("camera", *row) for row in camera_rows]
     page = root / "summary.md"

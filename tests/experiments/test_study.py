@@ -4,6 +4,7 @@ values, and ``marl-switch plot`` on a folder of task folders, against each task'
 from __future__ import annotations
 
 import csv
+import io
 import json
 import shutil
 import statistics
@@ -58,7 +59,7 @@ def test_camera_shares_count_every_episode_once_and_a_faulty_camera_sees_nothing
 def test_plot_on_a_folder_of_task_folders_writes_the_study_page(tmp_path, capsys):
     """Two committed compare folders as the tasks: the study page's rewards are each task's own
     (its summary.csv), its halfway is the reference rows' own, and a second plot writes the same bytes."""
-    sources = {"default": ROOT / "results/learning/budget-privileged", "faults": ROOT / "results/faults-check"}
+    sources = {"default": ROOT / "results/learning/privileged-avx512", "faults": ROOT / "results/faults-check"}
     if not all((path / "summary.csv").is_file() for path in sources.values()):
         pytest.skip("no committed task folders in this checkout")
     study = tmp_path / "study"
@@ -81,7 +82,14 @@ def test_plot_on_a_folder_of_task_folders_writes_the_study_page(tmp_path, capsys
         blind = statistics.fmean(float(row["reward"]) for row in reference if row["controller"] == "blind")
         head = statistics.fmean(float(row["reward"]) for row in reference if row["controller"] == "head")
         assert f"head-perception on this task: {(blind + head) / 2:.3f} m" in page
-    assert "state switching (privileged training)" in page  # budget-privileged's learner: labelled
+    assert "state switching (privileged training)" in page  # privileged-avx512's learner: labelled
+    online = [  # its runs were also played at their final online weights: a row of their own
+        statistics.fmean(float(row["return_ext"]) for row in csv.DictReader(io.StringIO(path.read_text())))
+        for path in sorted((study / "default" / "runs").glob("switching-seed*/evaluation-online-weights.csv"))
+    ]
+    assert len(online) == 2
+    row = next(line for line in page.splitlines() if line.startswith("| state switching (privileged training), final"))
+    assert row.endswith(" | " + ", ".join(f"{value:.3f}" for value in online) + " |")
     assert "| head camera only | 2 |" in page  # faults-check's replay learner: not labelled
     first = (study / "summary.md").read_bytes(), (study / "summary.csv").read_bytes()
     assert cli.main(["plot", str(study)]) == 0
