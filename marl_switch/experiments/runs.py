@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import multiprocessing
 import os
+import threading
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor
@@ -138,6 +139,27 @@ def _progress(specs: Sequence[RunSpec]) -> tuple[int, int]:
     return done, sum(spec.train_config.episodes for spec in specs)
 
 
+PARENT_POLL_SECONDS = 2.0
+"""How often a run worker checks that the process that started it is still alive."""
+
+
+def _exit_with(parent: int, poll: float) -> None:
+    """End this process once ``parent`` is gone (this process was handed to another parent)."""
+    while os.getppid() == parent:
+        time.sleep(poll)
+    os._exit(1)  # the parent is gone: nobody collects this run's result, and its checkpoint resumes it
+
+
+def start_run_worker(parent: int, poll: float = PARENT_POLL_SECONDS) -> None:
+    """A run worker's initializer: the allocator setting, and a watch on the parent. A ``compare``
+    stopped by a signal (SIGTERM, SIGKILL, a closed session) cannot shut its pool down, and its
+    workers would go on training runs no one waits for, writing into folders a rerun then
+    shares; with the watch they end within ``poll`` seconds, and the rerun resumes each run from
+    its last checkpoint."""
+    keep_freed_memory()
+    threading.Thread(target=_exit_with, args=(parent, poll), daemon=True, name="exit-with-parent").start()
+
+
 def run_all(
     specs: Sequence[RunSpec],
     *,
@@ -152,7 +174,10 @@ def run_all(
     executor: ProcessPoolExecutor | None = None
     if submit is None:
         executor = ProcessPoolExecutor(
-            max_workers=workers, mp_context=multiprocessing.get_context("spawn"), initializer=keep_freed_memory
+            max_workers=workers,
+            mp_context=multiprocessing.get_context("spawn"),
+            initializer=start_run_worker,
+            initargs=(os.getpid(),),
         )
         submit = lambda spec: executor.submit(execute_run, spec)  # noqa: E731
     try:
