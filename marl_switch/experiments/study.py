@@ -182,6 +182,42 @@ def _test_cells(a: Sequence[float], b: Sequence[float], digits: int) -> tuple[st
     return comparison.text(f"+.{digits}f"), f"{comparison.p_value:.3g}", f"{detectable:.{digits}f}"
 
 
+def verdict_lines(task: Task) -> list[str]:
+    """What the task's seeds decide about switching against each other arm, in held-out reward
+    and success and in the area under the training curve (learning speed, the paper's claim of
+    improved exploration): a difference at p < STUDY_ALPHA, or not decided, with the smallest difference those
+    seeds would have detected (what a "no difference" rules out)."""
+    if "switching" not in task.arms:
+        return []
+    halfway = task.halfway
+    scores = {
+        arm: [{**final_scores(run), "area": learning_speed(run, halfway).area} for run in evaluated(runs)]
+        for arm, runs in task.arms.items()
+    }
+    lines = []
+    for other in (arm for arm in scores if arm != "switching"):
+        for key, label, digits in (*FINAL_METRICS[:2], ("area", "area under the training curve (m)", 3)):
+            a = [seed[key] for seed in scores["switching"]]
+            b = [seed[key] for seed in scores[other]]
+            if len(a) < 2 or len(b) < 2:
+                lines.append(f"- switching against {other}, {label}: not tested (fewer than 2 seeds)")
+                continue
+            comparison = welch(a, b)
+            difference = f"{comparison.difference:+.{digits}f} (p {comparison.p_value:.3g})"
+            if comparison.p_value < STUDY_ALPHA:
+                word = "higher" if comparison.difference > 0 else "lower"
+                lines.append(f"- switching against {other}, {label}: **decided, switching {word}**, {difference}")
+                continue
+            sds = (statistics.stdev(a), statistics.stdev(b))
+            detectable = detectable_difference(min(len(a), len(b)), *sds, alpha=STUDY_ALPHA) if sum(sds) else 0.0
+            lines.append(
+                f"- switching against {other}, {label}: **not decided**, {difference}; with {len(a)} and {len(b)} "
+                f"seeds and this spread only a difference of {detectable:.{digits}f} or more would be found "
+                f"(p < {STUDY_ALPHA:g}, {POWER:.0%} power)"
+            )
+    return lines
+
+
 ONLINE_WEIGHTS = "evaluation-online-weights.csv"
 """A run's held-out episodes at its final online weights, where they were played (``marl-switch
 evaluate RUN --online-weights --csv RUN/evaluation-online-weights.csv``): the same run as the
@@ -411,6 +447,7 @@ def study_page(root: Path) -> list[Path]:
         camera, camera_rows = camera_section(task)
         lines += [f"## Task `{task_of(task.env) or task.name}` ({task.name}/)", "", "### Final performance", "",
                   *final, "", "### Learning speed", "", *speed, "", "### Camera use", "", *camera, ""]  # fmt: skip
+        lines += ["### Verdict", "", *verdict_lines(task), ""]
         sizing = power_section(task)
         if sizing:
             lines += ["### Seeds this task needs", "", *sizing, ""]

@@ -91,6 +91,9 @@ def test_plot_on_a_folder_of_task_folders_writes_the_study_page(tmp_path, capsys
     row = next(line for line in page.splitlines() if line.startswith("| state switching (privileged training), final"))
     assert row.endswith(" | " + ", ".join(f"{value:.3f}" for value in online) + " |")
     assert "| head camera only | 2 |" in page  # faults-check's replay learner: not labelled
+    for line in (line for line in page.splitlines() if line.startswith("- switching against hand, reward")):
+        assert "**decided, switching higher**" in line or "**not decided**" in line  # a verdict, either way
+    assert page.count("- switching against head, reward (m): **") == 2  # one verdict per task
     first = (study / "summary.md").read_bytes(), (study / "summary.csv").read_bytes()
     assert cli.main(["plot", str(study)]) == 0
     assert ((study / "summary.md").read_bytes(), (study / "summary.csv").read_bytes()) == first
