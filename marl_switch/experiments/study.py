@@ -213,7 +213,7 @@ def verdict_lines(task: Task) -> list[str]:
             lines.append(
                 f"- switching against {other}, {label}: **not decided**, {difference}; with {len(a)} and {len(b)} "
                 f"seeds and this spread only a difference of {detectable:.{digits}f} or more would be found "
-                f"(p < {STUDY_ALPHA:g}, {POWER:.0%} power)"
+                f"(p < {STUDY_ALPHA:g}, {POWER * 100:.0f} % power)"
             )
     return lines
 
@@ -223,7 +223,7 @@ ONLINE_WEIGHTS = "evaluation-online-weights.csv"
 evaluate RUN --online-weights --csv RUN/evaluation-online-weights.csv``): the same run as the
 learner without policy averaging would have handed out (training is the same bit for bit)."""
 TEST_HEADER = (
-    f"| comparison | metric | difference | p | detectable at p < {STUDY_ALPHA:g}, {POWER:.0%} power |",
+    f"| comparison | metric | difference | p | detectable at p < {STUDY_ALPHA:g}, {POWER * 100:.0f} % power |",
     "|---|---|---|---|---|",
 )
 
@@ -264,11 +264,7 @@ def final_section(task: Task) -> tuple[list[str], list[tuple[object, ...]]]:
         success = _interval([row["success"] for row in episodes], 2)
         tracking = _interval([row["tracking_error"] for row in episodes], 4)
         lines.append(f"| reference: {REFERENCE_LABELS[name]} | - | {reward} | {success} | {tracking} | - | - |")
-    lines += [
-        "",
-        "| comparison | metric | difference | p | detectable at p < 0.01, 80 % power |",
-        "|---|---|---|---|---|",
-    ]
+    lines += ["", *TEST_HEADER]
     if "switching" in scores:
         for other in (arm for arm in scores if arm != "switching"):
             for key, label, digits in FINAL_METRICS[:2]:
@@ -301,11 +297,7 @@ def speed_section(task: Task) -> tuple[list[str], list[tuple[object, ...]]]:
         reached = sum(speed.episodes is not None for speed in per_seed)
         label = group_label(arm, task.arms[arm])
         lines.append(f"| {label} | {len(per_seed)} | {reached} of {len(per_seed)} | " + " | ".join(cells) + " |")
-    lines += [
-        "",
-        "| comparison | metric | difference | p | detectable at p < 0.01, 80 % power |",
-        "|---|---|---|---|---|",
-    ]
+    lines += ["", *TEST_HEADER]
     if "switching" in speeds:
         for other in (arm for arm in speeds if arm != "switching"):
             for key, label, digits in SPEED_METRICS:
@@ -438,7 +430,7 @@ def study_page(root: Path) -> list[Path]:
              f"Made by `marl-switch plot {root.as_posix()}` from the task folders' CSVs "
              f"({', '.join(task.name for task in tasks)}); each task's own page is its `summary.md`. "
              f"Tests are Welch's over seeds, read at p < {STUDY_ALPHA:g}; 'detectable' is the smallest true "
-             f"difference these seeds would find at p < {STUDY_ALPHA:g} with {POWER:.0%} power given their "
+             f"difference these seeds would find at p < {STUDY_ALPHA:g} with {POWER * 100:.0f} % power given their "
              "spread.", "", "![training curves](figures/training_reward.png)", ""]  # fmt: skip
     numbers: list[tuple[object, ...]] = []
     for task in tasks:
