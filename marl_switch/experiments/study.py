@@ -427,7 +427,7 @@ def study_page(root: Path) -> list[Path]:
     figure, curve_csv = plot_training(tasks, figures / "training_reward.png")
     atomic_write_text(figures / "training_reward.csv", curve_csv)
     lines = ["# Switching against single cameras, task by task", "",
-             f"Made by `marl-switch plot {root.as_posix()}` from the task folders' CSVs "
+             "Made by `marl-switch plot` on this folder, from the task folders' CSVs "
              f"({', '.join(task.name for task in tasks)}); each task's own page is its `summary.md`. "
              f"Tests are Welch's over seeds, read at p < {STUDY_ALPHA:g}; 'detectable' is the smallest true "
              f"difference these seeds would find at p < {STUDY_ALPHA:g} with {POWER * 100:.0f} % power given their "

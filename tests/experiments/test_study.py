@@ -97,3 +97,21 @@ def test_plot_on_a_folder_of_task_folders_writes_the_study_page(tmp_path, capsys
     first = (study / "summary.md").read_bytes(), (study / "summary.csv").read_bytes()
     assert cli.main(["plot", str(study)]) == 0
     assert ((study / "summary.md").read_bytes(), (study / "summary.csv").read_bytes()) == first
+
+
+def test_plot_regenerates_the_committed_study_byte_for_byte(tmp_path):
+    """results/decisive as committed: its study page and every task folder's tables come back
+    byte for byte from the CSVs (the issue's "regenerates byte-exact with marl-switch plot")."""
+    committed = ROOT / "results" / "decisive"
+    if not (committed / "summary.md").is_file():
+        pytest.skip("no committed study in this checkout")
+    copy = tmp_path / "decisive"
+    shutil.copytree(committed, copy, ignore=shutil.ignore_patterns("*.png"))
+    tables = ["summary.md", "summary.csv", "figures/training_reward.csv"]
+    for task in (path.name for path in committed.iterdir() if (path / "runs").is_dir()):
+        tables += [f"{task}/summary.md", f"{task}/summary.csv", f"{task}/figures/reward.csv"]
+    for name in tables:
+        (copy / name).unlink()
+    assert cli.main(["plot", str(copy)]) == 0
+    for name in tables:
+        assert (copy / name).read_bytes() == (committed / name).read_bytes(), name
