@@ -25,7 +25,6 @@ REFUSED_ALONE: dict[str, Any] = {
     "learner.device": "cuda:7",  # no such GPU here
     "env.faults.head.noise_level": 30.0,  # a noise level needs kind 'noise'
     "env.faults.hand.noise_level": 30.0,
-    "network.auxiliary_hidden": (64,),  # shapes a head that exists only with a privileged auxiliary weight
 }
 """Flags whose non-default values need another flag too (or a machine this is not): refused, by name."""
 EXPLICIT: dict[str, Any] = {
@@ -44,6 +43,7 @@ EXPLICIT: dict[str, Any] = {
     "learner.epsilon_start": 0.2,
     "learner.epsilon_min": 0.02,
     "learner.buffer_capacity": 4000,
+    "network.auxiliary_hidden": (64,),  # the default learner has the privileged head it shapes
 }
 
 
