@@ -315,8 +315,9 @@ def _plot(args: argparse.Namespace) -> int:
     if not results.is_dir():
         raise FileNotFoundError(f"no results folder {results}")
     report = plot_all(results)
-    if not report.written and task_folders(results):  # a study: a compare folder per task, then its page
-        written = [path for task in task_folders(results) for path in plot_all(task).written]
+    tasks = [] if report.written else task_folders(results)
+    if tasks:  # a study: a compare folder per task, then its page
+        written = [path for task in tasks for path in plot_all(task).written]
         report = dataclasses.replace(report, written=[*written, *study_page(results)])
     if not report.written:
         raise FileNotFoundError(

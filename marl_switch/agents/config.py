@@ -109,6 +109,9 @@ class LearnerConfig:
         "optimizer": "rmsprop",
         "reconstruction_weight": 0.0,
         "policy_average": 0.0,
+        "switcher_reward": "intrinsic",
+        "epsilon_schedule": "episode",
+        "epsilon_decay_fraction": 0.5,
     }
     """Fields added since 0.1 (field -> the value runs had before): older ``config.json`` files load as they ran."""
 

@@ -12,7 +12,6 @@ written through the Agg canvas, never pyplot, so no backend is chosen at import.
 from __future__ import annotations
 
 import io
-import json
 import math
 import statistics
 from collections.abc import Sequence
@@ -36,7 +35,9 @@ from marl_switch.results import (
     read_text_rows,
 )
 from marl_switch.sim.cameras import CAMERA_NAMES
+from marl_switch.train import config_io
 from marl_switch.train.closed_loop import summarize
+from marl_switch.train.config import TrainConfig
 from marl_switch.train.plots import moving_average
 from marl_switch.train.variants import VARIANT_SPECS, VARIANTS
 
@@ -73,14 +74,11 @@ never stand in for a learner without position labels."""
 
 def trained_with_privileged(runs: Sequence[Run]) -> bool:
     """Whether any of ``runs`` ran privileged training, by its ``config.json`` (the learner that ran)."""
-    for run in runs:
-        if not run.path.config.is_file():
-            continue
-        recorded = json.loads(run.path.config.read_text())
-        learner = recorded.get("run", recorded)["learner"]
-        if learner.get("privileged_auxiliary_weight", 0.0) > 0:
-            return True
-    return False
+    return any(
+        config_io.load_json(TrainConfig, run.path.config).run_learner.privileged_auxiliary_weight > 0
+        for run in runs
+        if run.path.config.is_file()
+    )
 
 
 def group_label(name: str, runs: Sequence[Run]) -> str:
@@ -154,7 +152,7 @@ def _ordered(groups: dict[str, list[Run]]) -> list[str]:
     return sorted(groups, key=lambda name: order.index(name) if name in order else len(order))
 
 
-def _save(figure: Figure, path: Path) -> None:
+def save_png(figure: Figure, path: Path) -> None:
     buffer = io.BytesIO()
     figure.savefig(buffer, format="png", dpi=110)
     atomic_write_bytes(path, buffer.getvalue())
@@ -220,7 +218,7 @@ def plot_curves(
     axis.grid(alpha=0.3)
     axis.legend(fontsize=8)
     figure.tight_layout()
-    _save(figure, path)
+    save_png(figure, path)
     atomic_write_text(path.with_suffix(".csv"), csv_text(("episode", "variant", "mean", "low", "high", "seeds"), rows))
     return path
 
@@ -278,7 +276,7 @@ def plot_camera_usage(step_groups: dict[str, list[dict[str, str]]], path: Path) 
     right.legend(fontsize=7)
     figure.suptitle("Camera chosen (greedy evaluation episodes)")
     figure.tight_layout()
-    _save(figure, path)
+    save_png(figure, path)
     atomic_write_text(path.with_suffix(".csv"), csv_text(("variant", "by", "group", "hand_share", "steps"), rows))
     return path
 
@@ -320,7 +318,7 @@ def plot_closed_loop(groups: dict[str, list[Run]], path: Path) -> Path | None:
         axis.grid(alpha=0.3, axis="y")
     figure.suptitle("Closed-loop check per variant: each evaluation episode beside a twin with another cube")
     figure.tight_layout()
-    _save(figure, path)
+    save_png(figure, path)
     atomic_write_text(path.with_suffix(".csv"), csv_text(("variant", "figure", "seed_index", "value"), rows))
     return path
 

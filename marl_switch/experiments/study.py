@@ -27,6 +27,7 @@ import json
 import statistics
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -43,6 +44,7 @@ from marl_switch.experiments.figures import (
     group_label,
     load_reference,
     load_runs,
+    save_png,
 )
 from marl_switch.experiments.page import task_of
 from marl_switch.experiments.power import POWER, detectable_difference, plan, switching_headroom
@@ -50,7 +52,6 @@ from marl_switch.experiments.reference import evaluation_seeds
 from marl_switch.experiments.stats import mean_ci, welch
 from marl_switch.results import (
     ResultsDir,
-    atomic_write_bytes,
     atomic_write_text,
     csv_text,
     read_numeric_rows,
@@ -86,11 +87,26 @@ class Task:
         head = statistics.fmean(row["reward"] for row in self.reference["head"])
         return (blind + head) / 2
 
-    @property
+    @cached_property
     def env(self) -> SawyerSwitchConfig:
         """The task's env, as its first run recorded it."""
         run = next(run for runs in self.arms.values() for run in runs)
         return config_io.load_json(TrainConfig, run.path.config).env
+
+    @cached_property
+    def title(self) -> str:
+        """The task preset the env is, else the folder's name."""
+        return task_of(self.env) or self.name
+
+    @cached_property
+    def scores(self) -> dict[str, list[dict[str, float]]]:
+        """Per arm, each evaluated seed's ``final_scores`` (computed once: the closed-loop summary is not free)."""
+        return {arm: [final_scores(run) for run in evaluated(runs)] for arm, runs in self.arms.items()}
+
+    @cached_property
+    def speeds(self) -> dict[str, list[Speed]]:
+        """Per arm, each seed's ``learning_speed`` to this task's halfway."""
+        return {arm: [learning_speed(run, self.halfway) for run in runs] for arm, runs in self.arms.items()}
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -172,14 +188,18 @@ def _interval(values: Sequence[float], digits: int) -> str:
     return mean_ci(values).text(f".{digits}f")
 
 
+def _detectable(a: Sequence[float], b: Sequence[float]) -> float:
+    """The smallest difference seeds with these spreads detect at p < STUDY_ALPHA (nan without spread)."""
+    sds = (statistics.stdev(a), statistics.stdev(b))
+    return detectable_difference(min(len(a), len(b)), *sds, alpha=STUDY_ALPHA) if sum(sds) > 0 else float("nan")
+
+
 def _test_cells(a: Sequence[float], b: Sequence[float], digits: int) -> tuple[str, str, str]:
     """Difference with its interval, p, and the difference these seeds detect at 80 % power."""
     if len(a) < 2 or len(b) < 2:
         return "-", "-", "-"
     comparison = welch(a, b)
-    sds = (statistics.stdev(a), statistics.stdev(b))
-    detectable = detectable_difference(min(len(a), len(b)), *sds, alpha=STUDY_ALPHA) if sum(sds) > 0 else float("nan")
-    return comparison.text(f"+.{digits}f"), f"{comparison.p_value:.3g}", f"{detectable:.{digits}f}"
+    return comparison.text(f"+.{digits}f"), f"{comparison.p_value:.3g}", f"{_detectable(a, b):.{digits}f}"
 
 
 def verdict_lines(task: Task) -> list[str]:
@@ -189,11 +209,11 @@ def verdict_lines(task: Task) -> list[str]:
     seeds would have detected (what a "no difference" rules out)."""
     if "switching" not in task.arms:
         return []
-    halfway = task.halfway
-    scores = {
-        arm: [{**final_scores(run), "area": learning_speed(run, halfway).area} for run in evaluated(runs)]
-        for arm, runs in task.arms.items()
-    }
+    scores = {}
+    for arm, runs in task.arms.items():  # each evaluated seed's scores with the area of its training curve
+        per_seed = iter(task.scores[arm])
+        speeds = zip(runs, task.speeds[arm], strict=True)
+        scores[arm] = [{**next(per_seed), "area": speed.area} for run, speed in speeds if run.evaluation]
     lines = []
     for other in (arm for arm in scores if arm != "switching"):
         for key, label, digits in (*FINAL_METRICS[:2], ("area", "area under the training curve (m)", 3)):
@@ -208,11 +228,9 @@ def verdict_lines(task: Task) -> list[str]:
                 word = "higher" if comparison.difference > 0 else "lower"
                 lines.append(f"- switching against {other}, {label}: **decided, switching {word}**, {difference}")
                 continue
-            sds = (statistics.stdev(a), statistics.stdev(b))
-            detectable = detectable_difference(min(len(a), len(b)), *sds, alpha=STUDY_ALPHA) if sum(sds) else 0.0
             lines.append(
                 f"- switching against {other}, {label}: **not decided**, {difference}; with {len(a)} and {len(b)} "
-                f"seeds and this spread only a difference of {detectable:.{digits}f} or more would be found "
+                f"seeds and this spread only a difference of {_detectable(a, b):.{digits}f} or more would be found "
                 f"(p < {STUDY_ALPHA:g}, {POWER * 100:.0f} % power)"
             )
     return lines
@@ -229,7 +247,7 @@ TEST_HEADER = (
 
 
 def final_section(task: Task) -> tuple[list[str], list[tuple[object, ...]]]:
-    scores = {arm: [final_scores(run) for run in evaluated(runs)] for arm, runs in task.arms.items()}
+    scores = task.scores
     lines = [
         "| arm | seeds | " + " | ".join(label for _, label, _ in FINAL_METRICS) + " | reward per seed (m) |",
         "|---|---|" + "---|" * len(FINAL_METRICS) + "---|",
@@ -276,10 +294,9 @@ def final_section(task: Task) -> tuple[list[str], list[tuple[object, ...]]]:
 
 
 def speed_section(task: Task) -> tuple[list[str], list[tuple[object, ...]]]:
-    halfway = task.halfway
-    speeds = {arm: [learning_speed(run, halfway) for run in runs] for arm, runs in task.arms.items()}
+    speeds = task.speeds
     lines = [
-        f"Halfway from the blind reach to head-perception on this task: {halfway:.3f} m (the trailing "
+        f"Halfway from the blind reach to head-perception on this task: {task.halfway:.3f} m (the trailing "
         f"{SPEED_WINDOW}-episode mean of the training reward).",
         "",
         "| arm | seeds | reached halfway | " + " | ".join(label for _, label, _ in SPEED_METRICS) + " |",
@@ -359,7 +376,7 @@ def power_section(task: Task) -> list[str]:
     """Seeds per arm for the effect switching-perception shows over the better single-camera
     perception on this task's episodes, at p < STUDY_ALPHA and 80 % power, from the spread of
     ``POWER_ARMS``' seeds."""
-    scores = {arm: [final_scores(run)["reward"] for run in evaluated(task.arms.get(arm, []))] for arm in POWER_ARMS}
+    scores = {arm: [seed["reward"] for seed in task.scores.get(arm, [])] for arm in POWER_ARMS}
     if any(len(values) < 2 for values in scores.values()) or "switching" not in task.reference:
         return []
     names = ("oracle", "switching", "head", "hand")
@@ -402,17 +419,13 @@ def plot_training(tasks: Sequence[Task], path: Path) -> tuple[Path, str]:
                              label=f"reference: {REFERENCE_LABELS[name]}")  # fmt: skip
         shown = [row[3] for row in rows if row[0] == task.name] + [line.get_ydata()[0] for line in axis.lines[-3:]]
         axis.set_ylim(min(0.0, min(shown)) - 0.05, max(shown) + 0.05)  # bands over 2-3 seeds run far off
-        axis.set_title(f"task: {task_of(task.env) or task.name}")
+        axis.set_title(f"task: {task.title}")
         axis.set_xlabel("episode")
         axis.set_ylabel(f"training reward (m), trailing {SPEED_WINDOW}-episode mean")
         axis.grid(alpha=0.3)
         axis.legend(fontsize=7, loc="lower right")
     figure.tight_layout()
-    import io
-
-    buffer = io.BytesIO()
-    figure.savefig(buffer, format="png", dpi=100)
-    atomic_write_bytes(path, buffer.getvalue())
+    save_png(figure, path)
     return path, csv_text(("task", "arm", "episode", "mean", "low", "high"), rows)
 
 
@@ -437,7 +450,7 @@ def study_page(root: Path) -> list[Path]:
         final, final_rows = final_section(task)
         speed, speed_rows = speed_section(task)
         camera, camera_rows = camera_section(task)
-        lines += [f"## Task `{task_of(task.env) or task.name}` ({task.name}/)", "", "### Final performance", "",
+        lines += [f"## Task `{task.title}` ({task.name}/)", "", "### Final performance", "",
                   *final, "", "### Learning speed", "", *speed, "", "### Camera use", "", *camera, ""]  # fmt: skip
         lines += ["### Verdict", "", *verdict_lines(task), ""]
         sizing = power_section(task)

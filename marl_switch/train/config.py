@@ -188,6 +188,7 @@ class TrainConfig:
             "learner": {"switcher_reward": spec.switcher_reward},
         }
         renamed = {"env": SawyerSwitchConfig.RENAMED_FIELDS, "learner": {}}
+        defaults = {"env": to_dict(SawyerSwitchConfig()), "learner": to_dict(LearnerConfig())}
         for section, values in ran.items():
             given = upgraded.get(section)
             if isinstance(given, Mapping):
@@ -195,7 +196,13 @@ class TrainConfig:
                     renamed[section].get(key, key) if renamed[section].get(key) not in given else key: value
                     for key, value in given.items()
                 }
-                upgraded[section] = {key: value for key, value in given.items() if values.get(key, object()) != value}
+                # the default in place of the value the run set, not a missing field: the section stays
+                # whole, so the fields added since load as the file's version ran (ADDED_FIELDS), not as
+                # today's default learner
+                upgraded[section] = {
+                    key: defaults[section][key] if values.get(key, object()) == value else value
+                    for key, value in given.items()
+                }
         return upgraded
 
     @property

@@ -139,6 +139,27 @@ def test_a_whole_config_json_from_before_the_wrist_camera_mount_loads_as_it_ran(
     assert config_io.load_json(TrainConfig, partial).env.sim.hand_camera_mount == "eye_in_hand"
 
 
+@pytest.mark.parametrize("folder", ["medium", "quick"])
+def test_a_whole_older_learner_section_loads_as_it_ran_not_as_todays_default_learner(folder):
+    """Both folders' runs predate the replay and privileged options, and quick's the epsilon
+    schedule and the switcher reward too: they ran the paper's learner (the fields their files
+    recorded, the rest as LearnerConfig.ADDED_FIELDS says), whatever today's default preset is."""
+    from pathlib import Path
+
+    from marl_switch.agents.config import LearnerConfig
+    from marl_switch.agents.presets import learner_preset
+
+    saved = Path(__file__).resolve().parents[2] / "results" / folder / "runs" / "switching-seed0" / "config.json"
+    if not saved.is_file():
+        pytest.skip(f"no committed {folder} results in this checkout")
+    recorded = json.loads(saved.read_text())["learner"]
+    assert "updates_per_trigger" not in recorded and "privileged_auxiliary_weight" not in recorded
+    learner = config_io.load_json(TrainConfig, saved).learner
+    assert learner == config_io.from_dict(LearnerConfig, {**LearnerConfig.ADDED_FIELDS, **recorded})
+    assert (learner.updates_per_trigger, learner.privileged_auxiliary_weight, learner.policy_average) == (1, 0.0, 0.0)
+    assert learner != learner_preset("privileged-averaged")
+
+
 def test_resume_reads_an_older_checkpoints_config_as_it_ran(tmp_path):
     """A checkpoint's config in the older format (the run env in ``env``, no wrist camera mount)
     is the same run as today's config of it, and not the same as today's default mount."""
