@@ -29,3 +29,9 @@ def test_ci_runs_the_readme_test_command_verbatim():
 def test_torch_is_declared_as_a_range():
     pyproject = (ROOT / "pyproject.toml").read_text()
     assert '"torch>=2.2"' in pyproject
+
+
+def test_getting_started_gives_the_readme_two_commands():
+    """The site's getting-started page repeats the two commands: it must repeat them exactly."""
+    page = (ROOT / "docs" / "getting-started.md").read_text()
+    assert re.findall(r"```bash\n(python3 -m venv .venv.*?)\n```", page) == readme_commands()

@@ -22,7 +22,7 @@ control one joint (decrease, keep or increase its angle by `joint_step`); an eig
 task of "Learning State Switching for Improved Exploration in Multi-sensor Environments",
 section 3.
 
-### Observations
+## Observations
 Every agent observes the image of the active camera (grayscale, from the camera chosen
 by the switcher's previous action), the seven joint angles, the active camera index
 (0 head, 1 hand) and, by default, a one-hot id of itself. Options: `obs_layout="flat"`
@@ -31,7 +31,7 @@ by the switcher's previous action), the seven joint angles, the active camera in
 channels per frame (head, hand) and there is no `camera` entry. The image array is shared
 by all agents' observations and is read-only.
 
-### Actions
+## Actions
 Joint agents: 0 decrease, 1 keep, 2 increase. Switcher (ternary, the default): 0 head,
 1 keep, 2 hand, so every agent has the same Discrete(3) (what SuperSuit, SB3 and
 Tianshou need); binary: 0 head, 1 hand. In the fixed modes (`head`, `hand`, `both`) there
@@ -40,13 +40,13 @@ one-element arrays; anything else raises `InvalidActionError` naming the agent, 
 and the space. Every live agent must act (`MissingActionError`) unless
 `missing_actions="noop"`, which gives a missing agent its no-op (keep).
 
-### Rewards
+## Rewards
 Every joint agent receives r_ext = d_k - d_(k+1), the decrease of the end-point-to-cube
 distance in metres; over an episode these sum to d_0 - d_final. The switcher receives the
 same r_ext (or 0 with `switcher_reward="none"`): the paper's intrinsic switching reward
 depends on the learner's Q-values and is computed by the learner, not the env.
 
-### Episodes
+## Episodes
 Reset puts the arm in `start_pose` (the wrist camera looking down at the table), each
 joint moved by up to `start_joint_noise`, and draws the cube's start by `cube.start`
 (default: towards the left or the right of the robot; `normal`: one normal with 3 sigma at
@@ -85,7 +85,7 @@ this step: -1 for a camera that delivered none (not observed), the centroid also
 image shows no cube; a blacked-out image shows none (0 pixels), a frozen one shows the cube
 where it was when the camera froze.
 
-### Camera faults
+## Camera faults
 `faults=FaultConfig(head=CameraFaults(...), hand=CameraFaults(...))` gives each camera a
 seeded fault process (`marl_switch.envs.faults`): a working camera fails once every
 `mean_steps_between` steps on average and stays failed `mean_outage` steps on average
@@ -102,7 +102,7 @@ strings (`camera` as an index, 2 for "both"; one `cube_visible_<camera>` and one
 `cube_pixels` summed over the rendered cameras; no centroids; `tracking_error` NaN until
 the last step), for libraries that turn infos into tensors with a spec (TorchRL, BenchMARL).
 
-### Saved state
+## Saved state
 `state = env.save_state()` / `env.restore_state(state)`: joint positions and velocities,
 motor targets, the cube and its motion, the RNG, step counter, active camera, frame stack,
 actuation delay queue and camera faults (their state, frozen frames and generators), as
@@ -111,17 +111,17 @@ give bit-identical observations, rewards and infos. `copy.deepcopy` and `pickle`
 running env (parallel or AEC) go through it, so a copy carries on mid-episode and then
 branches independently of the original (planning, replay checks, debugging).
 
-### Rendering
+## Rendering
 `render_mode="rgb_array"` returns the third-person view with both camera images beside
 it; `"human"` shows it in a window, or, with no display, warns once and draws nothing.
 `render()` ignores a positional mode (the mode is fixed at construction).
 
-### Arguments
+## Arguments
 `sawyer_switch_v0.parallel_env(config=None, render_mode=None, **overrides)`: `config` is
 a `SawyerSwitchConfig`; keyword overrides replace its fields (see that class for all of
 them, e.g. `cameras`, `switcher_actions`, `max_cycles`, `obs_layout`, `cube`).
 
-### Version history
+## Version history
 * v0: initial release. Its task is the `v0` preset (`marl_switch.envs.presets`); the
   default task since adds the gripper, full-field-of-view images, start-pose noise and
   left / right cube starts, and the eye-in-hand wrist camera on the gripper
