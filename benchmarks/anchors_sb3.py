@@ -34,13 +34,13 @@ import numpy as np
 from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import SubprocVecEnv
 
+from marl_switch.control.interface import Actions, Controller
 from marl_switch.envs.observations import Observation
 from marl_switch.envs.sawyer_switch_system import SawyerSwitchSystemEnv
 from marl_switch.experiments.profiles import PROFILES
 from marl_switch.results import atomic_write_text, read_numeric_rows, records_csv
 from marl_switch.train.closed_loop import summarize
 from marl_switch.train.config import TrainConfig
-from marl_switch.train.policy import Actions, Controller
 from marl_switch.train.trainer import evaluate_policy
 
 ROLLOUT_PER_ENV = 512

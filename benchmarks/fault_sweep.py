@@ -22,10 +22,10 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
+from marl_switch.control.controllers import ControllerName
 from marl_switch.envs.config import SawyerSwitchConfig
 from marl_switch.envs.faults import CameraFaults, FaultConfig
 from marl_switch.envs.presets import FAULTS_CUBE_KICK, FAULTS_CUBE_SPEED
-from marl_switch.experiments.controllers import ControllerName
 from marl_switch.experiments.diagnose import intervals, run_diagnosis
 from marl_switch.results import atomic_write_text, read_text_rows, records_csv
 

@@ -65,8 +65,8 @@ def record(
 
 def oracle(env: SawyerSwitchEnv) -> Any:
     """The reference controller that knows where the cube is (it reaches greedily for it)."""
-    from marl_switch.experiments.controllers import make_controller
-    from marl_switch.experiments.reaching import ArmModel
+    from marl_switch.control.controllers import make_controller
+    from marl_switch.control.reaching import ArmModel
 
     return make_controller("oracle", env.config, ArmModel(env.config))
 

@@ -17,10 +17,10 @@ from pathlib import Path
 import numpy as np
 from PIL import Image, ImageDraw
 
+from marl_switch.control.controllers import make_controller
+from marl_switch.control.reaching import ArmModel
 from marl_switch.envs import sawyer_switch_v0
 from marl_switch.envs.faults import FAULT_KINDS, CameraFaults, FaultConfig, FaultKind
-from marl_switch.experiments.controllers import make_controller
-from marl_switch.experiments.reaching import ArmModel
 from marl_switch.sim.cameras import CAMERA_NAMES
 
 NOISE_LEVEL = 40.0

@@ -3,7 +3,7 @@
 ``oracle`` knows the cube position and reaches greedily (coordinate descent on a
 kinematic model of the arm); ``blind`` reaches for the centre of the start distribution;
 ``head`` / ``hand`` / ``switching`` see the cube only through their camera's
-segmentation mask (see marl_switch/experiments/controllers.py). ``marl-switch diagnose``
+segmentation mask (see marl_switch/control/controllers.py). ``marl-switch diagnose``
 runs the same controllers with intervals, tests and a figure.
 
     python examples/scripted_reach.py --episodes 20 --seed 0 --controller oracle --closed-loop
@@ -20,11 +20,11 @@ from typing import Any
 
 from tqdm import tqdm
 
+from marl_switch.control.controllers import CONTROLLERS, ControllerName, make_controller
+from marl_switch.control.reaching import ArmModel
 from marl_switch.envs import sawyer_switch_v0
 from marl_switch.envs.system import SystemView
-from marl_switch.experiments.controllers import CONTROLLERS, ControllerName, make_controller
 from marl_switch.experiments.diagnose import controller_row
-from marl_switch.experiments.reaching import ArmModel
 from marl_switch.train.closed_loop import ClosedLoopFigures, pair_figures, summarize, twin_options
 from marl_switch.train.config import TWIN_SEED
 from marl_switch.train.episode import play, run_episode

@@ -29,9 +29,9 @@ from typing import Any
 
 try:
     from marl_switch.agents.presets import PRESETS, describe, learner_preset
+    from marl_switch.control.controllers import CONTROLLERS
     from marl_switch.envs.config import SawyerSwitchConfig
     from marl_switch.envs.presets import TASK_PRESETS, task_preset
-    from marl_switch.experiments.controllers import CONTROLLERS
     from marl_switch.experiments.diagnose import (
         DEFAULT_EPISODES,
         DiagnoseTask,

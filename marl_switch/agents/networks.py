@@ -14,6 +14,7 @@ can run in bfloat16 under autocast (``LearnerConfig.precision``); the heads alwa
 
 from __future__ import annotations
 
+import copy
 import itertools
 import math
 from dataclasses import dataclass
@@ -230,6 +231,20 @@ class QNetwork(nn.Module):
         for a, b in itertools.pairwise((inputs, *hidden)):
             layers += [nn.Linear(a, b), nn.ReLU()]
         return nn.Sequential(*layers, nn.Linear(hidden[-1], outputs))
+
+    def value_copy(self) -> QNetwork:
+        """A frozen copy of the layers that give Q-values (trunk and heads), for a target network.
+
+        A target network only bootstraps Q-values, so it carries neither the auxiliary head nor
+        the image decoder: their weights would be copied, soft-updated and checkpointed for
+        nothing. ``soft_update`` and checkpoints match parameters by name."""
+        auxiliary, decoder = self.auxiliary, self.decoder
+        self.auxiliary = self.decoder = None
+        try:
+            clone = copy.deepcopy(self)
+        finally:
+            self.auxiliary, self.decoder = auxiliary, decoder
+        return clone.requires_grad_(False)
 
     def forward(self, images: Tensor, joints: Tensor) -> Tensor:
         """``images``: uint8 (B, H, W, C), not read without ``image_input``; ``joints``: (B, n_joints) in rad."""

@@ -21,7 +21,7 @@ from __future__ import annotations
 import copy
 import threading
 import warnings
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -60,9 +60,23 @@ def build_optimizer(net: nn.Module, learner: LearnerConfig) -> RMSprop | torch.o
 
 @torch.no_grad()
 def soft_update(target: nn.Module, online: nn.Module, weight: float) -> None:
-    """phi_t <- weight * phi + (1 - weight) * phi_t, for every parameter."""
-    for target_param, online_param in zip(target.parameters(), online.parameters(), strict=True):
-        target_param.lerp_(online_param, weight)
+    """phi_t <- weight * phi + (1 - weight) * phi_t, for every parameter of the target.
+
+    Parameters are matched by name: a target may hold fewer layers than its online network
+    (``QNetwork.value_copy`` leaves out the auxiliary head and the decoder)."""
+    online_params = dict(online.named_parameters())
+    for name, target_param in target.named_parameters():
+        target_param.lerp_(online_params[name], weight)
+
+
+def value_layers(saved: Mapping[str, Tensor], target: nn.Module) -> dict[str, Tensor]:
+    """A saved target network's weights without the layers a target no longer carries.
+
+    Checkpoints written before ``QNetwork.value_copy`` hold the target's copies of the auxiliary
+    head and the decoder, which were never used: they are dropped, and whatever the target does
+    need must be there (``load_state_dict`` stays strict about missing weights)."""
+    keep = target.state_dict().keys()
+    return {name: value for name, value in saved.items() if name in keep}
 
 
 def resolve_device(name: str) -> torch.device:
@@ -142,7 +156,7 @@ class SwitchingDQN:
                 mode: QNetwork(layout, network, trunk_autocast=autocast, decoder=decoder).to(self.device)
                 for mode in self.modes
             }
-        self.target = {mode: copy.deepcopy(net).requires_grad_(False) for mode, net in self.online.items()}
+        self.target = {mode: net.value_copy() for mode, net in self.online.items()}
         self.averaged = (
             {mode: copy.deepcopy(net).requires_grad_(False) for mode, net in self.online.items()}
             if learner.policy_average > 0
@@ -441,7 +455,7 @@ class SwitchingDQN:
         online = state["averaged" if deployed else "online"]
         for mode in self.modes:
             self.online[mode].load_state_dict(online[mode])
-            self.target[mode].load_state_dict(state["target"][mode])
+            self.target[mode].load_state_dict(value_layers(state["target"][mode], self.target[mode]))
             if self.averaged is not None:
                 self.averaged[mode].load_state_dict(state.get("averaged", online)[mode])
         if self.config.background_updates:

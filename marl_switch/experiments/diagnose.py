@@ -27,11 +27,11 @@ import numpy as np
 from numpy.typing import NDArray
 from tqdm import tqdm
 
+from marl_switch.control.controllers import CONTROLLERS, ControllerName, make_controller
+from marl_switch.control.reaching import ArmModel
 from marl_switch.envs.config import SawyerSwitchConfig
 from marl_switch.envs.sawyer_switch import SawyerSwitchEnv
 from marl_switch.envs.system import SystemView
-from marl_switch.experiments.controllers import CONTROLLERS, ControllerName, make_controller
-from marl_switch.experiments.reaching import ArmModel
 from marl_switch.experiments.stats import Comparison, Interval, mean_ci, welch
 from marl_switch.results import atomic_write_bytes, atomic_write_text, csv_text, records_csv
 from marl_switch.sim.cameras import CAMERA_NAMES

@@ -13,8 +13,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from marl_switch.control.controllers import CONTROLLERS
 from marl_switch.envs.config import SawyerSwitchConfig
-from marl_switch.experiments.controllers import CONTROLLERS
 from marl_switch.experiments.diagnose import CONTROLLER_EPISODE_COLUMNS, run_diagnosis
 from marl_switch.results import ResultsDir, atomic_write_text, count_rows, records_csv
 from marl_switch.train.config import EVALUATION_SEED

@@ -30,6 +30,8 @@ from marl_switch.agents.config import LearnerConfig
 from marl_switch.agents.exploration import epsilon_schedule
 from marl_switch.agents.networks import HeadLayout
 from marl_switch.agents.switching_dqn import SwitchingDQN, resolve_device
+from marl_switch.control.controllers import make_controller
+from marl_switch.control.reaching import ArmModel
 from marl_switch.envs import sawyer_switch_v0
 from marl_switch.envs.actions import SWITCHER
 from marl_switch.envs.config import MAX_EXTRINSIC_REWARD, SawyerSwitchConfig
@@ -168,13 +170,7 @@ def build_policy(
 
 
 def switching_rule_controller(env: SawyerSwitchConfig) -> CameraChooser:
-    """diagnose's switching-perception controller for ``env`` (the ``rule-switch`` variant's cameras).
-
-    Imported here, not at the top: the reference controllers live with the experiments, which
-    build on this module; this one diagnostic variant borrows their camera rule."""
-    from marl_switch.experiments.controllers import make_controller
-    from marl_switch.experiments.reaching import ArmModel
-
+    """diagnose's switching-perception controller for ``env`` (the ``rule-switch`` variant's cameras)."""
     return make_controller("switching", env, ArmModel(env))
 
 

@@ -49,7 +49,7 @@ class VariantSpec:
     choice; ``random``, uniform at random every step from the policy's own seeded generator (the
     switcher head is still trained, on the random switches, so that the shared trunk gets the
     same gradients as in ``switching``, but its choice is never used); ``rule``, diagnose's
-    switching-perception rule (``experiments.controllers``: keep a camera while it sees the cube,
+    switching-perception rule (``control.controllers``: keep a camera while it sees the cube,
     else look where the estimate lies), which reads the observed camera's segmentation mask, so
     the variant is a diagnostic (the switcher head is trained on the rule's switches)."""
     diagnostic: bool = False

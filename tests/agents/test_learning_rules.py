@@ -9,6 +9,7 @@ test_intrinsic.py.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 
 import numpy as np
@@ -180,6 +181,10 @@ class TableQ(nn.Module):
     def forward(self, images: Tensor, joints: Tensor) -> Tensor:
         q = self.theta.unsqueeze(0).expand(len(images), -1, -1)
         return q.masked_fill(~self.valid, float("-inf"))
+
+    def value_copy(self) -> TableQ:
+        """As ``QNetwork.value_copy``: a frozen copy for the target (this network is all Q layers)."""
+        return copy.deepcopy(self).requires_grad_(False)
 
 
 def theta(net: nn.Module) -> Tensor:

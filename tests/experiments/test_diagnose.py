@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 
 from marl_switch.cli import main
+from marl_switch.control.controllers import CONTROLLERS, CameraEstimate, make_controller
+from marl_switch.control.reaching import ArmModel
 from marl_switch.envs.config import SawyerSwitchConfig
 from marl_switch.envs.presets import task_preset
-from marl_switch.experiments.controllers import CONTROLLERS, CameraEstimate, make_controller
 from marl_switch.experiments.diagnose import comparisons, intervals, run_diagnosis, target_checks, visibility
-from marl_switch.experiments.reaching import ArmModel
 from marl_switch.sim.cube_motion import CubeMotionConfig
 
 STATIC = dict(max_cycles=25, cube=CubeMotionConfig(model="static"))

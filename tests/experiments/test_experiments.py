@@ -12,9 +12,9 @@ from pathlib import Path
 import pytest
 
 from marl_switch import cli
+from marl_switch.control.controllers import CONTROLLERS
 from marl_switch.experiments import PROFILES, plot_all, run_comparison, run_transfer
 from marl_switch.experiments.compare import comparison_specs
-from marl_switch.experiments.controllers import CONTROLLERS
 from marl_switch.experiments.runs import RunError, execute_run
 from marl_switch.train.config_io import ConfigError
 from marl_switch.train.variants import COMPARED_VARIANTS

@@ -9,18 +9,18 @@ import numpy as np
 import pytest
 
 from marl_switch.cli import main
-from marl_switch.envs.config import SawyerSwitchConfig
-from marl_switch.envs.domain import DomainConfig
-from marl_switch.envs.faults import CameraFaults, FaultConfig
-from marl_switch.experiments.controllers import (
+from marl_switch.control.controllers import (
     RECHECK_STEPS,
     CameraEstimate,
     ImageCheck,
     make_controller,
     noise_level,
 )
+from marl_switch.control.reaching import ArmModel
+from marl_switch.envs.config import SawyerSwitchConfig
+from marl_switch.envs.domain import DomainConfig
+from marl_switch.envs.faults import CameraFaults, FaultConfig
 from marl_switch.experiments.diagnose import FAULT_TARGETS, run_diagnosis, summary_markdown, target_checks
-from marl_switch.experiments.reaching import ArmModel
 
 SHORT: dict[str, Any] = {"max_cycles": 20}
 

@@ -6,13 +6,13 @@ from typing import Any
 
 import numpy as np
 
+from marl_switch.control.controllers import make_controller
+from marl_switch.control.reaching import ArmModel
 from marl_switch.envs.config import SawyerSwitchConfig
 from marl_switch.envs.faults import CameraFaults, FaultConfig
 from marl_switch.envs.sawyer_switch import SawyerSwitchEnv
 from marl_switch.envs.system import SystemView
-from marl_switch.experiments.controllers import make_controller
 from marl_switch.experiments.fault_use import faulty_shares, random_switching_shares
-from marl_switch.experiments.reaching import ArmModel
 from marl_switch.train.episode import run_episode
 from marl_switch.train.observers import StepLog
 

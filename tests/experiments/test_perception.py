@@ -8,9 +8,9 @@ import dataclasses
 import numpy as np
 import pytest
 
+from marl_switch.control.reaching import ArmModel
 from marl_switch.envs.config import SawyerSwitchConfig
 from marl_switch.envs.sawyer_switch import SawyerSwitchEnv
-from marl_switch.experiments.reaching import ArmModel
 from marl_switch.sim.cameras import CameraPose, back_project, camera_specs, pixel_ray
 
 PUBLISHED = camera_specs("published")  # written for the published wrist camera

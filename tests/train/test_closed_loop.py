@@ -11,6 +11,7 @@ import pytest
 from numpy.typing import NDArray
 
 from examples import scripted_reach
+from marl_switch.control.interface import Controller
 from marl_switch.envs import sawyer_switch_v0
 from marl_switch.envs.actions import SWITCHER
 from marl_switch.envs.system import SystemView
@@ -26,7 +27,6 @@ from marl_switch.train.closed_loop import (
 )
 from marl_switch.train.config import TWIN_SEED
 from marl_switch.train.episode import play
-from marl_switch.train.policy import Controller
 from marl_switch.train.trainer import CHECKPOINT
 from tests.train.helpers import fast
 

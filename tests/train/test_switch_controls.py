@@ -71,8 +71,8 @@ def test_rule_switch_looks_through_the_camera_the_switching_rule_picks(monkeypat
     observations and infos afresh, picks at step k; the stored switcher action is that camera (the
     switcher head learns the rule's switches). Rejects the learned switcher's choice and a rule
     that keeps one controller's estimate across envs or episodes."""
-    from marl_switch.experiments.controllers import make_controller
-    from marl_switch.experiments.reaching import ArmModel
+    from marl_switch.control.controllers import make_controller
+    from marl_switch.control.reaching import ArmModel
 
     blackouts = FaultConfig(head=CameraFaults(kind="blackout", mean_steps_between=6.0, mean_outage=4.0))
     config = fast(variant="rule-switch", episodes=2, env=dataclasses.replace(FAST.env, max_cycles=30, faults=blackouts))

@@ -1,6 +1,6 @@
 """Reference controllers that bound what each camera is worth, behind one small interface.
 
-Every controller is a policy (``train.policy.Controller``): it decides one system action
+Every controller is a policy (``control.interface.Controller``): it decides one system action
 for the system's observation and info each step (``decide(observation, info)``), so any
 controller runs on any episode through the same loop, exactly as a learned policy would.
 
@@ -42,6 +42,8 @@ from typing import Any, Literal, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from marl_switch.control.interface import Controller
+from marl_switch.control.reaching import ArmModel, GreedyReacher
 from marl_switch.envs.actions import (
     HAND,
     HEAD,
@@ -50,11 +52,9 @@ from marl_switch.envs.actions import (
 )
 from marl_switch.envs.config import SawyerSwitchConfig
 from marl_switch.envs.observations import Observation
-from marl_switch.experiments.reaching import ArmModel, GreedyReacher
 from marl_switch.sim.cameras import CAMERA_NAMES, CameraName
 from marl_switch.sim.scene import CUBE_CENTER_Z
 from marl_switch.sim.types import FloatArray
-from marl_switch.train.policy import Controller
 
 ControllerName = Literal["oracle", "blind", "head", "hand", "switching"]
 CONTROLLERS: tuple[ControllerName, ...] = ("oracle", "blind", "head", "hand", "switching")
