@@ -1,7 +1,7 @@
 """Env steps per second against an earlier commit, and cube visibility against its renders.
 
 Both trees are measured in one run on the same machine: the base commit is checked out
-into a temporary git worktree, and every measurement runs in a fresh subprocess that
+into a temporary folder (``git archive``, benchmarks/runner.py), and every measurement runs in a fresh subprocess that
 imports ``marl_switch`` from one tree (checked), so neither tree's import state or
 caches leak into the other's. Repetitions alternate between the trees (and which goes
 first), so machine noise hits both alike; the speed-up is the ratio of the medians.
@@ -18,22 +18,18 @@ config and reports ``infos["cube_visible"]`` (the rendered camera from its mask,
 from the ray test). The trajectories must match (checked); the share of (state, camera)
 pairs on which the two agree is printed, and how many observed images are bit-identical.
 
-    python benchmarks/env_speedup.py --base c73c28b [--steps 1500] [--repeats 5] [--episodes 8]
+    python -m benchmarks.env_speedup --base c73c28b [--steps 1500] [--repeats 5] [--episodes 8]
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import os
 import statistics
-import subprocess
-import sys
-import tempfile
 from pathlib import Path
 from typing import Any
 
-REPOSITORY = Path(__file__).resolve().parents[1]
+from benchmarks.runner import REPOSITORY, code_of, machine_line, python_on, trees_line
 
 SPEED_WORKER = r"""
 import json, sys, time
@@ -105,15 +101,7 @@ print(json.dumps(rows))
 
 def run_worker(tree: Path, code: str, *args: object) -> Any:
     """Run ``code`` in a fresh interpreter that imports marl_switch from ``tree``; parse its JSON."""
-    environment = {**os.environ, "PYTHONPATH": str(tree)}
-    result = subprocess.run(
-        [sys.executable, "-c", code, str(tree), *map(str, args)],
-        cwd=tree,
-        env=environment,
-        capture_output=True,
-        text=True,
-        check=False,
-    )
+    result = python_on(tree, ["-c", code, str(tree), *map(str, args)], cwd=tree, capture_output=True, check=False)
     if result.returncode != 0:
         raise RuntimeError(f"worker in {tree} failed:\n{result.stderr}")
     return json.loads(result.stdout.strip().splitlines()[-1])
@@ -189,42 +177,16 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5, help="measurements per tree, interleaved")
     parser.add_argument("--episodes", type=int, default=8, help="seeded episodes of the visibility check (0: skip)")
     args = parser.parse_args()
-    base_sha = subprocess.run(
-        ["git", "-C", str(REPOSITORY), "rev-parse", args.base], capture_output=True, text=True, check=True
-    ).stdout.strip()
-    head = subprocess.run(
-        ["git", "-C", str(REPOSITORY), "rev-parse", "HEAD"], capture_output=True, text=True, check=True
-    ).stdout.strip()
-    dirty = subprocess.run(
-        ["git", "-C", str(REPOSITORY), "status", "--porcelain", "--untracked-files=no"],
-        capture_output=True,
-        text=True,
-        check=True,
-    ).stdout.strip()
-    print(f"base: {args.base} = {base_sha[:12]}; this: {head[:12]}{' + uncommitted changes' if dirty else ''}")
+    print(trees_line(args.base))
     print(
         f"settings: default env config, random actions, {args.steps} steps per measurement, "
-        f"{args.repeats} interleaved measurements per tree, each in a fresh process; python {sys.version.split()[0]}; "
-        f"{os.cpu_count()} CPUs, load average {', '.join(f'{x:.1f}' for x in os.getloadavg())}"
+        f"{args.repeats} interleaved measurements per tree, each in a fresh process; {machine_line()}"
     )
-    with tempfile.TemporaryDirectory(prefix="marl-switch-base-") as folder:
-        base_tree = Path(folder) / "tree"
-        subprocess.run(
-            ["git", "-C", str(REPOSITORY), "worktree", "add", "--detach", str(base_tree), base_sha],
-            capture_output=True,
-            check=True,
-        )
-        try:
-            trees = {"base": base_tree, "this": REPOSITORY}
-            speed(trees, args.steps, args.repeats)
-            if args.episodes > 0:
-                visibility(trees, args.episodes)
-        finally:
-            subprocess.run(
-                ["git", "-C", str(REPOSITORY), "worktree", "remove", "--force", str(base_tree)],
-                capture_output=True,
-                check=False,
-            )
+    with code_of(args.base) as base_tree:
+        trees = {"base": base_tree, "this": REPOSITORY}
+        speed(trees, args.steps, args.repeats)
+        if args.episodes > 0:
+            visibility(trees, args.episodes)
 
 
 if __name__ == "__main__":

@@ -8,7 +8,7 @@ evaluation reward of every seed, the means, their difference and a Welch test ov
 significant at ``stats.ALPHA`` and the means differ by less than 0.03 m. It also draws the
 training reward curves of both (mean over seeds, 25-episode windows) into ``--figure``.
 
-    python benchmarks/envs_learning_check.py results/envs-check [--envs 4] [--profile quick]
+    python -m benchmarks.envs_learning_check results/envs-check [--envs 4] [--profile quick]
         [--variants head,switching] [--background] [--figure docs/images/envs-learning-check.png]
 """
 
@@ -16,12 +16,11 @@ from __future__ import annotations
 
 import argparse
 import statistics
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 
+from benchmarks.runner import marl_switch_on
 from marl_switch.experiments.stats import ALPHA, welch
 from marl_switch.results import ResultsDir, read_numeric_rows
 
@@ -46,9 +45,9 @@ def label(arm: Arm) -> str:
 
 
 def run_compare(root: Path, arm: Arm, profile: str, variants: str) -> None:
-    command = [sys.executable, "-m", "marl_switch.cli", "compare", str(folder_of(root, arm)), "--profile", profile]
-    command += ["--variants", variants, "--envs", str(arm[0])]
-    subprocess.run([*command, "--learner.background-updates", "true" if arm[1] else "false"], check=True)
+    folder, background = folder_of(root, arm), "true" if arm[1] else "false"
+    command = ["compare", str(folder), "--profile", profile, "--variants", variants, "--envs", str(arm[0])]
+    marl_switch_on(None, [*command, "--learner.background-updates", background], check=True)
 
 
 def evaluation_rewards(folder: Path, variant: str) -> dict[int, float]:

@@ -8,7 +8,7 @@ checkpoints off the hot path) were checked this way against the commit before th
 ``--learner.threads 1`` on both sides (the old default, PyTorch's thread count, makes the
 last bits depend on the machine's cores).
 
-    python benchmarks/exact_vs_commit.py --commit c73c28b -- --variant switching --episodes 8 --checkpoint-every 3
+    python -m benchmarks.exact_vs_commit --commit c73c28b -- --variant switching --episodes 8 --checkpoint-every 3
 
 Issue 21's many-envs loop was checked with ``--this "--envs 1"`` against c6c674a, the commit before it.
 """
@@ -17,23 +17,17 @@ from __future__ import annotations
 
 import argparse
 import hashlib
-import io
-import os
 import subprocess
-import sys
-import tarfile
 import tempfile
 from pathlib import Path
 
-REPOSITORY = Path(__file__).resolve().parent.parent
+from benchmarks.runner import code_of, marl_switch_on
 
 
 def run(code: Path | None, run_dir: Path, flags: list[str]) -> bytes:
-    environment = dict(os.environ)
-    if code is not None:
-        environment["PYTHONPATH"] = str(code)
-    command = [sys.executable, "-m", "marl_switch.cli", "train", "--run-dir", str(run_dir), "--no-progress", *flags]
-    subprocess.run(command, check=True, env=environment, stdout=subprocess.DEVNULL, cwd=run_dir.parent)
+    marl_switch_on(
+        code, ["train", "--run-dir", str(run_dir), "--no-progress", *flags], check=True, stdout=subprocess.DEVNULL
+    )
     return (run_dir / "metrics.csv").read_bytes()
 
 
@@ -47,11 +41,7 @@ def main() -> None:
     )
     parser.add_argument("flags", nargs="*", help="marl-switch train flags for both runs (after --)")
     args = parser.parse_args()
-    with tempfile.TemporaryDirectory() as folder:
-        old_code = Path(folder) / "code"
-        archive = subprocess.run(["git", "archive", args.commit], cwd=REPOSITORY, check=True, capture_output=True)
-        with tarfile.open(fileobj=io.BytesIO(archive.stdout)) as tar:
-            tar.extractall(old_code, filter="data")
+    with tempfile.TemporaryDirectory() as folder, code_of(args.commit) as old_code:
         before = run(old_code, Path(folder) / "before", ["--learner.threads", "1", *args.flags])
         after = run(None, Path(folder) / "after", ["--learner.threads", "1", *args.flags, *args.this.split()])
     print(

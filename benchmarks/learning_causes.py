@@ -13,7 +13,7 @@ fixed reach and head-perception reference rows; ``--markdown`` also writes that 
 ``--figure`` draws the training reward and success of every cell against env steps and against
 wall time.
 
-    python benchmarks/learning_causes.py results/learning/causes [--cells paper,ratio-8]
+    python -m benchmarks.learning_causes results/learning/causes [--cells paper,ratio-8]
         [--variants state,head] [--seeds 0 1] [--profile quick] [--markdown F] [--figure F]
 """
 
@@ -22,13 +22,12 @@ from __future__ import annotations
 import argparse
 import json
 import statistics
-import subprocess
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from benchmarks.runner import marl_switch_on
 from marl_switch.results import ResultsDir, read_numeric_rows, read_text_rows
 from marl_switch.train.closed_loop import summarize
 
@@ -69,8 +68,8 @@ class CellResult:
 
 
 def run_cell(root: Path, cell: str, profile: str, variants: str, seeds: list[str]) -> None:
-    command = [sys.executable, "-m", "marl_switch.cli", "compare", str(root / cell), "--profile", profile]
-    subprocess.run([*command, "--variants", variants, "--seeds", *seeds, *CELLS[cell]], check=True)
+    command = ["compare", str(root / cell), "--profile", profile, "--variants", variants, "--seeds", *seeds]
+    marl_switch_on(None, [*command, *CELLS[cell]], check=True)
 
 
 def cell_result(folder: Path, variant: str) -> CellResult | None:

@@ -21,22 +21,22 @@ ratio SB3 / marl-switch per env step (issue 11's goal: >= 1.5) and the settings.
 train`` with the code of commit REV (``git archive`` into a temporary folder, on
 ``PYTHONPATH``), and prints this checkout's speed-up over it; the order rotates over the three.
 
-    python benchmarks/vs_sb3.py [--episodes 40] [--pairs 3] [--sb3-threads 1] [--base REV] [--envs 4]
+    python -m benchmarks.vs_sb3 [--episodes 40] [--pairs 3] [--sb3-threads 1] [--base REV] [--envs 4]
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import csv
-import io
-import os
 import statistics
 import subprocess
 import sys
-import tarfile
 import tempfile
 import time
 from pathlib import Path
+
+from benchmarks.runner import REPOSITORY, code_of, environment_on
 
 BATCH = 32
 """marl-switch's D (``LearnerConfig.batch_size``): the minibatch, and env steps per update."""
@@ -77,25 +77,14 @@ def sb3_child(env_steps: int, threads: int, envs: int) -> None:
     vector.close()
 
 
-REPOSITORY = Path(__file__).resolve().parent.parent
-
-
 def timed(command: list[str], code: Path | None = None) -> float:
     """Wall time of a fresh process; ``code``: a source tree to import marl_switch from instead."""
-    environment = dict(os.environ)
-    if code is not None:
-        environment["PYTHONPATH"] = str(code)
     started = time.perf_counter()
-    subprocess.run(command, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=environment)
+    environment = environment_on(code)
+    subprocess.run(
+        command, check=True, cwd=REPOSITORY, env=environment, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+    )
     return time.perf_counter() - started
-
-
-def extract(commit: str, folder: Path) -> Path:
-    """The tree of ``commit`` in ``folder`` (``git archive``)."""
-    archive = subprocess.run(["git", "archive", commit], cwd=REPOSITORY, check=True, capture_output=True)
-    with tarfile.open(fileobj=io.BytesIO(archive.stdout)) as tar:
-        tar.extractall(folder, filter="data")
-    return folder
 
 
 def marl_switch_steps(run_dir: Path) -> int:
@@ -121,7 +110,15 @@ def main() -> None:
         return
     env_steps = args.episodes * MAX_CYCLES
     marl_switch = str(Path(sys.executable).with_name("marl-switch"))
-    sb3 = [sys.executable, __file__, "--sb3-child", str(env_steps), "--sb3-threads", str(args.sb3_threads)]
+    sb3 = [
+        sys.executable,
+        "-m",
+        "benchmarks.vs_sb3",
+        "--sb3-child",
+        str(env_steps),
+        "--sb3-threads",
+        str(args.sb3_threads),
+    ]
     sb3 += ["--envs", str(args.envs)]
     print(
         f"settings: marl-switch train --episodes {args.episodes} --envs {args.envs} (default config, switching agent, "
@@ -130,8 +127,8 @@ def main() -> None:
         f"steps, train_freq {max(1, BATCH // args.envs)}, batch {BATCH}, buffer {BUFFER} x 8 x {args.envs}, "
         f"{args.sb3_threads} torch thread(s); {args.pairs} pairs, order rotating"
     )
-    with tempfile.TemporaryDirectory() as code_folder:
-        base_code = extract(args.base, Path(code_folder)) if args.base else None
+    with contextlib.ExitStack() as stack:
+        base_code = stack.enter_context(code_of(args.base)) if args.base else None
         pairs(args, marl_switch, sb3, env_steps, base_code)
 
 
