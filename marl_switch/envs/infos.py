@@ -1,7 +1,9 @@
 """The two shapes of ``infos``: rich (nested, readable) and numeric (flat, fixed keys).
 
 Both have one structure from reset to the last step (the env's docstring lists each key,
-its unit and its "not yet" value). Rich infos suit people and libraries that stack infos
+its unit and its "not yet" value), and neither holds NaN: a value that does not exist yet is
+-1, so that two runs of the same seed compare equal value by value (PettingZoo's
+``parallel_seed_test``; NaN != NaN) and Tianshou's buffers take them. Rich infos suit people and libraries that stack infos
 into arrays (Tianshou's buffers, a DataFrame of steps): nested per-camera dicts, the
 camera by name. Libraries that turn infos into tensors with a spec fixed at reset
 (TorchRL, BenchMARL) need every value a number and no nesting: ``info_format="numeric"``.
@@ -9,7 +11,6 @@ camera by name. Libraries that turn infos into tensors with a spec fixed at rese
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
@@ -36,5 +37,5 @@ def numeric_info(rich: dict[str, Any]) -> dict[str, Any]:
         "is_success": bool(rich["is_success"]),
         "step": int(rich["step"]),
         "action": int(rich["action"]),
-        "tracking_error": float(rich["tracking_error"]) if rich["tracking_error"] >= 0 else math.nan,
+        "tracking_error": float(rich["tracking_error"]),  # -1 until the last step, as in the rich infos: never NaN
     }

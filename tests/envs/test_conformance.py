@@ -50,6 +50,10 @@ CONFIGS = {
             hand=CameraFaults(kind="noise", mean_steps_between=3, mean_outage=2, noise_level=60),
         ),
     },
+    # the numeric infos (TorchRL, BenchMARL): the seed test compares infos value by value, so a
+    # NaN "not yet" value (NaN != NaN) would fail it
+    "numeric_infos": {"info_format": "numeric"},
+    "both_numeric_infos": {"cameras": "both", "info_format": "numeric"},
     "both_faults_blackout": {
         "cameras": "both",
         "faults": FaultConfig(hand=CameraFaults(kind="blackout", mean_steps_between=2, mean_outage=2)),

@@ -97,6 +97,16 @@ def test_rich_infos_hold_no_nan():
             assert np.isfinite(value).all()
 
 
+def test_numeric_infos_hold_no_nan_and_say_not_yet_with_minus_one():
+    """NaN != NaN: a NaN "not yet" value makes two runs of one seed look different (PettingZoo's seed test)."""
+    infos = parallel_infos({"info_format": "numeric"}, np.random.default_rng(1))
+    for info in infos:
+        for value in info.values():
+            assert np.isfinite(np.asarray(value, dtype=np.float64)).all()
+    assert infos[0]["tracking_error"] == -1 and infos[0]["action"] == -1
+    assert any(info["tracking_error"] >= 0 for info in infos)
+
+
 def test_not_yet_values_at_reset_and_where_a_camera_is_not_rendered():
     env = sawyer_switch_v0.parallel_env(max_cycles=3)
     _, infos = env.reset(seed=0, options={"cube_position": (0.5, 0.0)})
