@@ -22,3 +22,5 @@ exclude_patterns = ["_build", "sensor-value/**"]
 autodoc2_packages = [{"path": "../marl_switch", "auto_mode": True}]
 autodoc2_docstring_parser_regexes = [(r".*", "myst")]
 autodoc2_render_plugin = "myst"
+# The reference is for users: public names only, each on the class that defines it.
+autodoc2_hidden_objects = ["private", "dunder", "inherited"]
