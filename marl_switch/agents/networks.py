@@ -238,12 +238,8 @@ class QNetwork(nn.Module):
         A target network only bootstraps Q-values, so it carries neither the auxiliary head nor
         the image decoder: their weights would be copied, soft-updated and checkpointed for
         nothing. ``soft_update`` and checkpoints match parameters by name."""
-        auxiliary, decoder = self.auxiliary, self.decoder
-        self.auxiliary = self.decoder = None
-        try:
-            clone = copy.deepcopy(self)
-        finally:
-            self.auxiliary, self.decoder = auxiliary, decoder
+        left_out = {id(layer): None for layer in (self.auxiliary, self.decoder) if layer is not None}
+        clone: QNetwork = copy.deepcopy(self, memo=left_out)  # the memo copies those layers as None
         return clone.requires_grad_(False)
 
     def forward(self, images: Tensor, joints: Tensor) -> Tensor:

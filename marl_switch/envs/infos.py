@@ -4,8 +4,8 @@ Both have one structure from reset to the last step (the env's docstring lists e
 its unit and its "not yet" value), and neither holds NaN: a value that does not exist yet is
 -1, so that two runs of the same seed compare equal value by value (PettingZoo's
 ``parallel_seed_test``; NaN != NaN) and Tianshou's buffers take them. Rich infos suit people
-and libraries that stack infos into arrays (Tianshou's buffers, a DataFrame of steps): nested per-camera dicts, the
-camera by name. Libraries that turn infos into tensors with a spec fixed at reset
+and libraries that stack infos into arrays (Tianshou's buffers, a DataFrame of steps): nested
+per-camera dicts, the camera by name. Libraries that turn infos into tensors with a spec fixed at reset
 (TorchRL, BenchMARL) need every value a number and no nesting: ``info_format="numeric"``.
 """
 

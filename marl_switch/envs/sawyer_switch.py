@@ -100,7 +100,8 @@ not rendered (the step is cheaper).
 strings (`camera` as an index, 2 for "both"; one `cube_visible_<camera>` and one
 `camera_fault_<camera>` (an index into `envs.faults.FAULT_KINDS`, 0 for none) per camera;
 `cube_pixels` summed over the rendered cameras; no centroids; `tracking_error` -1 until
-the last step, as in the rich infos), for libraries that turn infos into tensors with a spec (TorchRL, BenchMARL).
+the last step, as in the rich infos), for libraries that turn infos into tensors with a
+spec (TorchRL, BenchMARL).
 
 ## Saved state
 `state = env.save_state()` / `env.restore_state(state)`: joint positions and velocities,

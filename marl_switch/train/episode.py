@@ -20,13 +20,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from marl_switch.control.interface import Policy
 from marl_switch.envs.observations import Observation
 from marl_switch.envs.system import System, SystemStep, SystemView
 from marl_switch.train.closed_loop import EpisodeTrace
 from marl_switch.train.config import EVALUATION_SEED
 from marl_switch.train.metrics import EpisodeMetrics
 from marl_switch.train.observers import EpisodeObserver
-from marl_switch.train.policy import Policy
 from marl_switch.train.timing import LoopTimer
 
 __all__ = ["EVALUATION_SEED", "EpisodePlan", "LoopTimer", "episode_seed", "play", "run_episode", "run_episodes"]

@@ -1,4 +1,4 @@
-"""One interface for everything that acts on the system: ``act``, ``observe``, ``state_dict``.
+"""The learned and random policies on the one interface of ``control.interface``: ``act``, ``observe``, ``state_dict``.
 
 The learned agent (the state switching DQN and its single-camera baselines), the random
 policy and any scripted or reference controller are driven by the same loop
@@ -27,13 +27,11 @@ from numpy.typing import ArrayLike, NDArray
 from marl_switch.agents.nstep import NStepWindow
 from marl_switch.agents.replay import Transition
 from marl_switch.agents.switching_dqn import SwitchingDQN
-from marl_switch.control.interface import Actions, Controller, Feedback, Policy
+from marl_switch.control.interface import Actions, Feedback
 from marl_switch.envs.observations import Observation
 from marl_switch.envs.system import SystemStep
 from marl_switch.sim.cameras import CAMERA_NAMES
 from marl_switch.train.timing import LoopTimer
-
-__all__ = ["Actions", "Controller", "ControllerCameras", "Feedback", "LearnedPolicy", "Policy", "RandomPolicy"]
 
 
 class RandomPolicy:

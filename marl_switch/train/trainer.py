@@ -31,6 +31,7 @@ from marl_switch.agents.exploration import epsilon_schedule
 from marl_switch.agents.networks import HeadLayout
 from marl_switch.agents.switching_dqn import SwitchingDQN, resolve_device
 from marl_switch.control.controllers import make_controller
+from marl_switch.control.interface import Policy
 from marl_switch.control.reaching import ArmModel
 from marl_switch.envs import sawyer_switch_v0
 from marl_switch.envs.actions import SWITCHER
@@ -66,7 +67,6 @@ from marl_switch.train.policy import (
     CameraChooser,
     ControllerCameras,
     LearnedPolicy,
-    Policy,
     RandomCameras,
     RandomPolicy,
 )
