@@ -69,7 +69,7 @@ def floor_rate(config: SawyerSwitchConfig, plan: np.ndarray) -> float:
     forces = [joint.max_force for joint in arm.joints]
     velocities = [joint.max_velocity for joint in arm.joints]
     specs = [camera_specs(config.sim.hand_camera_mount)[name] for name in CAMERA_NAMES]
-    camera_links = [sim.link_index(SawyerArm.BODY, spec.link) for spec in specs]
+    camera_links = [sim.link_index(SawyerArm.BODY, str(spec.link)) for spec in specs]  # both sit on links
     light = config.sim.light
     height, width = config.image_size
     aspects = [spec.projection_aspect(config.sim.field_of_view, height=height, width=width) for spec in specs]

@@ -120,3 +120,32 @@ def test_a_task_preset_is_the_base_the_env_flags_change(tmp_path):
     saved = json.loads((run_dir / "config.json").read_text())
     assert saved["env"]["faults"]["head"]["kind"] == "blackout"  # from the preset
     assert saved["env"]["cube"]["max_speed"] == 0.15 and saved["env"]["max_cycles"] == 4  # and the flag on top
+
+
+THREE_CAMERAS_FLAG = json.dumps(
+    [
+        {"mount": "head"},
+        {"mount": "wrist"},
+        {"mount": "fixed", "name": "front", "eye": [1.65, 0, 0.35], "target": [0.7, 0, -0.15]},
+    ]
+)
+
+
+@pytest.mark.parametrize(
+    ("command", "who"),
+    [
+        (["train", "--episodes", "1"], "the trainer takes"),
+        (["diagnose", "--episodes", "1", "--env.switcher-actions", "cycle"], "diagnose's reference controllers take"),
+    ],
+)
+def test_a_three_camera_task_is_refused_in_one_line_where_two_are_needed(tmp_path, capsys, command, who):
+    """The env takes any camera set; the trainer and diagnose read head and hand by name for now."""
+    out = ["--run-dir" if command[0] == "train" else "--out", str(tmp_path / "out")]
+    code = cli.main([*command, *out, "--env.sim.cameras", THREE_CAMERAS_FLAG])
+    assert code == 2
+    error = capsys.readouterr().err
+    assert (
+        f"{who} only the two cameras ('head', 'hand') for now; this task's sim.cameras are ('head', 'hand', 'front')"
+        in error
+    )
+    assert "Traceback" not in error

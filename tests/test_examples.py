@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from examples import camera_views, fault_views, random_rollout, scripted_reach
+from examples import camera_views, custom_cameras, fault_views, random_rollout, scripted_reach
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -70,3 +70,21 @@ def test_fault_views_shows_each_kind_as_the_agents_get_it():
     assert np.abs(noisy[4].astype(int) - live[4].astype(int)).mean() > 10
     picture = fault_views.picture(seed=0, moments=(0, 4), scale=1)
     assert picture.size[0] == 4 * 80
+
+
+def test_custom_cameras_builds_three_cameras_and_shows_them_all(tmp_path):
+    shares, frames = custom_cameras.play(seed=0, steps=6, every=2)
+    assert tuple(shares) == ("head", "hand", "front")
+    assert all(0 <= share <= 1 for share in shares.values())
+    assert shares["front"] > 0  # the fixed camera faces the table: it sees the cube
+    assert len(frames) == 7 and frames[0].shape[1] == frames[0].shape[0] * 4 // 3 + frames[0].shape[0] // 3
+    out = tmp_path / "cameras.png"
+    result = subprocess.run(
+        [sys.executable, str(ROOT / "examples" / "custom_cameras.py"), "--steps", "4", "--out", str(out)],
+        capture_output=True,
+        text=True,
+        check=True,
+        cwd=tmp_path,
+    )
+    assert "cameras: ('head', 'hand', 'front')" in result.stdout and "switcher: Discrete(3)" in result.stdout
+    assert Image.open(out).size[1] == 3 * frames[0].shape[0]

@@ -3,6 +3,20 @@
 The env's eight agents jointly choose one system action: seven joint increments and the
 camera of the next observation. These functions map between the per-agent integers and
 that (joint deltas, camera) pair, and check the integers agents send.
+
+Cameras are indices into the env's camera names (``SimConfig.cameras``), ``cameras`` of them.
+The switcher's action sets (``SwitcherActions``):
+
+| name      | space         | actions                                          | cameras |
+|-----------|---------------|--------------------------------------------------|---------|
+| `ternary` | Discrete(3)   | 0 the first camera, 1 keep, 2 the second         | 2       |
+| `binary`  | Discrete(2)   | the camera of the next observation               | 2       |
+| `cycle`   | Discrete(3)   | 0 previous camera, 1 keep, 2 next (wrapping)     | any     |
+| `direct`  | Discrete(K)   | the camera of the next observation               | any     |
+
+``ternary`` and ``cycle`` give the switcher the joints' Discrete(3), as SuperSuit, SB3 and
+Tianshou need identical spaces; ``direct`` is ``binary``'s rule for K cameras (and at K = 3
+also a Discrete(3)).
 """
 
 from __future__ import annotations
@@ -16,7 +30,7 @@ from gymnasium.spaces import Discrete
 
 from marl_switch.envs.config import CameraSetup, SwitcherActions
 from marl_switch.envs.errors import InvalidActionError
-from marl_switch.sim.cameras import CAMERA_NAMES
+from marl_switch.sim.cameras import CAMERA_NAMES, CameraName
 from marl_switch.sim.sawyer import N_ARM_JOINTS
 from marl_switch.sim.types import FloatArray
 
@@ -26,16 +40,35 @@ SWITCHER = "switcher"
 DECREASE, KEEP, INCREASE = 0, 1, 2
 """Joint agent actions: turn the joint by -joint_step, 0 or +joint_step."""
 SWITCH_TO_HEAD, SWITCH_KEEP, SWITCH_TO_HAND = 0, 1, 2
-"""Ternary switcher actions."""
+"""Ternary switcher actions (the first camera, keep, the second: head and hand by default)."""
+SWITCH_PREVIOUS, SWITCH_NEXT = 0, 2
+"""Cycle switcher actions besides ``SWITCH_KEEP``: the previous and the next camera in index order."""
 HEAD, HAND = CAMERA_NAMES.index("head"), CAMERA_NAMES.index("hand")
-"""Camera indices (positions in ``CAMERA_NAMES``), also the binary switcher's actions (the camera
-of the next observation)."""
+"""The default cameras' indices (positions in ``CAMERA_NAMES``), also the binary switcher's actions
+(the camera of the next observation)."""
 
 JOINT_MEANINGS = ("decrease", "keep", "increase")
-SWITCHER_MEANINGS: dict[str, tuple[str, ...]] = {
-    "ternary": ("head", "keep", "hand"),
-    "binary": ("head", "hand"),
-}
+
+
+def switcher_meanings(switcher_actions: SwitcherActions, cameras: tuple[CameraName, ...]) -> tuple[str, ...]:
+    """What each switcher action does, in action order, for the cameras ``cameras``."""
+    if switcher_actions == "ternary":
+        return (cameras[0], "keep", cameras[1])
+    if switcher_actions == "cycle":
+        return ("previous", "keep", "next")
+    return cameras
+
+
+def per_camera_switcher(cameras: int) -> SwitcherActions:
+    """The switcher action set with one action per camera (the camera of the next observation):
+    ``binary``, the paper's, for two cameras; ``direct`` for any other number. Libraries with a
+    space per agent group (TorchRL, RLlib, BenchMARL, AgileRL) can give the switcher this one."""
+    return "binary" if cameras == 2 else "direct"
+
+
+def switcher_size(switcher_actions: SwitcherActions, cameras: int) -> int:
+    """The number of switcher actions for ``cameras`` cameras."""
+    return 3 if switcher_actions in ("ternary", "cycle") else cameras
 
 
 def agent_names(cameras: CameraSetup) -> tuple[str, ...]:
@@ -43,29 +76,33 @@ def agent_names(cameras: CameraSetup) -> tuple[str, ...]:
     return (*JOINT_AGENTS, SWITCHER) if cameras == "switch" else JOINT_AGENTS
 
 
-def action_space(agent: str, switcher_actions: SwitcherActions) -> Discrete:
+def action_space(agent: str, switcher_actions: SwitcherActions, cameras: int = len(CAMERA_NAMES)) -> Discrete:
     if agent == SWITCHER:
-        return Discrete(len(SWITCHER_MEANINGS[switcher_actions]))
+        return Discrete(switcher_size(switcher_actions, cameras))
     return Discrete(len(JOINT_MEANINGS))
 
 
-def describe_space(agent: str, switcher_actions: SwitcherActions) -> str:
-    meanings = SWITCHER_MEANINGS[switcher_actions] if agent == SWITCHER else JOINT_MEANINGS
+def describe_space(
+    agent: str, switcher_actions: SwitcherActions, cameras: tuple[CameraName, ...] = CAMERA_NAMES
+) -> str:
+    meanings = switcher_meanings(switcher_actions, cameras) if agent == SWITCHER else JOINT_MEANINGS
     listed = ", ".join(f"{i} {m}" for i, m in enumerate(meanings))
     return f"Discrete({len(meanings)}) ({listed})"
 
 
-def parse_action(agent: str, value: object, switcher_actions: SwitcherActions) -> int:
+def parse_action(
+    agent: str, value: object, switcher_actions: SwitcherActions, cameras: tuple[CameraName, ...] = CAMERA_NAMES
+) -> int:
     """The action as an int, or an ``InvalidActionError`` naming agent, value and space.
 
     Accepted: Python and numpy integers, integral floats (2.0), and one-element arrays of
     those. Refused: NaN, infinities, fractions, booleans, strings, other shapes, values
     outside the space.
     """
-    size = len(SWITCHER_MEANINGS[switcher_actions]) if agent == SWITCHER else len(JOINT_MEANINGS)
+    size = switcher_size(switcher_actions, len(cameras)) if agent == SWITCHER else len(JOINT_MEANINGS)
     if type(value) is int and 0 <= value < size:  # the common case, checked cheaply
         return value
-    expected = describe_space(agent, switcher_actions)
+    expected = describe_space(agent, switcher_actions, cameras)
     raw = value
     if isinstance(value, np.ndarray):
         if value.size != 1:
@@ -93,7 +130,7 @@ def noop_action(agent: str, switcher_actions: SwitcherActions, camera: int) -> i
     """The action that changes nothing: keep the joint, keep the current camera."""
     if agent != SWITCHER:
         return KEEP
-    return SWITCH_KEEP if switcher_actions == "ternary" else camera
+    return SWITCH_KEEP if switcher_actions in ("ternary", "cycle") else camera
 
 
 def joint_deltas(joint_actions: Sequence[int], joint_step: float) -> FloatArray:
@@ -106,29 +143,45 @@ def joint_actions_from_deltas(deltas: FloatArray, joint_step: float) -> list[int
     return [int(KEEP + np.sign(d)) if abs(d) > joint_step / 2 else KEEP for d in deltas]
 
 
-def next_camera(camera: int, switcher_action: int, switcher_actions: SwitcherActions) -> int:
+def next_camera(
+    camera: int, switcher_action: int, switcher_actions: SwitcherActions, cameras: int = len(CAMERA_NAMES)
+) -> int:
     """Camera index of the next observation, given the current one and the switcher's action."""
-    if switcher_actions == "binary":
+    if switcher_actions in ("binary", "direct"):
         return switcher_action
     if switcher_action == SWITCH_KEEP:
         return camera
-    return HEAD if switcher_action == SWITCH_TO_HEAD else HAND
+    if switcher_actions == "cycle":
+        return (camera + (1 if switcher_action == SWITCH_NEXT else -1)) % cameras
+    return 0 if switcher_action == SWITCH_TO_HEAD else 1
 
 
-def switcher_action_for(camera: int, wanted: int, switcher_actions: SwitcherActions) -> int:
-    """The switcher action that leads from ``camera`` to ``wanted`` (inverse of ``next_camera``)."""
-    if switcher_actions == "binary":
+def switcher_action_for(
+    camera: int, wanted: int, switcher_actions: SwitcherActions, cameras: int = len(CAMERA_NAMES)
+) -> int:
+    """A switcher action that leads from ``camera`` to ``wanted`` (inverse of ``next_camera``).
+
+    ``cycle`` reaches only a neighbour in one step: towards a camera further away it takes the
+    shorter way round (the next camera on a tie), and the camera is ``wanted`` some steps later."""
+    if switcher_actions in ("binary", "direct"):
         return wanted
     if wanted == camera:
         return SWITCH_KEEP
-    return SWITCH_TO_HEAD if wanted == HEAD else SWITCH_TO_HAND
+    if switcher_actions == "cycle":
+        ahead = (wanted - camera) % cameras
+        return SWITCH_NEXT if ahead <= cameras - ahead else SWITCH_PREVIOUS
+    return SWITCH_TO_HEAD if wanted == 0 else SWITCH_TO_HAND
 
 
 def split_actions(
-    actions: Mapping[str, int], camera: int, switcher_actions: SwitcherActions, joint_step: float
+    actions: Mapping[str, int],
+    camera: int,
+    switcher_actions: SwitcherActions,
+    joint_step: float,
+    cameras: int = len(CAMERA_NAMES),
 ) -> tuple[FloatArray, int]:
     """Validated per-agent actions -> (joint deltas (7,), next camera index)."""
     deltas = joint_deltas([actions[agent] for agent in JOINT_AGENTS], joint_step)
     if SWITCHER in actions:
-        camera = next_camera(camera, actions[SWITCHER], switcher_actions)
+        camera = next_camera(camera, actions[SWITCHER], switcher_actions, cameras)
     return deltas, camera

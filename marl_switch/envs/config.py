@@ -16,6 +16,7 @@ from typing import Any, ClassVar, Literal
 from marl_switch.choices import check_choice
 from marl_switch.envs.domain import DomainConfig
 from marl_switch.envs.faults import FaultConfig
+from marl_switch.sim.cameras import CAMERA_NAMES as DEFAULT_CAMERA_NAMES
 from marl_switch.sim.cameras import CameraName, CameraOffset
 from marl_switch.sim.cube_motion import CubeMotionConfig, Workspace
 from marl_switch.sim.sawyer import (
@@ -29,13 +30,19 @@ from marl_switch.sim.scene import CUBE_SIZE, TABLE_CENTER_XY, TABLE_SIZE, SceneC
 from marl_switch.sim.types import Light
 from marl_switch.sim.world import SimConfig
 
-CameraSetup = Literal["switch", "head", "hand", "both"]
-SwitcherActions = Literal["ternary", "binary"]
+CameraSetup = str
+"""``switch``, ``both``, or the name of one camera (``head`` and ``hand`` by default)."""
+CAMERA_SETUPS = ("switch", "both")
+"""The setups that use every camera; any other setup names one camera."""
+SwitcherActions = Literal["ternary", "binary", "cycle", "direct"]
 ObsLayout = Literal["dict", "flat", "image"]
 MissingActions = Literal["error", "noop"]
 SwitcherAgentReward = Literal["extrinsic", "none"]
 """What the env hands the switcher agent (a learner may train it on its own reward instead)."""
 InfoFormat = Literal["rich", "numeric"]
+
+TWO_CAMERA_ACTIONS: tuple[SwitcherActions, ...] = ("ternary", "binary")
+"""Switcher action sets defined for two cameras only."""
 
 MAX_EXTRINSIC_REWARD = 1.0
 """The paper restricts |r_ext| <= 1 m per step (section 3.2); configs must respect it, and a
@@ -50,15 +57,18 @@ class SawyerSwitchConfig:
     """Fields renamed since 0.1 (old name -> new); old config files and keyword arguments still work."""
 
     cameras: CameraSetup = "switch"
-    """``switch``: one camera at a time, chosen by the ``switcher`` agent; ``head`` / ``hand``:
-    that camera only and no switcher agent (the paper's single-sensor baselines); ``both``:
-    both images at once as two channels, no switcher agent."""
+    """``switch``: one camera at a time, chosen by the ``switcher`` agent; a camera's name
+    (``head`` / ``hand``): that camera only and no switcher agent (the paper's single-sensor
+    baselines); ``both``: every camera's image at once, one channel each, no switcher agent.
+    The cameras are ``sim.cameras``."""
     switcher_actions: SwitcherActions = "ternary"
     """``ternary``: the switcher has Discrete(3) like the joints (0 head, 1 keep, 2 hand), as
     SuperSuit / SB3 / Tianshou need identical spaces; ``binary``: Discrete(2), the camera of
-    the next observation (0 head, 1 hand), the paper's exact action set."""
+    the next observation (0 head, 1 hand), the paper's exact action set. Both are for two
+    cameras; for any number, ``cycle``: Discrete(3) (0 previous camera, 1 keep, 2 next) and
+    ``direct``: Discrete(K), the camera of the next observation (``envs.actions``)."""
     initial_camera: CameraName = "head"
-    """Camera of the first observation after ``reset`` in ``switch`` mode."""
+    """Camera of the first observation after ``reset`` in ``switch`` mode (a name in ``sim.cameras``)."""
     image_size: tuple[int, int] = (80, 80)
     """(height, width) of every image in pixels; an int means a square image."""
     obs_layout: ObsLayout = "dict"
@@ -113,6 +123,7 @@ class SawyerSwitchConfig:
         if isinstance(self.image_size, int):
             object.__setattr__(self, "image_size", (self.image_size, self.image_size))
         self._check_choices()
+        self._check_cameras()
         self._check_image()
         self._check_episode()
         self._check_joints()
@@ -120,13 +131,11 @@ class SawyerSwitchConfig:
 
     def _check_choices(self) -> None:
         for name, choices in (
-            ("cameras", CameraSetup),
             ("switcher_actions", SwitcherActions),
             ("obs_layout", ObsLayout),
             ("missing_actions", MissingActions),
             ("switcher_reward", SwitcherAgentReward),
             ("info_format", InfoFormat),
-            ("initial_camera", CameraName),
         ):
             check_choice(f"SawyerSwitchConfig.{name}", getattr(self, name), choices)
         for name, kind in (
@@ -138,6 +147,27 @@ class SawyerSwitchConfig:
         ):
             if not isinstance(getattr(self, name), kind):
                 raise TypeError(f"SawyerSwitchConfig.{name} must be a {kind.__name__}, got {getattr(self, name)!r}")
+
+    def _check_cameras(self) -> None:
+        names = self.sim.camera_names
+        if self.cameras not in (*CAMERA_SETUPS, *names):
+            raise ValueError(
+                f"SawyerSwitchConfig.cameras must be one of {[*CAMERA_SETUPS, *names]} "
+                f"('switch', 'both' or a camera of sim.cameras), got {self.cameras!r}"
+            )
+        if self.cameras == "switch" and len(names) < 2:
+            raise ValueError(f"SawyerSwitchConfig.cameras='switch' needs two cameras or more; sim.cameras has {names}")
+        if self.initial_camera not in names:
+            raise ValueError(
+                f"SawyerSwitchConfig.initial_camera must be one of the cameras {names}, got {self.initial_camera!r}"
+            )
+        named = {*self.faults.faulty_cameras, *(faults.camera for faults in self.faults.by_name)}
+        faulty = sorted(name for name in named if name not in names)
+        if faulty:
+            raise ValueError(
+                f"SawyerSwitchConfig.faults gives the camera(s) {faulty} faults, but sim.cameras has no camera "
+                f"of that name ({names})"
+            )
 
     def _check_image(self) -> None:
         size = self.image_size
@@ -207,6 +237,24 @@ class SawyerSwitchConfig:
     def has_switcher(self) -> bool:
         return self.cameras == "switch"
 
+    def check_switcher_actions(self) -> None:
+        """Refuse a two-camera switcher action set over another number of cameras.
+
+        The env checks this when it is built, not the config: a config's ``switcher_actions`` may
+        be one that a trainer replaces (``TrainConfig.run_env``), which then says what it needs."""
+        names = self.camera_names
+        if self.has_switcher and self.switcher_actions in TWO_CAMERA_ACTIONS and len(names) != 2:
+            raise ValueError(
+                f"SawyerSwitchConfig.switcher_actions={self.switcher_actions!r} is defined for two cameras; "
+                f"with the {len(names)} cameras {names} use 'cycle' (Discrete(3): previous, keep, next) "
+                "or 'direct' (one action per camera)"
+            )
+
+    @property
+    def camera_names(self) -> tuple[CameraName, ...]:
+        """The cameras' names in index order (``sim.cameras``)."""
+        return self.sim.camera_names
+
     @property
     def extrinsic_reward_bound(self) -> float:
         """Largest possible |r_ext| in one step (m).
@@ -223,6 +271,19 @@ class SawyerSwitchConfig:
     def replace(self, **changes: Any) -> SawyerSwitchConfig:
         """A copy with some fields changed (validated like a new config)."""
         return make_config(self, **changes)
+
+
+def require_head_and_hand(config: SawyerSwitchConfig, user: str) -> None:
+    """Refuse a camera set other than the default's two cameras, ``head`` and ``hand`` in that order,
+    for code that reads those cameras by name and does not take K cameras yet (the trainer's
+    metrics and variants, the reference controllers of ``diagnose``). ``user`` says who, with its
+    verb: "the trainer takes"."""
+    if config.camera_names != DEFAULT_CAMERA_NAMES:
+        raise ValueError(
+            f"{user} only the two cameras ('head', 'hand') for now; this task's sim.cameras are "
+            f"{config.camera_names}. The env itself takes any camera set (a MARL library of your own can "
+            "train on it)"
+        )
 
 
 CONFIG_FIELDS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(SawyerSwitchConfig))

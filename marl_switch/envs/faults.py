@@ -126,27 +126,71 @@ class CameraFaults:
         )
 
 
+NO_FAULTS = CameraFaults()
+"""The process of a camera that never fails."""
+FIELD_CAMERA_NAMES: tuple[CameraName, ...] = CAMERA_NAMES
+"""The cameras ``FaultConfig`` names by a field of their own (the default two)."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class NamedCameraFaults(CameraFaults):
+    """The fault process of the camera named ``camera``: any camera of ``SimConfig.cameras`` other
+    than ``head`` and ``hand``, which have ``FaultConfig`` fields of their own."""
+
+    camera: CameraName
+    """The camera's name (``SimConfig.cameras``)."""
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if not isinstance(self.camera, str) or not self.camera:
+            raise ValueError(f"NamedCameraFaults.camera must be a camera's name, got {self.camera!r}")
+
+
 @dataclass(frozen=True, kw_only=True)
 class FaultConfig:
-    """Each camera's fault process (both off by default)."""
+    """Each camera's fault process (off by default), by the camera's name: ``head`` and ``hand``
+    by a field each, any other camera through ``by_name``; a camera named nowhere never fails."""
 
     head: CameraFaults = field(default_factory=CameraFaults)
     """The head camera's faults."""
     hand: CameraFaults = field(default_factory=CameraFaults)
     """The wrist (hand) camera's faults."""
+    by_name: tuple[NamedCameraFaults, ...] = ()
+    """The faults of other cameras (``SimConfig.cameras``' fixed ones), each named by its ``camera``."""
 
     def __post_init__(self) -> None:
-        for name in CAMERA_NAMES:
+        for name in FIELD_CAMERA_NAMES:
             if not isinstance(getattr(self, name), CameraFaults):
                 raise TypeError(f"FaultConfig.{name} must be a CameraFaults, got {getattr(self, name)!r}")
+        if not isinstance(self.by_name, tuple) or not all(isinstance(f, NamedCameraFaults) for f in self.by_name):
+            raise TypeError(f"FaultConfig.by_name must be a tuple of NamedCameraFaults, got {self.by_name!r}")
+        names = [faults.camera for faults in self.by_name]
+        repeated = sorted({name for name in names if names.count(name) > 1})
+        if repeated:
+            raise ValueError(f"FaultConfig.by_name names each camera once; {repeated} appear more than once")
+        fielded = sorted(set(names) & set(FIELD_CAMERA_NAMES))
+        if fielded:
+            raise ValueError(
+                f"FaultConfig.by_name names {fielded}, which have fields of their own: give them as "
+                + " and ".join(f"FaultConfig.{name}" for name in fielded)
+            )
 
     def of(self, camera: CameraName) -> CameraFaults:
-        faults: CameraFaults = getattr(self, camera)
-        return faults
+        """The fault process of the camera named ``camera`` (none for a camera without faults)."""
+        if camera in FIELD_CAMERA_NAMES:
+            faults: CameraFaults = getattr(self, camera)
+            return faults
+        return next((faults for faults in self.by_name if faults.camera == camera), NO_FAULTS)
+
+    @property
+    def faulty_cameras(self) -> tuple[CameraName, ...]:
+        """The names of the cameras given faults."""
+        named = (*FIELD_CAMERA_NAMES, *(faults.camera for faults in self.by_name))
+        return tuple(name for name in named if self.of(name).enabled)
 
     @property
     def enabled(self) -> bool:
-        return any(self.of(name).enabled for name in CAMERA_NAMES)
+        return bool(self.faulty_cameras)
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -154,7 +198,7 @@ class FaultState:
     """The fault processes' complete state (part of the env's saved state)."""
 
     failed: tuple[bool, ...]
-    """Per camera (``CAMERA_NAMES`` order): failed now."""
+    """Per camera (index order): failed now."""
     frozen: tuple[Capture | None, ...]
     """Per camera: the frame a freeze repeats, with the cube's pixels and centroid in it (None
     unless frozen)."""
@@ -169,19 +213,22 @@ def _stream(seed: int | None, index: int) -> np.random.Generator:
 
 
 class CameraFaultProcesses:
-    """Both cameras' fault processes: which camera is failed now, and what that does to its image.
+    """Every camera's fault process: which camera is failed now, and what that does to its image.
 
-    Each step draws one uniform number per camera from the transitions stream, faulty or not,
-    so the faults of step k depend on the seed and k alone; the noise a noise fault adds comes
-    from a second stream, so how often a noisy camera is looked through does not move later
-    faults.
+    Each step draws one uniform number per camera (in index order) from the transitions stream,
+    faulty or not, so the faults of step k depend on the seed and k alone; the noise a noise
+    fault adds comes from a second stream, so how often a noisy camera is looked through does
+    not move later faults.
     """
 
-    def __init__(self, config: FaultConfig) -> None:
+    def __init__(self, config: FaultConfig, cameras: tuple[CameraName, ...] = CAMERA_NAMES) -> None:
         self.config = config
-        self._failed = [False] * len(CAMERA_NAMES)
-        self._frozen: list[Capture | None] = [None] * len(CAMERA_NAMES)
-        self._onset = [False] * len(CAMERA_NAMES)
+        self.cameras = cameras
+        """The cameras' names, in index order."""
+        self._index = {name: index for index, name in enumerate(cameras)}
+        self._failed = [False] * len(cameras)
+        self._frozen: list[Capture | None] = [None] * len(cameras)
+        self._onset = [False] * len(cameras)
         self._transitions = _stream(None, 0)
         self._pixels = _stream(None, 1)
 
@@ -190,8 +237,8 @@ class CameraFaultProcesses:
         and draw each camera's state from the stationary distribution."""
         if seed is not None:
             self._transitions, self._pixels = _stream(seed, 0), _stream(seed, 1)
-        draws = self._transitions.random(len(CAMERA_NAMES))
-        for index, name in enumerate(CAMERA_NAMES):
+        draws = self._transitions.random(len(self.cameras))
+        for index, name in enumerate(self.cameras):
             self._failed[index] = bool(draws[index] < self.config.of(name).fault_share)
             self._onset[index] = self._failed[index]
             self._frozen[index] = None
@@ -200,8 +247,8 @@ class CameraFaultProcesses:
         """Advance every camera's chain by one step (nothing to draw when no camera can fail)."""
         if not self.config.enabled:
             return
-        draws = self._transitions.random(len(CAMERA_NAMES))
-        for index, name in enumerate(CAMERA_NAMES):
+        draws = self._transitions.random(len(self.cameras))
+        for index, name in enumerate(self.cameras):
             faults = self.config.of(name)
             was_failed = self._failed[index]
             if was_failed:
@@ -214,10 +261,10 @@ class CameraFaultProcesses:
 
     def kind_now(self, camera: CameraName) -> FaultKind:
         """The camera's fault now (``none`` while it works)."""
-        return self.config.of(camera).kind if self._failed[CAMERA_NAMES.index(camera)] else NO_FAULT
+        return self.config.of(camera).kind if self._failed[self._index[camera]] else NO_FAULT
 
     def kinds_now(self) -> dict[CameraName, FaultKind]:
-        return {name: self.kind_now(name) for name in CAMERA_NAMES}
+        return {name: self.kind_now(name) for name in self.cameras}
 
     def needs_render(self, camera: CameraName) -> bool:
         """Whether the camera's true image is needed to make its image this step: not while it
@@ -227,23 +274,22 @@ class CameraFaultProcesses:
         if kind == "blackout":
             return False
         if kind == "freeze":
-            return self._onset[CAMERA_NAMES.index(camera)]
+            return self._onset[self._index[camera]]
         return True
 
     def freeze_onset(self, camera: CameraName) -> bool:
         """Whether the camera froze this step (its frame now is the one it will repeat)."""
-        index = CAMERA_NAMES.index(camera)
-        return self.kind_now(camera) == "freeze" and self._onset[index]
+        return self.kind_now(camera) == "freeze" and self._onset[self._index[camera]]
 
     def hold(self, camera: CameraName, frame: Capture) -> None:
         """Keep ``frame`` (its image, and the cube's pixels and centroid in it) as what the
         frozen ``camera`` repeats."""
         image = np.array(frame.gray, copy=True)
         image.flags.writeable = False  # a saved state holds it: it must not change afterwards
-        self._frozen[CAMERA_NAMES.index(camera)] = dataclasses.replace(frame, gray=image)
+        self._frozen[self._index[camera]] = dataclasses.replace(frame, gray=image)
 
     def frozen(self, camera: CameraName) -> Capture:
-        frame = self._frozen[CAMERA_NAMES.index(camera)]
+        frame = self._frozen[self._index[camera]]
         if frame is None:
             raise RuntimeError(f"the {camera} camera is not frozen on a frame")
         return frame
@@ -269,11 +315,11 @@ class CameraFaultProcesses:
 
     def restore(self, state: FaultState) -> None:
         """Put back a state from ``save`` (saved between steps, when no onset is pending)."""
-        if len(state.failed) != len(CAMERA_NAMES) or len(state.frozen) != len(CAMERA_NAMES):
-            raise ValueError(f"a fault state holds one entry per camera {CAMERA_NAMES}, got {state!r}")
+        if len(state.failed) != len(self.cameras) or len(state.frozen) != len(self.cameras):
+            raise ValueError(f"a fault state holds one entry per camera {self.cameras}, got {state!r}")
         self._failed = list(state.failed)
         self._frozen = list(state.frozen)
-        self._onset = [False] * len(CAMERA_NAMES)
+        self._onset = [False] * len(self.cameras)
         self._transitions = copy.deepcopy(state.transitions)
         self._pixels = copy.deepcopy(state.pixels)
 
@@ -283,7 +329,9 @@ def blackout_image(shape: tuple[int, ...]) -> NDArray[np.uint8]:
     return np.full(shape, BLACKOUT_LEVEL, dtype=np.uint8)
 
 
-def fault_schedule(config: FaultConfig, seed: int, steps: int) -> dict[CameraName, list[FaultKind]]:
+def fault_schedule(
+    config: FaultConfig, seed: int, steps: int, cameras: tuple[CameraName, ...] = CAMERA_NAMES
+) -> dict[CameraName, list[FaultKind]]:
     """Each camera's fault at the observations of the episode reset with ``seed``: entry k is the
     fault of the observation after k steps (0: the reset's), for k = 0 .. ``steps``.
 
@@ -291,11 +339,11 @@ def fault_schedule(config: FaultConfig, seed: int, steps: int) -> dict[CameraNam
     with ``config`` meets on that episode, whatever it does: a learned run's logged cameras
     can be scored against it afterwards, without replaying the episode.
     """
-    process = CameraFaultProcesses(config)
+    process = CameraFaultProcesses(config, cameras)
     process.reset(seed)
-    schedule: dict[CameraName, list[FaultKind]] = {name: [process.kind_now(name)] for name in CAMERA_NAMES}
+    schedule: dict[CameraName, list[FaultKind]] = {name: [process.kind_now(name)] for name in cameras}
     for _ in range(steps):
         process.step()
-        for name in CAMERA_NAMES:
+        for name in cameras:
             schedule[name].append(process.kind_now(name))
     return schedule

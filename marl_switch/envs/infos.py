@@ -16,24 +16,35 @@ from typing import Any
 import numpy as np
 
 from marl_switch.envs.faults import FAULT_KINDS
-from marl_switch.sim.cameras import CAMERA_NAMES
+from marl_switch.sim.cameras import CAMERA_NAMES, CameraName
 
-CAMERA_CODES: dict[str, int] = {**{name: index for index, name in enumerate(CAMERA_NAMES)}, "both": len(CAMERA_NAMES)}
-"""Numeric ``camera`` codes: the observed camera's index, or 2 (one past the last) in ``both`` mode."""
+BOTH = "both"
+"""The rich info's ``camera`` in ``both`` mode."""
 
 
-def numeric_info(rich: dict[str, Any]) -> dict[str, Any]:
-    """The rich info of one agent as flat numbers (same meaning, fixed keys)."""
+def camera_codes(cameras: tuple[CameraName, ...]) -> dict[str, int]:
+    """Numeric ``camera`` codes: the observed camera's index, or one past the last (K) in ``both`` mode."""
+    return {**{name: index for index, name in enumerate(cameras)}, BOTH: len(cameras)}
+
+
+CAMERA_CODES: dict[str, int] = camera_codes(CAMERA_NAMES)
+"""The default cameras' codes: 0 head, 1 hand, 2 both."""
+
+
+def numeric_info(rich: dict[str, Any], cameras: tuple[CameraName, ...] = CAMERA_NAMES) -> dict[str, Any]:
+    """The rich info of one agent as flat numbers (same meaning, fixed keys), for the cameras ``cameras``.
+
+    Per-camera keys come in camera order (``cube_visible_<camera>`` for every camera, then
+    ``camera_fault_<camera>``)."""
+    codes = CAMERA_CODES if cameras == CAMERA_NAMES else camera_codes(cameras)
     return {
         "distance": float(rich["distance"]),
         "end_effector": np.asarray(rich["end_effector"], dtype=np.float64),
         "cube": np.asarray(rich["cube"], dtype=np.float64),
-        "camera": CAMERA_CODES[rich["camera"]],
-        "cube_visible_head": bool(rich["cube_visible"]["head"]),
-        "cube_visible_hand": bool(rich["cube_visible"]["hand"]),
+        "camera": codes[rich["camera"]],
+        **{f"cube_visible_{name}": bool(rich["cube_visible"][name]) for name in cameras},
         "cube_pixels": int(sum(count for count in rich["cube_pixels"].values() if count > 0)),
-        "camera_fault_head": FAULT_KINDS.index(rich["camera_fault"]["head"]),
-        "camera_fault_hand": FAULT_KINDS.index(rich["camera_fault"]["hand"]),
+        **{f"camera_fault_{name}": FAULT_KINDS.index(rich["camera_fault"][name]) for name in cameras},
         "is_success": bool(rich["is_success"]),
         "step": int(rich["step"]),
         "action": int(rich["action"]),

@@ -15,7 +15,6 @@ from gymnasium import spaces
 from numpy.typing import NDArray
 
 from marl_switch.envs.config import SawyerSwitchConfig
-from marl_switch.sim.cameras import CAMERA_NAMES
 from marl_switch.sim.types import FloatArray
 
 Observation = Any
@@ -23,8 +22,8 @@ Observation = Any
 
 
 def frame_channels(config: SawyerSwitchConfig) -> int:
-    """Channels of one frame: two (head, hand) in ``both`` mode, else one."""
-    return 2 if config.cameras == "both" else 1
+    """Channels of one frame: one per camera in ``both`` mode (head, hand by default), else one."""
+    return len(config.camera_names) if config.cameras == "both" else 1
 
 
 def image_shape(config: SawyerSwitchConfig) -> tuple[int, int, int]:
@@ -104,7 +103,7 @@ class ObservationBuilder:
             "joints": spaces.Box(self._joint_low, self._joint_high, dtype=np.float32),
         }
         if has_camera_field(self._config):
-            entries["camera"] = spaces.Discrete(len(CAMERA_NAMES))
+            entries["camera"] = spaces.Discrete(len(self._config.camera_names))
         if self._config.agent_id:
             entries["agent_id"] = spaces.Box(0.0, 1.0, (len(self._agents),), np.float32)
         return entries

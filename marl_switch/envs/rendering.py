@@ -1,4 +1,4 @@
-"""Pictures for people: the third-person view with both camera images beside it.
+"""Pictures for people: the third-person view with every camera's image beside it.
 
 ``rgb_array`` returns the composed frame; ``human`` shows it in a matplotlib window,
 which needs a display: on a headless machine the env warns once, at construction, and
@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import sys
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -44,26 +45,27 @@ def _framed(image: NDArray[np.uint8], color: NDArray[np.uint8]) -> NDArray[np.ui
     return framed
 
 
-def camera_column_width(height: int) -> int:
-    """Width of the camera column ``compose_frame`` puts beside a third-person view ``height`` tall."""
-    return height // 2
+def camera_column_width(height: int, cameras: int = 2) -> int:
+    """Width of the camera column ``compose_frame`` puts beside a third-person view ``height`` tall:
+    each camera's tile is square, so ``cameras`` tiles fill the height (H/2 for two)."""
+    return height // max(cameras, 2)
 
 
 def compose_frame(
     third_person: NDArray[np.uint8],
-    head: NDArray[np.uint8],
-    hand: NDArray[np.uint8],
-    active: tuple[bool, bool],
+    views: Sequence[NDArray[np.uint8]],
+    active: Sequence[bool],
 ) -> NDArray[np.uint8]:
-    """Third-person RGB (H, W, 3) with the head (top) and hand (bottom) images on the right.
+    """Third-person RGB (H, W, 3) with every camera's image on the right, in camera order from
+    the top (head above hand by default).
 
-    The camera images are what the agents see (grayscale), enlarged to H/2 each; a green
-    border marks the camera(s) the agents observe this step.
+    The camera images are what the agents see (grayscale), enlarged to H/K each for K >= 2
+    cameras (H/2 for one or two); a green border marks the camera(s) the agents observe this step.
     """
-    panel = camera_column_width(third_person.shape[0])
+    panel = camera_column_width(third_person.shape[0], len(views))
     tiles = [
         _framed(_upscale(image, panel), ACTIVE_BORDER if is_active else IDLE_BORDER)
-        for image, is_active in zip((head, hand), active, strict=True)
+        for image, is_active in zip(views, active, strict=True)
     ]
     column = np.concatenate(tiles, axis=0)
     if column.shape[0] < third_person.shape[0]:  # odd heights

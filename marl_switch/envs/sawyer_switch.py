@@ -9,8 +9,9 @@
 | Agents               | 8 (`switch` mode), 7 (`head`, `hand`, `both`)                             |
 | Action Shape         | ()                                                                        |
 | Action Values        | Discrete(3); the switcher's Discrete(2) with `switcher_actions="binary"`  |
+| Cameras              | `sim.cameras`: head and hand by default; any number (`sim.camera_set`)    |
 | Observation Shape    | Dict(image (80, 80, 1), joints (7,), camera (), agent_id (8,))            |
-| Observation Values   | image uint8 [0, 255]; joints within the joint limits; camera {0, 1}       |
+| Observation Values   | image uint8 [0, 255]; joints within the joint limits; camera {0, .., K-1} |
 | State Shape          | (14,): joint angles, end point xyz, cube xyz, camera (13 in `both` mode)  |
 | State Values         | joint limits; +-1.5 m; the cube's workspace; {0, 1}                       |
 
@@ -20,22 +21,26 @@ for the flange) to a 4.5 cm cube that moves randomly on a table. Seven agents ea
 control one joint (decrease, keep or increase its angle by `joint_step`); an eighth, the
 `switcher`, picks which camera, head or wrist, gives the next observation. This is the
 task of "Learning State Switching for Improved Exploration in Multi-sensor Environments",
-section 3.
+section 3. The cameras are data (`sim.cameras`): the head and the wrist camera by default,
+or any set of them and of cameras fixed in the world, in index order (`marl_switch.sim.camera_set`).
 
 ## Observations
 Every agent observes the image of the active camera (grayscale, from the camera chosen
 by the switcher's previous action), the seven joint angles, the active camera index
-(0 head, 1 hand) and, by default, a one-hot id of itself. Options: `obs_layout="flat"`
+(0 head, 1 hand; with other cameras, the index in `sim.cameras`) and, by default, a one-hot
+id of itself. Options: `obs_layout="flat"`
 (one float32 Box) or `"image"` (the image alone), `channels_first`, `float_images`
-(float32 in [0, 1]), `frame_stack`, `agent_id=False`. In `both` mode the image has two
-channels per frame (head, hand) and there is no `camera` entry. The image array is shared
+(float32 in [0, 1]), `frame_stack`, `agent_id=False`. In `both` mode the image has one
+channel per camera per frame (head, hand) and there is no `camera` entry. The image array is shared
 by all agents' observations and is read-only.
 
 ## Actions
 Joint agents: 0 decrease, 1 keep, 2 increase. Switcher (ternary, the default): 0 head,
 1 keep, 2 hand, so every agent has the same Discrete(3) (what SuperSuit, SB3 and
-Tianshou need); binary: 0 head, 1 hand. In the fixed modes (`head`, `hand`, `both`) there
-is no switcher agent. Actions may be Python or numpy integers, integral floats or
+Tianshou need); binary: 0 head, 1 hand. Both are for two cameras; for any number K,
+`cycle` is Discrete(3) (0 previous camera, 1 keep, 2 next, wrapping round) and `direct` is
+Discrete(K), the camera of the next observation. In the fixed modes (`head`, `hand`, or any
+one camera's name, and `both`) there is no switcher agent. Actions may be Python or numpy integers, integral floats or
 one-element arrays; anything else raises `InvalidActionError` naming the agent, the value
 and the space. Every live agent must act (`MissingActionError`) unless
 `missing_actions="noop"`, which gives a missing agent its no-op (keep).
@@ -77,7 +82,7 @@ in the buffer, infos included), where the value itself is never negative:
 | `action`         | int                  | the agent's applied action                          | -1 at reset   |
 | `tracking_error` | float                | the paper's eq. 15 over the episode                 | -1 before end |
 
-`{camera: ...}` holds both cameras, always. `cube_visible` (the truth, faults or not) comes
+`{camera: ...}` holds every camera, always. `cube_visible` (the truth, faults or not) comes
 from the segmentation mask of a camera rendered this step (the observed one; both with
 `render_all_cameras` or in `both` mode), else from a render-free ray test. `cube_pixels`
 and `cube_centroid` are a perfect detector's output on the image the camera delivered
@@ -86,9 +91,10 @@ image shows no cube; a blacked-out image shows none (0 pixels), a frozen one sho
 where it was when the camera froze.
 
 ## Camera faults
-`faults=FaultConfig(head=CameraFaults(...), hand=CameraFaults(...))` gives each camera a
-seeded fault process (`marl_switch.envs.faults`): a working camera fails once every
-`mean_steps_between` steps on average and stays failed `mean_outage` steps on average
+`faults=FaultConfig(head=CameraFaults(...), hand=CameraFaults(...))` (any other camera:
+`by_name=(NamedCameraFaults(camera=..., ...),)`) gives each camera a seeded fault process
+(`marl_switch.envs.faults`): a working camera fails once every `mean_steps_between` steps
+on average and stays failed `mean_outage` steps on average
 (`inf`: always failed, a constant corruption); a failure blacks the image out, freezes it
 on its last frame, or adds pixel noise of `noise_level` gray levels. A fault shows only
 in the image (no observation entry says so); `camera_fault` in the infos reports it. The
@@ -97,7 +103,7 @@ rewards and the cube's motion as they are without them. A blacked-out or frozen 
 not rendered (the step is cheaper).
 
 `info_format="numeric"` flattens these into fixed numeric keys with no nesting and no
-strings (`camera` as an index, 2 for "both"; one `cube_visible_<camera>` and one
+strings (`camera` as an index, K (2 by default) for "both"; one `cube_visible_<camera>` and one
 `camera_fault_<camera>` (an index into `envs.faults.FAULT_KINDS`, 0 for none) per camera;
 `cube_pixels` summed over the rendered cameras; no centroids; `tracking_error` -1 until
 the last step, as in the rich infos), for libraries that turn infos into tensors with a
@@ -113,8 +119,8 @@ running env (parallel or AEC) go through it, so a copy carries on mid-episode an
 branches independently of the original (planning, replay checks, debugging).
 
 ## Rendering
-`render_mode="rgb_array"` returns the third-person view with both camera images beside
-it; `"human"` shows it in a window, or, with no display, warns once and draws nothing.
+`render_mode="rgb_array"` returns the third-person view with every camera's image beside
+it, in camera order from the top; `"human"` shows it in a window, or, with no display, warns once and draws nothing.
 `render()` ignores a positional mode (the mode is fixed at construction).
 
 ## Arguments
@@ -129,7 +135,9 @@ them, e.g. `cameras`, `switcher_actions`, `max_cycles`, `obs_layout`, `cube`).
   (`sim.hand_camera_mount`; the `published_mount` preset keeps Rethink's wrist camera;
   docs/sensor-value.md, docs/cameras.md). Infos keep one structure from reset to the last
   step (every camera's entries always; -1 where a value does not exist yet). Camera
-  faults (`faults`, off by default) and the `camera_fault` info entry.
+  faults (`faults`, off by default) and the `camera_fault` info entry. Any number of
+  cameras (`sim.cameras`, fixed cameras in the world among them) and the `cycle` and
+  `direct` switchers for them; the default two cameras are unchanged.
 """
 
 from __future__ import annotations
@@ -151,12 +159,12 @@ from marl_switch.envs.config import SawyerSwitchConfig
 from marl_switch.envs.domain import Actuation, add_pixel_noise, degrade_image
 from marl_switch.envs.errors import EpisodeStateError, MissingActionError, UnknownAgentError
 from marl_switch.envs.faults import CameraFaultProcesses, blackout_image
-from marl_switch.envs.infos import numeric_info
+from marl_switch.envs.infos import BOTH, numeric_info
 from marl_switch.envs.observations import Observation, ObservationBuilder, has_camera_field
 from marl_switch.envs.rendering import HEADLESS_HUMAN_WARNING, HumanViewer, compose_frame, display_available
 from marl_switch.envs.saved_state import EnvState, frozen_copy
 from marl_switch.envs.task import distance, extrinsic_reward, is_success, tracking_error
-from marl_switch.sim.cameras import CAMERA_NAMES, CameraName, Capture
+from marl_switch.sim.cameras import CameraName, Capture
 from marl_switch.sim.cube_motion import CubeMotion, sample_start
 from marl_switch.sim.scene import CUBE_SIZE, TABLE_TOP_Z
 from marl_switch.sim.types import FloatArray
@@ -198,6 +206,7 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
             raise TypeError(f"config must be a SawyerSwitchConfig, got {type(config).__name__}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
+        config.check_switcher_actions()
         self.config = config
         self.render_mode = render_mode
         self._headless = render_mode == "human" and not display_available()
@@ -211,13 +220,16 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
         self._builder = ObservationBuilder(
             config, tuple(self.possible_agents), self._world.joint_lower, self._world.joint_upper
         )
+        self._cameras: tuple[CameraName, ...] = config.camera_names
+        """The cameras' names in index order (``sim.cameras``)."""
         self._action_spaces = {
-            agent: act.action_space(agent, config.switcher_actions) for agent in self.possible_agents
+            agent: act.action_space(agent, config.switcher_actions, len(self._cameras))
+            for agent in self.possible_agents
         }
         self.state_space = self._make_state_space()
         self._cube_motion = CubeMotion(config.cube, config.workspace)
         self._actuation = Actuation(config.domain, len(self._world.joint_lower))
-        self._faults = CameraFaultProcesses(config.faults)
+        self._faults = CameraFaultProcesses(config.faults, self._cameras)
         self._rng = np.random.default_rng()
         self._viewer: HumanViewer | None = None
         self._started = False
@@ -245,7 +257,7 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
         high = [*self._world.joint_upper, *([END_EFFECTOR_BOUND] * 3), *workspace.high, TABLE_TOP_Z + CUBE_SIZE]
         if has_camera_field(self.config):
             low.append(0.0)
-            high.append(1.0)
+            high.append(float(len(self._cameras) - 1))
         return spaces.Box(np.array(low, np.float32), np.array(high, np.float32), dtype=np.float32)
 
     # -- episode -----------------------------------------------------------------------------
@@ -305,16 +317,16 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
         if "camera" in options:
             if not config.has_switcher:
                 raise ValueError(f"reset option camera needs cameras='switch'; this env's is {config.cameras!r}")
-            if options["camera"] not in CAMERA_NAMES:
-                raise ValueError(f"reset option camera must be one of {CAMERA_NAMES}; got {options['camera']!r}")
-            camera = CAMERA_NAMES.index(options["camera"])
+            if options["camera"] not in self._cameras:
+                raise ValueError(f"reset option camera must be one of {self._cameras}; got {options['camera']!r}")
+            camera = self._cameras.index(options["camera"])
         return joints, cube_xy, camera
 
     def _fixed_camera(self) -> int:
         """The camera index an episode starts with: the setup's one camera, else ``initial_camera``."""
         setup = self.config.cameras
-        name: CameraName = setup if setup == "head" or setup == "hand" else self.config.initial_camera
-        return CAMERA_NAMES.index(name)
+        name: CameraName = setup if setup in self._cameras else self.config.initial_camera
+        return self._cameras.index(name)
 
     def step(
         self, actions: Mapping[str, Any]
@@ -327,7 +339,7 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
     ]:
         parsed = self._parse(actions)
         deltas, next_camera = act.split_actions(
-            parsed, self._camera, self.config.switcher_actions, self.config.joint_step
+            parsed, self._camera, self.config.switcher_actions, self.config.joint_step, len(self._cameras)
         )
         cube_xy = self._cube_motion.step(self._rng, self.config.sim.control_period)
         self._world.advance(self._actuation(deltas, self._rng), cube_xy)
@@ -380,7 +392,7 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
                 "(or build the env with missing_actions='noop' to give them their no-op)"
             )
         return {
-            agent: act.parse_action(agent, actions[agent], config.switcher_actions)
+            agent: act.parse_action(agent, actions[agent], config.switcher_actions, self._cameras)
             if agent in actions
             else act.noop_action(agent, config.switcher_actions, self._camera)
             for agent in self.agents
@@ -389,8 +401,8 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
     # -- what the world looks like now --------------------------------------------------------
     def _rendered_cameras(self) -> tuple[CameraName, ...]:
         if self.config.cameras == "both" or self.config.render_all_cameras:
-            return CAMERA_NAMES
-        return (CAMERA_NAMES[self._camera],)
+            return self._cameras
+        return (self._cameras[self._camera],)
 
     def _capture(self) -> tuple[NDArray[np.uint8], dict[CameraName, Capture], dict[CameraName, Capture]]:
         """The observed frame (H, W, c); what each camera delivered this step, with the cube's
@@ -404,11 +416,11 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
         height, width = self.config.image_size
         faults = self._faults
         both = self.config.cameras == "both"
-        observed: tuple[CameraName, ...] = CAMERA_NAMES if both else (CAMERA_NAMES[self._camera],)
+        observed: tuple[CameraName, ...] = self._cameras if both else (self._cameras[self._camera],)
         wanted = self._rendered_cameras()
         shots = {
             name: self._world.capture(name, height=height, width=width)
-            for name in CAMERA_NAMES
+            for name in self._cameras
             if faults.needs_render(name) and (name in wanted or faults.freeze_onset(name))
         }
         images = {name: self._degraded(shots[name].gray, self._rng) for name in observed if name in shots}
@@ -416,7 +428,7 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
             if name not in shots:  # the same draws as a rendered image, so faults never move the cube
                 self._skip_degradation()
         delivered: dict[CameraName, Capture] = {}
-        for name in CAMERA_NAMES:
+        for name in self._cameras:
             kind = faults.kind_now(name)
             if faults.freeze_onset(name):
                 image = images[name] if name in images else self._degraded(shots[name].gray, faults.pixel_stream)
@@ -461,20 +473,20 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
             name: shots[name].target_pixels > 0
             if name in shots
             else self._world.cube_in_line_of_sight(name, height=height, width=width, cube=cube)
-            for name in CAMERA_NAMES
+            for name in self._cameras
         }
         current = self._last_distance
         return {
             "distance": current,
             "end_effector": end_effector,
             "cube": cube,
-            "camera": "both" if self.config.cameras == "both" else CAMERA_NAMES[self._camera],
+            "camera": BOTH if self.config.cameras == "both" else self._cameras[self._camera],
             "cube_visible": visible,
-            "cube_rendered": {name: name in shots for name in CAMERA_NAMES},
+            "cube_rendered": {name: name in shots for name in self._cameras},
             "cube_pixels": {
-                name: delivered[name].target_pixels if name in delivered else NOT_YET for name in CAMERA_NAMES
+                name: delivered[name].target_pixels if name in delivered else NOT_YET for name in self._cameras
             },
-            "cube_centroid": {name: _centroid_array(delivered.get(name)) for name in CAMERA_NAMES},
+            "cube_centroid": {name: _centroid_array(delivered.get(name)) for name in self._cameras},
             "camera_fault": self._faults.kinds_now(),
             "is_success": is_success(current, self.config.success_radius),
             "step": self._steps,
@@ -483,7 +495,7 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
         }
 
     def _format_info(self, info: dict[str, Any]) -> dict[str, Any]:
-        return numeric_info(info) if self.config.info_format == "numeric" else info
+        return numeric_info(info, self._cameras) if self.config.info_format == "numeric" else info
 
     def state(self) -> NDArray[np.float32]:
         if not self._started:
@@ -566,10 +578,10 @@ class SawyerSwitchEnv(ParallelEnv[str, Observation, int]):
             return None
         height, width = self.config.image_size
         third = self._world.third_person_rgb(height=RENDER_HEIGHT, width=RENDER_HEIGHT * 4 // 3)
-        head, hand = (self._camera_view(name, height, width) for name in CAMERA_NAMES)
+        views = [self._camera_view(name, height, width) for name in self._cameras]
         both = self.config.cameras == "both"
-        active = (both or self._camera == act.HEAD, both or self._camera == act.HAND)
-        frame = compose_frame(third, head, hand, active)
+        active = [both or self._camera == index for index in range(len(self._cameras))]
+        frame = compose_frame(third, views, active)
         if self.render_mode == "rgb_array":
             return frame
         if self._viewer is None:

@@ -29,12 +29,13 @@ from tqdm import tqdm
 
 from marl_switch.control.controllers import CONTROLLERS, ControllerName, make_controller
 from marl_switch.control.reaching import ArmModel
-from marl_switch.envs.config import SawyerSwitchConfig
+from marl_switch.envs.config import SawyerSwitchConfig, require_head_and_hand
 from marl_switch.envs.sawyer_switch import SawyerSwitchEnv
 from marl_switch.envs.system import SystemView
 from marl_switch.experiments.stats import Comparison, Interval, mean_ci, welch
 from marl_switch.results import atomic_write_bytes, atomic_write_text, csv_text, records_csv
 from marl_switch.sim.cameras import CAMERA_NAMES
+from marl_switch.train.config_io import ConfigError
 from marl_switch.train.episode import run_episode
 from marl_switch.train.metrics import EpisodeMetrics
 from marl_switch.train.observers import CameraUse, StepLog
@@ -142,6 +143,10 @@ def run_diagnosis(
     ``step_logs[name]``, for the controllers named there, gets each step (``run_episode``) with
     its episode index. ``videos[name]`` records episode ``video_episode`` of that controller
     (the env then renders ``rgb_array`` frames; no trajectory changes)."""
+    try:
+        require_head_and_hand(config, "diagnose's reference controllers take")
+    except ValueError as error:
+        raise ConfigError(str(error)) from None
     seeds = list(seeds) if seeds is not None else [seed + episode for episode in range(episodes)]
     episodes = len(seeds)
     if episodes < 2:

@@ -19,7 +19,9 @@ from torchrl.envs import EnvBase
 
 from marl_switch.integrations.torchrl import make_env
 
-DEFAULT_CONFIG: dict[str, Any] = {"max_cycles": 50, "switcher_actions": "binary", "info_format": "numeric"}
+DEFAULT_CONFIG: dict[str, Any] = {"max_cycles": 50, "info_format": "numeric"}
+"""What a task config holds unless told; the switcher then gets one action per camera (``make_env``:
+the paper's binary switcher for two cameras, ``direct`` for any other number)."""
 
 
 class SawyerSwitchTaskClass(TaskClass):  # type: ignore[misc]

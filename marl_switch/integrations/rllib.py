@@ -30,6 +30,8 @@ from ray.tune.registry import register_env
 from torch import nn
 
 from marl_switch.envs import sawyer_switch_v0
+from marl_switch.envs.actions import per_camera_switcher
+from marl_switch.envs.config import make_config
 from marl_switch.integrations.encoder import DEFAULT_CHANNELS, DEFAULT_HIDDEN, DictObservationEncoder
 
 ENV_NAME = "marl_switch_sawyer"
@@ -92,8 +94,13 @@ def ppo_config(
     batch_size: int = 400,
     model: dict[str, Any] | None = None,
 ) -> PPOConfig:
-    """Multi-agent PPO: modules ``joint`` and ``switcher`` (the paper's binary switcher)."""
-    env_config = {"switcher_actions": "binary", **(env_config or {})}
+    """Multi-agent PPO: modules ``joint`` and ``switcher``; the switcher has one action per camera
+    unless ``env_config`` says otherwise (the paper's binary switcher for two cameras, ``direct``
+    for any other number)."""
+    env_config = dict(env_config or {})
+    if "switcher_actions" not in env_config:
+        cameras = make_config(env_config.get("config"), **{k: v for k, v in env_config.items() if k != "config"})
+        env_config["switcher_actions"] = per_camera_switcher(len(cameras.camera_names))
     probe = sawyer_switch_v0.parallel_env(**env_config)
     spaces = {group: (probe.observation_space(name), probe.action_space(name)) for group, name in
               (("joint", "joint_0"), ("switcher", "switcher"))}  # fmt: skip

@@ -2,8 +2,9 @@
 
 Tianshou reads PettingZoo's AEC API (``PettingZooEnv(parallel_to_aec(env))``, which is
 what ``sawyer_switch_v0.env()`` is) and needs every agent to have the same observation and
-action space: keep the default ternary switcher (``switcher_actions="binary"`` is refused
-here with a clear error, Tianshou itself only asserts). Its stock ``Net`` wants an array
+action space: keep the default ternary switcher, or ``cycle`` with more than two cameras
+(``switcher_actions="binary"`` is refused here with a clear error, Tianshou itself only
+asserts). Its stock ``Net`` wants an array
 shape and fails on the Dict observation, so ``SawyerQNet`` puts
 ``marl_switch.integrations.encoder.DictObservationEncoder`` in front of a Q-value head.
 ``multi_agent_dqn`` builds one DQN per agent under ``MultiAgentOffPolicyAlgorithm``.
@@ -28,14 +29,18 @@ from marl_switch.integrations.encoder import DictObservationEncoder
 
 def make_env(**overrides: Any) -> PettingZooEnv:
     """The env (AEC API) wrapped for Tianshou; ``overrides`` are SawyerSwitchConfig fields."""
-    if overrides.get("switcher_actions", "ternary") != "ternary":
-        raise ValueError(
-            f"Tianshou needs identical action spaces for all agents: keep switcher_actions='ternary' "
-            f"(every agent Discrete(3)), got switcher_actions={overrides['switcher_actions']!r}"
-        )
     if overrides.get("obs_layout", "dict") != "dict":
         raise ValueError(f"SawyerQNet reads obs_layout='dict'; got obs_layout={overrides['obs_layout']!r}")
-    return PettingZooEnv(sawyer_switch_v0.env(**overrides))
+    env = sawyer_switch_v0.env(**overrides)
+    sizes = {agent: int(env.action_space(agent).n) for agent in env.possible_agents}
+    if len(set(sizes.values())) > 1:
+        env.close()
+        raise ValueError(
+            "Tianshou needs identical action spaces for all agents: keep switcher_actions='ternary' (two cameras) "
+            "or use 'cycle' (any number), every agent Discrete(3); got switcher_actions="
+            f"{overrides.get('switcher_actions', 'ternary')!r} with action space sizes {sizes}"
+        )
+    return PettingZooEnv(env)
 
 
 class SawyerQNet(nn.Module):

@@ -35,9 +35,12 @@ from marl_switch.sim.types import FloatArray, Light
 if TYPE_CHECKING:  # the simulator is passed in; importing this module does not load pybullet
     from marl_switch.sim.bullet import BulletSim
 
-CameraName = Literal["head", "hand"]
-CAMERA_NAMES: tuple[CameraName, ...] = get_args(CameraName)
-"""Camera names in index order: the observation's ``camera`` value is an index into this."""
+CameraName = str
+"""A camera's name (``SimConfig.cameras`` names them; the default cameras are ``head`` and ``hand``)."""
+DefaultCameraName = Literal["head", "hand"]
+CAMERA_NAMES: tuple[CameraName, ...] = get_args(DefaultCameraName)
+"""The default cameras' names in index order (``SimConfig.cameras``' default): the observation's
+``camera`` value is an index into the env's camera names, these unless it was given others."""
 FieldOfView = Literal["full", "vertical_crop"]
 HandCameraMount = Literal["eye_in_hand", "published"]
 IDENTITY_AXES = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
@@ -48,8 +51,9 @@ class CameraSpec:
     """Where a camera sits and what it sees."""
 
     name: CameraName
-    link: str
-    """URDF frame of the camera (ROS optical convention)."""
+    link: str | None
+    """URDF frame of the camera (ROS optical convention); None for a camera fixed in the world,
+    whose ``eye_in_link`` and ``axes_in_link`` are then in world coordinates."""
     vertical_fov_deg: float
     horizontal_fov_deg: float
     near: float
@@ -114,8 +118,23 @@ HAND_CAMERAS: dict[HandCameraMount, CameraSpec] = {"published": HAND_CAMERA, "ey
 
 
 def camera_specs(hand_mount: HandCameraMount) -> dict[CameraName, CameraSpec]:
-    """The two cameras, with the wrist camera at ``hand_mount``."""
+    """The default two cameras, with the wrist camera at ``hand_mount`` (``camera_set.camera_specs``
+    builds any set)."""
     return {"head": HEAD_CAMERA, "hand": HAND_CAMERAS[hand_mount]}
+
+
+def look_at(eye: FloatArray, target: FloatArray, up: FloatArray) -> CameraPose:
+    """The pose of a camera at ``eye`` looking at ``target``, with ``up`` pointing up in its image.
+
+    The optical frame's columns: right = view x up, down = view x right, view = target - eye
+    (normalised), so right x down = view, as in the ROS optical convention.
+    """
+    view = np.asarray(target, dtype=np.float64) - np.asarray(eye, dtype=np.float64)
+    view /= np.linalg.norm(view)
+    right = np.cross(view, np.asarray(up, dtype=np.float64))
+    right /= np.linalg.norm(right)
+    down = np.cross(view, right)
+    return CameraPose(eye=np.asarray(eye, dtype=np.float64), rotation=np.column_stack([right, down, view]))
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -13,6 +13,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from marl_switch.choices import check_choice
+from marl_switch.sim.camera_set import (
+    DEFAULT_CAMERAS,
+    CameraConfig,
+    HeadCamera,
+    WristCamera,
+    camera_specs,
+    check_camera_set,
+)
 from marl_switch.sim.cameras import (
     CameraName,
     CameraOffset,
@@ -21,7 +29,6 @@ from marl_switch.sim.cameras import (
     Capture,
     FieldOfView,
     HandCameraMount,
-    camera_specs,
     capture,
     line_of_sight,
 )
@@ -36,7 +43,7 @@ ControlMode = Literal["position", "kinematic"]
 class SimConfig:
     """Physics, control and appearance of the simulated world."""
 
-    ADDED_FIELDS: ClassVar[dict[str, Any]] = {"hand_camera_mount": "published"}
+    ADDED_FIELDS: ClassVar[dict[str, Any]] = {"hand_camera_mount": "published", "cameras": DEFAULT_CAMERAS}
     """Fields added since config.json files were first written, with the value those runs had:
     a whole ``sim`` section without them (results/quick, results/medium) loads as it ran."""
 
@@ -54,6 +61,10 @@ class SimConfig:
     """Fixed head_pan angle (rad); the head also turns with right_j0, as on the robot."""
     colors: SceneColors = field(default_factory=SceneColors)
     light: Light = field(default_factory=Light)
+    cameras: tuple[CameraConfig, ...] = DEFAULT_CAMERAS
+    """The cameras, in index order (``sim.camera_set``): the head and the wrist camera by
+    default; any number of them, each a ``HeadCamera``, a ``WristCamera`` or a ``FixedCamera``
+    in the world, by name."""
     head_camera_offset: CameraOffset = field(default_factory=CameraOffset)
     """Mounting error of the head camera (rendering only)."""
     hand_camera_offset: CameraOffset = field(default_factory=CameraOffset)
@@ -95,6 +106,7 @@ class SimConfig:
         check_choice("SimConfig.end_effector", self.end_effector, EndEffector)
         check_choice("SimConfig.scene", self.scene, SceneLayout)
         check_choice("SimConfig.hand_camera_mount", self.hand_camera_mount, HandCameraMount)
+        check_camera_set(self.cameras)
         if not isinstance(self.gripper, bool):
             raise TypeError(f"SimConfig.gripper must be true or false, got {self.gripper!r}")
         if self.end_effector == "gripper_tip" and not self.gripper:
@@ -102,12 +114,21 @@ class SimConfig:
                 "SimConfig.end_effector='gripper_tip' needs the gripper mounted (gripper=True); "
                 "use end_effector='flange' for the bare arm"
             )
-        if self.hand_camera_mount == "eye_in_hand" and not self.gripper:
+        if self.hand_camera_mount == "eye_in_hand" and not self.gripper and self.has_wrist_camera:
             raise ValueError(
                 "SimConfig.hand_camera_mount='eye_in_hand' puts the wrist camera on the gripper, between its "
                 "fingers, so it needs the gripper mounted (gripper=True); use hand_camera_mount='published' "
                 "for the bare arm"
             )
+
+    @property
+    def camera_names(self) -> tuple[CameraName, ...]:
+        """The cameras' names in index order."""
+        return tuple(camera.name for camera in self.cameras)
+
+    @property
+    def has_wrist_camera(self) -> bool:
+        return any(isinstance(camera, WristCamera) for camera in self.cameras)
 
     @property
     def control_period(self) -> float:
@@ -150,11 +171,18 @@ class SawyerWorld:
         # The cube is a tracked target, not an obstacle: the arm passes through it.
         self._sim.disable_collisions(SawyerArm.BODY, Scene.CUBE)
         self._cube_id = self._scene.cube_body_id()
-        self._camera_specs = camera_specs(config.hand_camera_mount)
+        self._camera_specs = camera_specs(config.cameras, config.hand_camera_mount)
         self._camera_links = {
-            name: self._sim.link_index(SawyerArm.BODY, spec.link) for name, spec in self._camera_specs.items()
+            name: self._sim.link_index(SawyerArm.BODY, spec.link)
+            for name, spec in self._camera_specs.items()
+            if spec.link is not None
         }
-        self._camera_offsets = {"head": config.head_camera_offset, "hand": config.hand_camera_offset}
+        self._camera_offsets = {
+            camera.name: config.head_camera_offset if isinstance(camera, HeadCamera) else config.hand_camera_offset
+            for camera in config.cameras
+            if isinstance(camera, HeadCamera | WristCamera)
+        }
+        self._mounts = {camera.name: camera.mount for camera in config.cameras}
         self._initial_state = self._sim.save_state()
 
     @property
@@ -207,14 +235,23 @@ class SawyerWorld:
     def cube_position(self) -> FloatArray:
         return self._scene.cube_position()
 
+    @property
+    def camera_names(self) -> tuple[CameraName, ...]:
+        """The cameras' names in index order (``SimConfig.cameras``)."""
+        return tuple(self._camera_specs)
+
     def camera_spec(self, camera: CameraName) -> CameraSpec:
         """The camera's mount and optics (the wrist camera's follow ``SimConfig.hand_camera_mount``)."""
         return self._camera_specs[camera]
 
     def camera_pose(self, camera: CameraName) -> CameraPose:
-        """Where the camera renders from: its link's frame through the mount, moved by its mounting offset."""
+        """Where the camera renders from: its link's frame through the mount, moved by its mounting
+        offset; a fixed camera's own pose in the world."""
+        spec = self._camera_specs[camera]
+        if spec.link is None:
+            return spec.optical_pose(np.zeros(3), np.eye(3))
         origin, rotation = self._sim.link_frame(SawyerArm.BODY, self._camera_links[camera])
-        pose = self._camera_specs[camera].optical_pose(origin, rotation)
+        pose = spec.optical_pose(origin, rotation)
         offset = self._camera_offsets[camera]
         return pose if offset.is_zero else offset.apply(pose)
 
@@ -239,8 +276,9 @@ class SawyerWorld:
 
     def describe_view(self, camera: CameraName, pose: CameraPose) -> str:
         """The camera, its pose and the arm's joint angles and cube position: enough to render it again."""
+        mount = self._mounts[camera]
         return (
-            f"the {camera} camera ({self.config.hand_camera_mount if camera == 'hand' else 'head'} mount) "
+            f"the {camera} camera ({self.config.hand_camera_mount if mount == 'wrist' else mount} mount) "
             f"at eye {pose.eye.tolist()} looking along {pose.rotation[:, 2].tolist()}, "
             f"joint angles {self.joint_angles().tolist()}, cube at {self.cube_position().tolist()}"
         )

@@ -10,7 +10,7 @@ from typing import Any, ClassVar
 from marl_switch.agents.config import LearnerConfig, NetworkConfig
 from marl_switch.agents.presets import DEFAULT_PRESET, learner_preset
 from marl_switch.choices import check_choice
-from marl_switch.envs.config import SawyerSwitchConfig
+from marl_switch.envs.config import SawyerSwitchConfig, require_head_and_hand
 from marl_switch.train.config_io import to_dict
 from marl_switch.train.variants import VARIANT_SPECS, VARIANTS, Variant, VariantSpec
 
@@ -127,6 +127,10 @@ class TrainConfig:
                     f"TrainConfig.{dotted}={value!r}: a run sets this field itself (it follows {setter}); "
                     f"leave it at its default {default!r}"
                 )
+        try:
+            require_head_and_hand(self.env, "the trainer takes")
+        except ValueError as error:
+            raise ValueError(f"TrainConfig.env: {error}") from None
         spec = self.variant_spec
         if self.learner.reconstruction_weight > 0 and not (spec.image_input and spec.learns):
             raise ValueError(

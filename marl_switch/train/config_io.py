@@ -120,7 +120,7 @@ def to_dict(config: Any) -> dict[str, Any]:
         if dataclasses.is_dataclass(value):
             result[field.name] = to_dict(value)
         elif isinstance(value, tuple):
-            result[field.name] = list(value)
+            result[field.name] = [to_dict(item) if dataclasses.is_dataclass(item) else item for item in value]
         else:
             result[field.name] = value
     return result
@@ -135,10 +135,16 @@ def _check_scalar(kind: Any, value: Any, where: str) -> Any:
         except ValueError as error:
             raise ConfigError(str(error)) from None
         return value
+    if dataclasses.is_dataclass(kind):  # an entry of a tuple of configs (SimConfig.cameras)
+        return _built(kind, value, where)  # type: ignore[arg-type]
     if origin in (types.UnionType, typing.Union):
         options = [arg for arg in get_args(kind) if arg is not type(None)]
         if value is None and type(None) in get_args(kind):
             return None
+        if all(dataclasses.is_dataclass(option) for option in options):
+            if isinstance(value, tuple(options)):  # already built (an ADDED_FIELDS default)
+                return value
+            return _built(_tagged_member(options, value, where), value, where)
         return _check_scalar(options[0], value, where)
     if origin is tuple:
         if not isinstance(value, list | tuple):
@@ -198,6 +204,52 @@ def from_dict(cls: type[T], data: Mapping[str, Any], where: str = "", base: T | 
         else:
             values[name] = _check_scalar(kind, value, dotted)
     return _replaced(start, values)
+
+
+def _tagged_member(options: list[Any], value: Any, where: str) -> Any:
+    """The member of a union of config classes that an entry names by its tag: the first field
+    all the members share whose default differs from member to member (``mount`` for cameras)."""
+    if not isinstance(value, Mapping):
+        raise ConfigError(f"{where} must be a mapping of fields, got {value!r}")
+    defaults = [{f.name: f.default for f in dataclasses.fields(option)} for option in options]
+    tag = next(
+        (
+            name
+            for name in defaults[0]
+            if all(name in d for d in defaults) and len({repr(d[name]) for d in defaults}) == len(options)
+        ),
+        None,
+    )
+    if tag is None:
+        raise TypeError(f"{where}: the config classes {options} share no field that tells them apart")
+    tags = {d[tag]: option for d, option in zip(defaults, options, strict=True)}
+    if value.get(tag) not in tags:
+        raise ConfigError(f"{where}.{tag} must be one of {sorted(map(str, tags))}, got {value.get(tag)!r}")
+    return tags[value[tag]]
+
+
+def _built(cls: type[T], value: Any, where: str) -> T:
+    """A config of ``cls`` from a mapping that gives every field without a default (or ``value``
+    itself when it is one already)."""
+    if isinstance(value, cls):
+        return value
+    if not isinstance(value, Mapping):
+        raise ConfigError(f"{where} must be a mapping of fields, got {value!r}")
+    fields = dataclasses.fields(cls)  # type: ignore[arg-type]
+    required = [f.name for f in fields if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING]
+    missing = [name for name in required if name not in value]
+    if missing:
+        raise ConfigError(f"{where} ({cls.__name__}) needs the field(s) {missing}, got {dict(value)!r}")
+    names = {f.name for f in fields}
+    unknown = sorted(set(value) - names)
+    if unknown:
+        raise ConfigError(f"unknown field(s) {unknown} in {where} ({cls.__name__}); valid: {sorted(names)}")
+    hints = _hints(typing.cast(Any, cls))
+    values = {name: _check_scalar(hints[name], item, f"{where}.{name}") for name, item in value.items()}
+    try:
+        return cls(**values)
+    except (TypeError, ValueError) as error:
+        raise ConfigError(f"{where}: {error}") from error
 
 
 def _replaced(config: T, changes: Mapping[str, Any]) -> T:
@@ -311,6 +363,8 @@ def _metavar(kind: Any) -> str | None:
         return _metavar(next(arg for arg in get_args(kind) if arg is not type(None)))
     if origin is tuple:
         args = get_args(kind)
+        if _holds_configs(kind):
+            return "JSON"
         if len(args) == 2 and args[1] is Ellipsis:
             item = _metavar(args[0]) or "VALUE"
             return f"{item}[,{item}...]"
@@ -318,7 +372,16 @@ def _metavar(kind: Any) -> str | None:
     return {bool: "{true,false}", int: "INT", float: "FLOAT", str: "TEXT"}.get(kind, "VALUE")
 
 
+def _holds_configs(kind: Any) -> bool:
+    """Whether ``kind`` is a tuple of config dataclasses (or of a union of them): a JSON list on the command line."""
+    args = [arg for arg in get_args(kind) if arg is not Ellipsis]
+    members = [member for arg in args for member in (get_args(arg) or (arg,))]
+    return get_origin(kind) is tuple and bool(members) and all(dataclasses.is_dataclass(m) for m in members)
+
+
 def _show_default(value: Any) -> str:
+    if isinstance(value, list) and any(isinstance(item, dict) for item in value):
+        return json.dumps(value)
     if isinstance(value, list):
         return ",".join(str(item) for item in value)
     return json.dumps(value) if isinstance(value, bool) else str(value)

@@ -28,6 +28,7 @@ from marl_switch.envs import sawyer_switch_v0
 from marl_switch.envs.faults import CameraFaults, FaultConfig
 from marl_switch.sim.cube_motion import CubeMotionConfig
 from marl_switch.sim.world import SimConfig
+from tests.envs.camera_sets import THREE_CAMERAS
 
 CONFIGS = {
     "default": {},
@@ -57,6 +58,21 @@ CONFIGS = {
     "both_faults_blackout": {
         "cameras": "both",
         "faults": FaultConfig(hand=CameraFaults(kind="blackout", mean_steps_between=2, mean_outage=2)),
+    },
+    # three cameras (head, hand, a fixed front camera): both K-camera switcher action sets, all
+    # three at once, the fixed camera alone, and the numeric infos with faults on the two others
+    "three_cycle": {"sim": THREE_CAMERAS, "switcher_actions": "cycle"},
+    "three_direct_flat": {"sim": THREE_CAMERAS, "switcher_actions": "direct", "obs_layout": "flat"},
+    "three_both": {"sim": THREE_CAMERAS, "cameras": "both"},
+    "three_front_only": {"sim": THREE_CAMERAS, "cameras": "front"},
+    "three_numeric_faults": {
+        "sim": THREE_CAMERAS,
+        "switcher_actions": "cycle",
+        "info_format": "numeric",
+        "faults": FaultConfig(
+            head=CameraFaults(kind="blackout", mean_steps_between=3, mean_outage=2),
+            hand=CameraFaults(kind="freeze", mean_steps_between=3, mean_outage=2),
+        ),
     },
 }
 
@@ -124,7 +140,7 @@ class RecordingViewer:
         pass
 
 
-@pytest.mark.parametrize("name", ["default", "both"])
+@pytest.mark.parametrize("name", ["default", "both", "three_cycle"])
 def test_render_headless(name, monkeypatch):
     monkeypatch.setenv("DISPLAY", ":99")
     monkeypatch.setattr(env_module, "HumanViewer", RecordingViewer)

@@ -21,7 +21,7 @@ ALWAYS = math.inf
 
 
 def faults(**cameras: CameraFaults) -> FaultConfig:
-    return FaultConfig(**cameras)
+    return FaultConfig(**cameras)  # type: ignore[arg-type]  # head= and hand= only
 
 
 def plan(env, steps: int, seed: int) -> list[dict[str, int]]:

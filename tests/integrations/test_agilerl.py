@@ -40,3 +40,16 @@ def test_actions_reach_the_env_and_rewards_come_back(vec_env):
     for agent_id in ("joint_0", "joint_6", "switcher"):
         assert np.array_equal(np.asarray(infos[agent_id]["action"]).ravel(), np.asarray(action[agent_id]).ravel())
     assert np.allclose(rewards["joint_0"], rewards["switcher"]) and np.any(np.asarray(rewards["joint_0"]) != 0)
+
+
+def test_ippo_takes_three_cameras_with_one_switcher_action_per_camera():
+    from tests.envs.camera_sets import THREE_CAMERAS
+
+    env = agilerl_ippo.make_vec_env(2, max_cycles=6, sim=THREE_CAMERAS)
+    try:
+        assert env.single_action_space("switcher").n == 3  # direct: head, hand, front
+        agent = agilerl_ippo.make_agent(env, learn_step=16)
+        losses = agilerl_ippo.train(agent, env, rollouts=1)
+        assert all(math.isfinite(value) for value in losses[0].values())
+    finally:
+        env.close()

@@ -30,3 +30,13 @@ def test_ippo_with_a_cnn_runs_whole_episodes_per_batch(tmp_path):
     experiment.run()
     assert experiment.total_frames >= 400
     assert experiment.n_iters_performed >= 1
+
+
+def test_task_takes_three_cameras_with_one_switcher_action_per_camera():
+    from tests.envs.camera_sets import THREE_CAMERAS
+
+    task = SawyerSwitchTask.SWITCH.get_task(config={"max_cycles": 5, "sim": THREE_CAMERAS})
+    env = task.get_env_fun(num_envs=1, continuous_actions=False, seed=0, device="cpu")()
+    check_env_specs(env)
+    assert task.action_spec(env)["switcher", "action"].space.n == 3
+    assert ("joint", "info", "cube_visible_front") in task.info_spec(env).keys(True)

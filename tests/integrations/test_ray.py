@@ -81,3 +81,20 @@ def test_compare_and_transfer_runs_spread_over_the_cluster(cluster, tmp_path):
     assert "| state switching | 2 |" in (tmp_path / "summary.md").read_text()
     run_transfer(tmp_path, tiny, base=FAST, progress=False, submit=submit)
     assert (tmp_path / "transfer" / "finetune" / "switching-seed0" / "metrics.csv").is_file()
+
+
+def test_ppo_config_gives_the_switcher_one_action_per_camera_over_three_cameras():
+    """No cluster needed: the modules' spaces come from a probe env."""
+    from tests.envs.camera_sets import THREE_CAMERAS
+
+    config = sawyer_rllib.ppo_config({"max_cycles": 10, "sim": THREE_CAMERAS}, env_runners=0)
+    assert config.env_config["switcher_actions"] == "direct"
+    specs = config.rl_module_spec.rl_module_specs
+    assert specs["switcher"].action_space.n == 3 and specs["joint"].action_space.n == 3
+    assert specs["switcher"].observation_space["camera"].n == 3
+    assert sawyer_rllib.ppo_config({"max_cycles": 10}, env_runners=0).env_config["switcher_actions"] == "binary"
+    env = sawyer_rllib.make_env(config.env_config)
+    env.reset(seed=0)
+    _, _, _, _, infos = env.step({**dict.fromkeys(JOINT_AGENTS, 1), "switcher": 2})
+    assert infos["joint_0"]["camera"] == "front"
+    env.close()

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
+import gymnasium
 import numpy as np
 import pytest
 
@@ -15,6 +16,7 @@ import torch
 
 from marl_switch.envs.actions import JOINT_AGENTS
 from marl_switch.integrations import sb3
+from tests.envs.camera_sets import THREE_CAMERAS
 
 
 @pytest.fixture
@@ -116,3 +118,20 @@ def test_ppo_trains_on_the_system_env_with_one_multidiscrete_action():
     observation, _ = gymnasium.make(marl_switch.SYSTEM_ENV_ID, max_cycles=8).reset(seed=0)
     action, _ = model.predict(observation, deterministic=True)
     assert action.shape == (8,) and all(0 <= a < 3 for a in action)
+
+
+def test_ppo_trains_over_three_cameras_with_the_cycle_switcher():
+    """SuperSuit needs identical spaces: ``cycle`` gives the switcher the joints' Discrete(3) over
+    three cameras, and the camera entry counts three."""
+    vector = sb3.make_vec_env(envs=1, cpus=1, max_cycles=8, sim=THREE_CAMERAS, switcher_actions="cycle")
+    try:
+        observations = vector.reset()
+        assert isinstance(observations, dict) and observations["image"].shape == (8, 80, 80, 1)
+        space = vector.observation_space
+        assert isinstance(space, gymnasium.spaces.Dict) and space["camera"] == gymnasium.spaces.Discrete(3)
+        _, _, _, infos = vector.step(np.full(8, 2))  # every joint up, the switcher to the next camera
+        assert {info["camera"] for info in infos} == {"hand"}
+        model = sb3.train("ppo", 256, vector)
+        assert model.num_timesteps >= 256
+    finally:
+        vector.close()

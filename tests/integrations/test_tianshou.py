@@ -166,3 +166,29 @@ def test_tianshous_own_recipe_trains_a_dqn_per_agent_with_a_users_cnn():
         test_envs.close()
     assert result.train_step >= 400 and result.train_episode >= 1 and result.update_step >= 1
     assert np.isfinite(result.best_reward)
+
+
+def test_tianshous_own_recipe_collects_over_three_cameras():
+    """``cycle`` keeps every agent's Discrete(3), so Tianshou's recipe takes three cameras, and its
+    buffer stacks the infos of all three."""
+    from tianshou.data import Collector, CollectStats, VectorReplayBuffer
+    from tianshou.env import DummyVectorEnv
+
+    from marl_switch.integrations.tianshou import multi_agent_dqn
+    from tests.envs.camera_sets import THREE_CAMERAS
+
+    def build():
+        return tianshou_recipe_env(max_cycles=20, sim=THREE_CAMERAS, switcher_actions="cycle")
+
+    envs = DummyVectorEnv([build for _ in range(2)])
+    envs.seed([0, 1])
+    algorithm = multi_agent_dqn(build())
+    buffer = VectorReplayBuffer(800, len(envs))
+    Collector[CollectStats](algorithm, envs, buffer).collect(n_step=400, random=True, reset_before_collect=True)
+    envs.close()
+    filled = buffer.sample_indices(0)
+    assert {str(camera) for camera in buffer.info.camera[filled]} == {"head", "hand", "front"}
+    assert buffer.info.cube_centroid.front.shape[1:] == (2,)
+    direct = make_env(sim=THREE_CAMERAS, switcher_actions="direct", max_cycles=4)  # Discrete(3) at K = 3 too
+    assert direct.action_space.n == 3
+    direct.close()

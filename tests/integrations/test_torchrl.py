@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import pytest
 
 from tests.integrations.requirements import require
@@ -13,6 +15,7 @@ from torchrl.envs.utils import check_env_specs
 from marl_switch.envs.faults import FAULT_KINDS
 from marl_switch.envs.presets import preset_overrides
 from marl_switch.integrations import torchrl as sawyer_torchrl
+from tests.envs.camera_sets import THREE_CAMERAS
 
 
 @pytest.mark.parametrize("one_group", [False, True])
@@ -54,3 +57,23 @@ def test_rollout_in_worker_processes():
     assert rollout["next", "joint", "reward"].shape == (2, 5, 7, 1)
     assert rollout["next", "joint", "observation", "image"].shape == (2, 5, 7, 80, 80, 1)
     assert bool(rollout["next", "done"][:, -1].all())
+
+
+@pytest.mark.parametrize("one_group", [False, True])
+def test_specs_check_out_with_three_cameras(one_group):
+    """Per group, the switcher gets one action per camera (``direct``); in one group, ``cycle``
+    keeps every agent's Discrete(3); the numeric infos carry the third camera's keys."""
+    options: dict[str, Any] = {"switcher_actions": "cycle"} if one_group else {}
+    env = sawyer_torchrl.make_env(one_group=one_group, max_cycles=5, sim=THREE_CAMERAS, **options)
+    check_env_specs(env)
+    group = "agents" if one_group else "switcher"
+    assert env.full_action_spec[group, "action"].space.n == 3
+    state = env.reset(seed=0)
+    info_keys = set(state[group, "info"].keys())
+    assert {"cube_visible_front", "camera_fault_front"} <= info_keys
+    if not one_group:
+        state["joint", "action"] = torch.ones(7, dtype=torch.long)
+        state["switcher", "action"] = torch.tensor([2])  # direct: the front camera
+        after = env.step(state)["next"]
+        assert after["switcher", "info", "camera"].item() == 2
+    env.close()

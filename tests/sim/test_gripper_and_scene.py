@@ -125,6 +125,7 @@ def _shots(sim: BulletSim, arm: SawyerArm, cube: int) -> list[tuple[np.ndarray, 
     shots = []
     for name in CAMERA_NAMES:
         spec = camera_specs("published")[name]
+        assert spec.link is not None  # the head and wrist cameras sit on links
         eye, rotation = arm.link_frame(spec.link)
         shot = capture(
             sim,

@@ -7,20 +7,24 @@ fields a run sets itself (``SET_BY_THE_RUN``) are refused, naming who sets them.
 
 from __future__ import annotations
 
+import dataclasses
+import json
 import typing
 from typing import Any, Literal, get_args, get_origin
 
 import pytest
 
 from marl_switch.cli import build_parser
-from marl_switch.envs.config import SawyerSwitchConfig
+from marl_switch.envs.config import CAMERA_SETUPS, SawyerSwitchConfig
 from marl_switch.train import config_io
 from marl_switch.train.config import SET_BY_THE_RUN, TrainConfig
 from marl_switch.train.config_io import ConfigError
 from marl_switch.train.trainer import build_env, build_learner
+from tests.envs.camera_sets import THREE_CAMERAS
 
 DEFAULTS = config_io.to_dict(TrainConfig())
 REFUSED_ALONE: dict[str, Any] = {
+    "env.sim.cameras": THREE_CAMERAS.cameras,  # the env takes any camera set; the trainer head and hand, for now
     "env.sim.gripper": False,  # the default end point is the gripper tip: it needs the gripper
     "learner.device": "cuda:7",  # no such GPU here
     "env.faults.head.noise_level": 30.0,  # a noise level needs kind 'noise'
@@ -28,6 +32,7 @@ REFUSED_ALONE: dict[str, Any] = {
 }
 """Flags whose non-default values need another flag too (or a machine this is not): refused, by name."""
 EXPLICIT: dict[str, Any] = {
+    "env.initial_camera": "hand",
     "env.image_size": (64, 48),
     "env.start_pose": (0.1, -1.18, 0.0, 2.18, 0.0, -1.0008, 3.3161),
     "env.sim.timestep": 1 / 480,
@@ -93,7 +98,9 @@ def test_the_flag_reaches_the_run_or_is_refused_by_name(dotted, kind):
     value = other_value(dotted, kind)
     flag = f"--{dotted.replace('_', '-')}"
     text = (
-        ",".join(str(v) for v in value)
+        json.dumps([config_io.to_dict(v) for v in value])  # a tuple of configs: a JSON list
+        if isinstance(value, tuple) and value and dataclasses.is_dataclass(value[0])
+        else ",".join(str(v) for v in value)
         if isinstance(value, tuple)
         else str(value).lower()
         if kind is bool
@@ -147,7 +154,10 @@ def test_a_field_the_run_sets_is_refused_in_a_config_file_too(dotted):
     kind = typing.get_type_hints(SawyerSwitchConfig if section == "env" else type(TrainConfig().learner))[name]
     default = getattr(getattr(TrainConfig(), section), name)
     ran = getattr(getattr(TrainConfig(variant="head"), f"run_{section}"), name)
-    choices = list(get_args(kind)) if get_origin(kind) is Literal else [True, False]
+    if dotted == "env.cameras":  # a setup: switch, both or a camera's name
+        choices: list[Any] = [*CAMERA_SETUPS, *SawyerSwitchConfig().camera_names]
+    else:
+        choices = list(get_args(kind)) if get_origin(kind) is Literal else [True, False]
     others = [choice for choice in choices if choice not in (default, ran)]
     for value in others:
         with pytest.raises(ValueError, match=rf"{dotted}={value!r}: a run sets this field itself"):
