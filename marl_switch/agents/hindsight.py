@@ -1,0 +1,135 @@
+"""Where the cube was, in hindsight, from the rewards and the tip's path alone (multilateration).
+
+r_ext = d_(k-1) - d_k, d the tip-to-cube distance, so over a stretch of steps the rewards give
+every distance relative to the first: d_k = d_0 - R_k, R_k the rewards summed up to step k.
+The tip's positions p_k come from the joint angles by forward kinematics (the paper's section
+3.1), which every deployment of the learner has. A cube on the table at c_k then has to satisfy
+
+    |p_k - c_k| - |p_0 - c_0| = -R_k   for every k,
+
+the problem of locating a transmitter from differences of arrival times. With the cube moving
+slowly, c_k = c + k u (a constant velocity over the stretch, shrunk towards rest by a prior),
+and this is a small non-linear least-squares problem in (c, u): four numbers, here solved by
+Levenberg-Marquardt from a few starts over the workspace. An episode that ends in success
+adds what success says: the tip within the success radius of the cube at the last step.
+
+Nothing here reads the cube's position. The fit's residual (m) and the sensitivity of its
+residuals to the cube's position say how far to trust it: a tip that barely moved leaves the distance along its line
+of sight undetermined, and the fit says so.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True, kw_only=True)
+class HindsightFit:
+    """The fitted cube track of one stretch of steps, and how well it fits."""
+
+    start: FloatArray
+    """The cube centre (x, y) at the stretch's first step (m)."""
+    velocity: FloatArray
+    """Its motion per step (m), constant over the stretch."""
+    residual: float
+    """Root mean square of the distance-difference residuals (m): near 0 when the model fits."""
+    sensitivity: float
+    """The smallest singular value of the residuals' Jacobian in the cube's (x, y) at the fit: a
+    start moved 1 cm the worst way changes the residuals by this many cm (root of the sum of
+    squares). Near 0 when the tip's path leaves a direction of the cube undetermined; an error
+    of e in the rewards then moves the fit by about e / sensitivity."""
+
+    def positions(self, steps: int) -> FloatArray:
+        """The fitted (x, y) at steps 0 .. ``steps`` - 1 of the stretch, (steps, 2)."""
+        return self.start[None, :] + np.arange(steps)[:, None] * self.velocity[None, :]
+
+
+def _residuals(
+    theta: FloatArray, tips: FloatArray, returns: FloatArray, plane_z: float, prior: float, success: float | None
+) -> tuple[FloatArray, FloatArray]:
+    """Residuals and their Jacobian (rows: steps 1..T, then the prior's two, then success's one)."""
+    steps = np.arange(len(tips))
+    cube = np.column_stack([theta[0] + steps * theta[2], theta[1] + steps * theta[3], np.full(len(tips), plane_z)])
+    offset = tips - cube
+    distance = np.linalg.norm(offset, axis=1)
+    # d d_k / d(c, u): -(p_k - c_k)_xy / d_k, times 1 for c and k for u
+    unit = -offset[:, :2] / np.maximum(distance, 1e-9)[:, None]
+    grad = np.column_stack([unit, unit * steps[:, None]])
+    residual = (distance[1:] - distance[0]) + returns[1:]
+    jacobian = grad[1:] - grad[0]
+    rows = [residual]
+    jacobians = [jacobian]
+    if prior > 0:  # the cube moves slowly: a velocity far from rest costs
+        rows.append(prior * theta[2:])
+        jacobians.append(np.column_stack([np.zeros((2, 2)), prior * np.eye(2)]))
+    if success is not None:  # the last step ended the episode: the tip was within the radius
+        excess = distance[-1] - success
+        rows.append(np.array([max(excess, 0.0)]))
+        jacobians.append(grad[-1:] * (excess > 0))
+    return np.concatenate(rows), np.vstack(jacobians)
+
+
+def fit_cube_track(
+    tips: FloatArray,
+    returns: FloatArray,
+    *,
+    plane_z: float,
+    starts: FloatArray,
+    velocity_prior: float = 1.0,
+    success_radius: float | None = None,
+    iterations: int = 40,
+) -> HindsightFit:
+    """The cube track that best explains ``returns`` along the tip path ``tips``.
+
+    Args:
+        tips: (T + 1, 3) tip positions at steps 0 .. T of the stretch (m).
+        returns: (T + 1,) rewards summed from the stretch's start: R_0 = 0, R_k = r_1 + ... + r_k.
+        plane_z: height of the cube's centre (it stays on the table).
+        starts: (n, 2) starting guesses for the cube's (x, y), e.g. a grid over the workspace.
+        velocity_prior: weight of the pull of the per-step velocity towards 0 (per metre per step).
+        success_radius: the success radius when the stretch ended in success, else None.
+    """
+    tips = np.asarray(tips, dtype=np.float64)
+    returns = np.asarray(returns, dtype=np.float64)
+    if tips.ndim != 2 or tips.shape[1] != 3 or len(tips) < 3 or returns.shape != (len(tips),):
+        raise ValueError(
+            f"fit_cube_track needs tips (T + 1, 3) with T >= 2 and returns (T + 1,), got {tips.shape}, {returns.shape}"
+        )
+    best: tuple[float, FloatArray] | None = None
+    for start in np.asarray(starts, dtype=np.float64):
+        theta = np.array([start[0], start[1], 0.0, 0.0])
+        damping = 1e-3
+        cost = float(np.sum(_residuals(theta, tips, returns, plane_z, velocity_prior, success_radius)[0] ** 2))
+        for _ in range(iterations):
+            residual, jacobian = _residuals(theta, tips, returns, plane_z, velocity_prior, success_radius)
+            normal = jacobian.T @ jacobian
+            step = np.linalg.solve(normal + damping * np.diag(np.diag(normal) + 1e-9), -jacobian.T @ residual)
+            trial = theta + step
+            trial_cost = float(
+                np.sum(_residuals(trial, tips, returns, plane_z, velocity_prior, success_radius)[0] ** 2)
+            )
+            if trial_cost < cost:
+                theta, cost, damping = trial, trial_cost, damping * 0.3
+                if np.max(np.abs(step)) < 1e-7:
+                    break
+            else:
+                damping *= 10.0
+                if damping > 1e8:
+                    break
+        if best is None or cost < best[0]:
+            best = (cost, theta)
+    assert best is not None, "starts must hold at least one guess"
+    theta = best[1]
+    residual, jacobian = _residuals(theta, tips, returns, plane_z, 0.0, None)
+    singular = np.linalg.svd(jacobian[:, :2], compute_uv=False)
+    return HindsightFit(
+        start=theta[:2].copy(),
+        velocity=theta[2:].copy(),
+        residual=float(np.sqrt(np.mean(residual**2))),
+        sensitivity=float(singular[-1]),
+    )
