@@ -93,12 +93,19 @@ def mixed_batch(rng: np.random.Generator, heads: int = 8) -> Batch:
     )
 
 
-def expected_targets(batch: Batch, head_actions, gamma: float, switcher_gamma: float, switcher: int | None):
-    """y = r + gamma * (1 - done) * max_a' Q_target[next mode](x_(k+1), a'), by hand in numpy."""
-    modes = ("head", "hand")
+def expected_targets(
+    batch: Batch,
+    head_actions,
+    gamma: float,
+    switcher_gamma: float,
+    switcher: int | None,
+    scales=(MODE_SCALE["head"], MODE_SCALE["hand"]),
+):
+    """y = r + gamma * (1 - done) * max_a' Q_target[next mode](x_(k+1), a'), by hand in numpy;
+    ``scales[m]`` is the stub scale of the target network that mode index m bootstraps from."""
     rows = []
     for i in range(len(batch.reward)):
-        q = analytic_q(MODE_SCALE[modes[batch.next_mode[i]]], batch.next_image[i : i + 1],
+        q = analytic_q(scales[batch.next_mode[i]], batch.next_image[i : i + 1],
                        batch.next_joints[i : i + 1].astype(np.float64), head_actions)[0]  # fmt: skip
         best = q.max(axis=1)
         row = []

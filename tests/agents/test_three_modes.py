@@ -12,7 +12,7 @@ from marl_switch.agents import LearnerConfig, SwitchingDQN
 from marl_switch.agents.networks import HeadLayout
 from marl_switch.agents.replay import Batch
 from tests.agents.helpers import TINY_NETWORK, transition
-from tests.agents.test_learning_rules import AnalyticQ, analytic_q, stacked
+from tests.agents.test_learning_rules import AnalyticQ, expected_targets, stacked
 
 MODES = ("head", "hand", "front")
 SCALES = {"head": 1.0, "hand": -3.0, "front": 2.5}
@@ -45,20 +45,9 @@ def batch_over_three_modes() -> Batch:
 
 def targets_by_hand(batch: Batch, head_actions, gamma: float, switcher_gamma: float, mode_of) -> torch.Tensor:
     """y = r + gamma * (1 - done) * max_a' Q_target[mode_of(next_mode)](x', a'), in numpy."""
-    rows = []
-    for i in range(len(batch.reward)):
-        q = analytic_q(
-            SCALES[mode_of(int(batch.next_mode[i]))],
-            batch.next_image[i : i + 1],
-            batch.next_joints[i : i + 1].astype(np.float64),
-            head_actions,
-        )[0].max(axis=1)
-        row = []
-        for head in range(len(head_actions)):
-            reward, discount = (batch.intrinsic[i], switcher_gamma) if head == SWITCHER else (batch.reward[i], gamma)
-            row.append(reward + (0.0 if batch.terminated[i] else discount * q[head]))
-        rows.append(row)
-    return torch.tensor(rows, dtype=torch.float32)
+    scales = [SCALES[mode_of(index)] for index in range(len(MODES))]
+    targets: torch.Tensor = expected_targets(batch, head_actions, gamma, switcher_gamma, SWITCHER, scales=scales)
+    return targets
 
 
 def test_each_sample_bootstraps_under_the_target_network_of_the_mode_it_switched_to():
