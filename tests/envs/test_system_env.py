@@ -12,6 +12,7 @@ import marl_switch
 from marl_switch.envs import InvalidActionError, sawyer_switch_system_v0, sawyer_switch_v0
 from marl_switch.envs.actions import SWITCHER
 from marl_switch.envs.faults import CameraFaults, FaultConfig
+from tests.envs.camera_sets import THREE_CAMERAS
 
 FAULTS = FaultConfig(
     head=CameraFaults(kind="noise", mean_steps_between=3, mean_outage=2, noise_level=30),
@@ -22,7 +23,15 @@ FAULTS = FaultConfig(
 @pytest.mark.filterwarnings("ignore:render_mode='human' opens a window")
 @pytest.mark.parametrize(
     "overrides",
-    [{}, {"cameras": "hand"}, {"obs_layout": "flat", "switcher_actions": "binary"}, {"faults": FAULTS}],
+    [
+        {},
+        {"cameras": "hand"},
+        {"obs_layout": "flat", "switcher_actions": "binary"},
+        {"faults": FAULTS},
+        {"sim": THREE_CAMERAS, "switcher_actions": "direct"},  # three cameras: MultiDiscrete([3] * 8)
+        {"sim": THREE_CAMERAS, "cameras": "both", "obs_layout": "flat"},
+    ],
+    ids=["default", "hand", "flat_binary", "faults", "three_direct", "three_both_flat"],
 )
 def test_gymnasiums_checker_passes(overrides):
     env = gymnasium.make(marl_switch.SYSTEM_ENV_ID, max_cycles=8, **overrides).unwrapped  # a spec: render modes too
