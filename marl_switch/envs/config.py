@@ -15,7 +15,7 @@ from typing import Any, ClassVar, Literal
 
 from marl_switch.choices import check_choice
 from marl_switch.envs.domain import DomainConfig
-from marl_switch.envs.faults import FaultConfig
+from marl_switch.envs.faults import FIELD_CAMERA_NAMES, FaultConfig
 from marl_switch.sim.cameras import CAMERA_NAMES as DEFAULT_CAMERA_NAMES
 from marl_switch.sim.cameras import CameraName, CameraOffset
 from marl_switch.sim.cube_motion import CubeMotionConfig, Workspace
@@ -161,12 +161,17 @@ class SawyerSwitchConfig:
             raise ValueError(
                 f"SawyerSwitchConfig.initial_camera must be one of the cameras {names}, got {self.initial_camera!r}"
             )
-        named = {*self.faults.faulty_cameras, *(faults.camera for faults in self.faults.by_name)}
-        faulty = sorted(name for name in named if name not in names)
-        if faulty:
+        fielded = [name for name in FIELD_CAMERA_NAMES if self.faults.of(name).enabled and name not in names]
+        if fielded:
             raise ValueError(
-                f"SawyerSwitchConfig.faults gives the camera(s) {faulty} faults, but sim.cameras has no camera "
-                f"of that name ({names})"
+                f"SawyerSwitchConfig.faults.{fielded[0]} gives the camera {fielded[0]!r} faults, but sim.cameras "
+                f"has no camera of that name ({names})"
+            )
+        named = sorted(faults.camera for faults in self.faults.by_name if faults.camera not in names)
+        if named:
+            raise ValueError(
+                f"SawyerSwitchConfig.faults.by_name names the camera(s) {named}, which sim.cameras does not have "
+                f"({names})"
             )
 
     def _check_image(self) -> None:

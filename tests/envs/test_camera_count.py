@@ -190,7 +190,7 @@ def test_bad_three_camera_configs_are_refused_by_name(overrides, message):
 
 def test_faults_and_setups_must_name_a_camera_the_world_has():
     no_hand = SimConfig(cameras=(THREE_CAMERAS.cameras[0], FRONT))
-    with pytest.raises(ValueError, match=r"faults gives the camera\(s\) \['hand'\] faults, but sim.cameras has no"):
+    with pytest.raises(ValueError, match=r"faults.hand gives the camera 'hand' faults, but sim.cameras has no"):
         SawyerSwitchConfig(sim=no_hand, faults=FaultConfig(hand=CameraFaults(kind="blackout")))
     with pytest.raises(ValueError, match=r"'switch' needs two cameras or more"):
         SawyerSwitchConfig(sim=SimConfig(cameras=(FRONT,)), initial_camera="front")
@@ -255,7 +255,7 @@ def test_a_fixed_camera_fails_as_its_named_faults_say(make_env):
 
 def test_named_faults_are_refused_for_a_camera_the_world_lacks_or_twice():
     front = NamedCameraFaults(camera="front", kind="blackout")
-    with pytest.raises(ValueError, match=r"faults gives the camera\(s\) \['front'\] faults, but sim.cameras has no"):
+    with pytest.raises(ValueError, match=r"faults.by_name names the camera\(s\) \['front'\], which sim.cameras does not have"):
         SawyerSwitchConfig(faults=FaultConfig(by_name=(front,)))
     with pytest.raises(ValueError, match=r"by_name names each camera once; \['front'\] appear more than once"):
         FaultConfig(by_name=(front, front))

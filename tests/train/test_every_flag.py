@@ -16,6 +16,7 @@ import pytest
 
 from marl_switch.cli import build_parser
 from marl_switch.envs.config import CAMERA_SETUPS, SawyerSwitchConfig
+from marl_switch.envs.faults import NamedCameraFaults
 from marl_switch.train import config_io
 from marl_switch.train.config import SET_BY_THE_RUN, TrainConfig
 from marl_switch.train.config_io import ConfigError
@@ -25,6 +26,7 @@ from tests.envs.camera_sets import THREE_CAMERAS
 DEFAULTS = config_io.to_dict(TrainConfig())
 REFUSED_ALONE: dict[str, Any] = {
     "env.sim.cameras": THREE_CAMERAS.cameras,  # the env takes any camera set; the trainer head and hand, for now
+    "env.faults.by_name": (NamedCameraFaults(camera="front", kind="blackout"),),  # the default task has no front
     "env.sim.gripper": False,  # the default end point is the gripper tip: it needs the gripper
     "learner.device": "cuda:7",  # no such GPU here
     "env.faults.head.noise_level": 30.0,  # a noise level needs kind 'noise'
