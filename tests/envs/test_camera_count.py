@@ -255,7 +255,8 @@ def test_a_fixed_camera_fails_as_its_named_faults_say(make_env):
 
 def test_named_faults_are_refused_for_a_camera_the_world_lacks_or_twice():
     front = NamedCameraFaults(camera="front", kind="blackout")
-    with pytest.raises(ValueError, match=r"faults.by_name names the camera\(s\) \['front'\], which sim.cameras does not have"):
+    refused = r"faults.by_name names the camera\(s\) \['front'\], which sim.cameras does not have"
+    with pytest.raises(ValueError, match=refused):
         SawyerSwitchConfig(faults=FaultConfig(by_name=(front,)))
     with pytest.raises(ValueError, match=r"by_name names each camera once; \['front'\] appear more than once"):
         FaultConfig(by_name=(front, front))
