@@ -20,15 +20,12 @@ import time
 import numpy as np
 
 from benchmarks.runner import machine_line
+from examples.custom_cameras import three_camera_config
 from marl_switch.envs import sawyer_switch_v0
 from marl_switch.envs.config import SawyerSwitchConfig
-from marl_switch.sim.camera_set import FixedCamera, HeadCamera, WristCamera
-from marl_switch.sim.world import SimConfig
 
-FRONT = FixedCamera(
-    name="front", eye=(1.65, 0.0, 0.35), target=(0.7, 0.0, -0.15), vertical_fov_deg=50.0, horizontal_fov_deg=65.0
-)
-THREE = SimConfig(cameras=(HeadCamera(), WristCamera(), FRONT))
+THREE = three_camera_config().sim
+"""Head, wrist and the example's fixed front camera (``examples/custom_cameras.py``)."""
 SETUPS: dict[str, SawyerSwitchConfig] = {
     "switch, K=2 (ternary)": SawyerSwitchConfig(),
     "switch, K=3 (cycle)": SawyerSwitchConfig(sim=THREE, switcher_actions="cycle"),

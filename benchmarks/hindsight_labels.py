@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -27,9 +28,11 @@ from tqdm import tqdm
 from benchmarks.runner import machine_line
 from marl_switch.agents.hindsight import fit_cube_track
 from marl_switch.control.controllers import make_controller, prior_mean
+from marl_switch.control.interface import Controller
 from marl_switch.control.reaching import ArmModel
 from marl_switch.envs import sawyer_switch_v0
 from marl_switch.envs.config import SawyerSwitchConfig
+from marl_switch.envs.sawyer_switch import SawyerSwitchEnv
 from marl_switch.sim.scene import CUBE_CENTER_Z
 
 WINDOWS = (None, 25, 10)
@@ -44,21 +47,29 @@ def grid(config: SawyerSwitchConfig) -> np.ndarray:
     return np.array([[x, y] for x in np.linspace(low[0], high[0], 3) for y in np.linspace(low[1], high[1], 3)])
 
 
-def play(config: SawyerSwitchConfig, behaviour: str, seed: int) -> dict[str, np.ndarray]:
-    """One episode: tips (T + 1, 3), float32 rewards (T,), true cubes (T + 1, 3), success."""
+def play(config: SawyerSwitchConfig, behaviour: str, seeds: Sequence[int]) -> list[dict[str, np.ndarray]]:
+    """The episodes of ``seeds`` under ``behaviour``, in one env (and, for ``reaching``, one arm
+    model): each its tips (T + 1, 3), float32 rewards (T,), true cubes (T + 1, 3) and success."""
     env = sawyer_switch_v0.parallel_env(config)
+    model = ArmModel(config) if behaviour == "reaching" else None
+    controller = make_controller("oracle", config, model) if model is not None else None
+    try:
+        return [_episode(env, controller, seed) for seed in seeds]
+    finally:
+        env.close()
+        if model is not None:
+            model.close()
+
+
+def _episode(env: SawyerSwitchEnv, controller: Controller | None, seed: int) -> dict[str, np.ndarray]:
     rng = np.random.default_rng(seed)
     observations, infos = env.reset(seed=seed)
-    controller = None
-    if behaviour == "reaching":
-        model = ArmModel(config)
-        controller = make_controller("oracle", config, model)
     tips, cubes, rewards = [infos["joint_0"]["end_effector"]], [infos["joint_0"]["cube"]], []
     success = False
     while env.agents:
         agents = env.agents
         actions = {agent: int(rng.integers(int(env.action_space(agent).n))) for agent in agents}
-        if controller is not None:
+        if controller is not None:  # a fresh estimate at each episode's first step (info["step"] == 0)
             planned = controller.decide(observations["joint_0"], infos["joint_0"])
             actions = {
                 agent: int(planned[index]) if rng.random() > RANDOM_ACTION_SHARE else actions[agent]
@@ -69,9 +80,6 @@ def play(config: SawyerSwitchConfig, behaviour: str, seed: int) -> dict[str, np.
         tips.append(infos["joint_0"]["end_effector"])
         cubes.append(infos["joint_0"]["cube"])
         success = bool(terminations["joint_0"])
-    env.close()
-    if controller is not None:
-        model.close()
     return {
         "tips": np.array(tips),
         "rewards": np.array(rewards, dtype=np.float64),
@@ -128,7 +136,7 @@ def main() -> None:
         base = SawyerSwitchConfig()
         cube = dataclasses.replace(base.cube, max_speed=speed, model="static" if speed == 0 else base.cube.model)
         config = base.replace(cube=cube)
-        episodes = [play(config, behaviour, args.seed + k) for k in range(args.episodes)]
+        episodes = play(config, behaviour, range(args.seed, args.seed + args.episodes))
         prior = prior_mean(config)[:2]
         row: dict[str, Any] = {
             "behaviour": behaviour,

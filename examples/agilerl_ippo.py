@@ -22,8 +22,7 @@ from agilerl.algorithms import IPPO
 from agilerl.vector.pz_async_vec_env import AsyncPettingZooVecEnv
 
 from marl_switch.envs import sawyer_switch_v0
-from marl_switch.envs.actions import per_camera_switcher
-from marl_switch.envs.config import make_config
+from marl_switch.envs.actions import with_per_camera_switcher
 
 ENV_OPTIONS: dict[str, Any] = {"obs_layout": "image", "channels_first": True}
 
@@ -31,10 +30,7 @@ ENV_OPTIONS: dict[str, Any] = {"obs_layout": "image", "channels_first": True}
 def make_vec_env(envs: int, **overrides: Any) -> AsyncPettingZooVecEnv:
     """``envs`` envs in worker processes; the switcher has one action per camera unless told
     (``switcher_actions``: binary for two cameras, direct for more)."""
-    options = {**ENV_OPTIONS, **overrides}
-    if "switcher_actions" not in options:
-        cameras = make_config(**options).camera_names
-        options["switcher_actions"] = per_camera_switcher(len(cameras))
+    options = with_per_camera_switcher({**ENV_OPTIONS, **overrides})
     return AsyncPettingZooVecEnv([lambda: sawyer_switch_v0.parallel_env(**options) for _ in range(envs)])
 
 

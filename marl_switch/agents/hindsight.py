@@ -104,17 +104,17 @@ def fit_cube_track(
     for start in np.asarray(starts, dtype=np.float64):
         theta = np.array([start[0], start[1], 0.0, 0.0])
         damping = 1e-3
-        cost = float(np.sum(_residuals(theta, tips, returns, plane_z, velocity_prior, success_radius)[0] ** 2))
+        residual, jacobian = _residuals(theta, tips, returns, plane_z, velocity_prior, success_radius)
+        cost = float(np.sum(residual**2))
         for _ in range(iterations):
-            residual, jacobian = _residuals(theta, tips, returns, plane_z, velocity_prior, success_radius)
             normal = jacobian.T @ jacobian
             step = np.linalg.solve(normal + damping * np.diag(np.diag(normal) + 1e-9), -jacobian.T @ residual)
             trial = theta + step
-            trial_cost = float(
-                np.sum(_residuals(trial, tips, returns, plane_z, velocity_prior, success_radius)[0] ** 2)
-            )
-            if trial_cost < cost:
-                theta, cost, damping = trial, trial_cost, damping * 0.3
+            trial_residual, trial_jacobian = _residuals(trial, tips, returns, plane_z, velocity_prior, success_radius)
+            trial_cost = float(np.sum(trial_residual**2))
+            if trial_cost < cost:  # accepted: its residuals and Jacobian are the next step's
+                theta, residual, jacobian, cost = trial, trial_residual, trial_jacobian, trial_cost
+                damping *= 0.3
                 if np.max(np.abs(step)) < 1e-7:
                     break
             else:

@@ -24,11 +24,12 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from numbers import Integral, Real
+from typing import Any
 
 import numpy as np
 from gymnasium.spaces import Discrete
 
-from marl_switch.envs.config import CameraSetup, SwitcherActions
+from marl_switch.envs.config import CameraSetup, SwitcherActions, make_config
 from marl_switch.envs.errors import InvalidActionError
 from marl_switch.sim.cameras import CAMERA_NAMES, CameraName
 from marl_switch.sim.sawyer import N_ARM_JOINTS
@@ -64,6 +65,16 @@ def per_camera_switcher(cameras: int) -> SwitcherActions:
     ``binary``, the paper's, for two cameras; ``direct`` for any other number. Libraries with a
     space per agent group (TorchRL, RLlib, BenchMARL, AgileRL) can give the switcher this one."""
     return "binary" if cameras == 2 else "direct"
+
+
+def with_per_camera_switcher(overrides: Mapping[str, Any]) -> dict[str, Any]:
+    """Env overrides (``SawyerSwitchConfig`` fields, and ``config``: the base) with the switcher
+    given one action per camera (``per_camera_switcher``), unless they choose its action set."""
+    if "switcher_actions" in overrides:
+        return dict(overrides)
+    fields = {name: value for name, value in overrides.items() if name != "config"}
+    cameras = make_config(overrides.get("config"), **fields).camera_names
+    return {**overrides, "switcher_actions": per_camera_switcher(len(cameras))}
 
 
 def switcher_size(switcher_actions: SwitcherActions, cameras: int) -> int:

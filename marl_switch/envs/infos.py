@@ -11,6 +11,7 @@ per-camera dicts, the camera by name. Libraries that turn infos into tensors wit
 
 from __future__ import annotations
 
+import functools
 from typing import Any
 
 import numpy as np
@@ -22,6 +23,7 @@ BOTH = "both"
 """The rich info's ``camera`` in ``both`` mode."""
 
 
+@functools.cache
 def camera_codes(cameras: tuple[CameraName, ...]) -> dict[str, int]:
     """Numeric ``camera`` codes: the observed camera's index, or one past the last (K) in ``both`` mode."""
     return {**{name: index for index, name in enumerate(cameras)}, BOTH: len(cameras)}
@@ -36,7 +38,7 @@ def numeric_info(rich: dict[str, Any], cameras: tuple[CameraName, ...] = CAMERA_
 
     Per-camera keys come in camera order (``cube_visible_<camera>`` for every camera, then
     ``camera_fault_<camera>``)."""
-    codes = CAMERA_CODES if cameras == CAMERA_NAMES else camera_codes(cameras)
+    codes = camera_codes(cameras)  # cached: one dict per camera set
     return {
         "distance": float(rich["distance"]),
         "end_effector": np.asarray(rich["end_effector"], dtype=np.float64),

@@ -30,8 +30,7 @@ from ray.tune.registry import register_env
 from torch import nn
 
 from marl_switch.envs import sawyer_switch_v0
-from marl_switch.envs.actions import per_camera_switcher
-from marl_switch.envs.config import make_config
+from marl_switch.envs.actions import with_per_camera_switcher
 from marl_switch.integrations.encoder import DEFAULT_CHANNELS, DEFAULT_HIDDEN, DictObservationEncoder
 
 ENV_NAME = "marl_switch_sawyer"
@@ -97,10 +96,7 @@ def ppo_config(
     """Multi-agent PPO: modules ``joint`` and ``switcher``; the switcher has one action per camera
     unless ``env_config`` says otherwise (the paper's binary switcher for two cameras, ``direct``
     for any other number)."""
-    env_config = dict(env_config or {})
-    if "switcher_actions" not in env_config:
-        cameras = make_config(env_config.get("config"), **{k: v for k, v in env_config.items() if k != "config"})
-        env_config["switcher_actions"] = per_camera_switcher(len(cameras.camera_names))
+    env_config = with_per_camera_switcher(env_config or {})
     probe = sawyer_switch_v0.parallel_env(**env_config)
     spaces = {group: (probe.observation_space(name), probe.action_space(name)) for group, name in
               (("joint", "joint_0"), ("switcher", "switcher"))}  # fmt: skip

@@ -20,18 +20,14 @@ from torchrl.envs.libs.pettingzoo import PettingZooWrapper
 from torchrl.envs.utils import MarlGroupMapType
 
 from marl_switch.envs import sawyer_switch_v0
-from marl_switch.envs.actions import per_camera_switcher
-from marl_switch.envs.config import make_config
+from marl_switch.envs.actions import with_per_camera_switcher
 
 
 def make_env(*, one_group: bool = False, seed: int | None = None, device: Any = None, **overrides: Any) -> EnvBase:
     """A TorchRL env: groups ``joint`` and ``switcher``, or one group ``agents`` with ``one_group``."""
     overrides.setdefault("info_format", "numeric")
-    if not one_group and "switcher_actions" not in overrides:  # per-group specs may differ: one action per camera
-        cameras = len(
-            make_config(overrides.get("config"), **{k: v for k, v in overrides.items() if k != "config"}).camera_names
-        )
-        overrides["switcher_actions"] = per_camera_switcher(cameras)
+    if not one_group:  # per-group specs may differ: one switcher action per camera
+        overrides = with_per_camera_switcher(overrides)
     env = sawyer_switch_v0.parallel_env(**overrides)
     group_map = MarlGroupMapType.ALL_IN_ONE_GROUP if one_group else None
     options: dict[str, Any] = {"seed": seed} if seed is not None else {}
