@@ -61,7 +61,7 @@ def run(root: Path, variant: str, seed: int, steps: int, envs: int, episodes: in
     folder = root / f"{variant}-seed{seed}"
     if (folder / "evaluation.csv").exists():
         return folder
-    config = dataclasses.replace(TrainConfig(), variant=variant, seed=seed, envs=envs)  # type: ignore[arg-type]
+    config = dataclasses.replace(TrainConfig(), variant=variant, seed=seed, envs=envs)
     vector = SubprocVecEnv([functools.partial(SawyerSwitchSystemEnv, config.run_env) for _ in range(envs)])
     vector.seed(seed)
     start = time.perf_counter()

@@ -29,7 +29,7 @@ from typing import Any
 
 try:
     from marl_switch.agents.presets import PRESETS, describe, learner_preset
-    from marl_switch.control.controllers import CONTROLLERS
+    from marl_switch.control.controllers import CONTROLLERS, controllers_for
     from marl_switch.envs.config import SawyerSwitchConfig
     from marl_switch.envs.presets import TASK_PRESETS, task_preset
     from marl_switch.experiments.diagnose import (
@@ -93,8 +93,9 @@ def _resumed_config(args: argparse.Namespace, run_dir: Path) -> TrainConfig:
 
 
 def summary_table(rows: Sequence[dict[str, Any]], blocks: int = 10) -> str:
-    """Per-block means of the main metrics, as a fixed-width table."""
-    columns = ("return_ext", "tracking_error", "success", "hand_fraction", "loss", "epsilon")
+    """Per-block means of the main metrics, as a fixed-width table (each camera's share but the first's)."""
+    fractions = [name for name in (rows[0] if rows else {}) if name.endswith("_fraction")]
+    columns = ("return_ext", "tracking_error", "success", *fractions, "loss", "epsilon")
     size = max(1, -(-len(rows) // blocks))
     lines = [f"{'episodes':>11} " + " ".join(f"{name:>14}" for name in columns)]
     for start in range(0, len(rows), size):
@@ -359,7 +360,10 @@ def _env_config_from(args: argparse.Namespace) -> SawyerSwitchConfig:
 
 def _diagnose(args: argparse.Namespace) -> int:
     config = _env_config_from(args)
-    controllers = args.controllers.split(",") if args.controllers else list(CONTROLLERS)
+    try:
+        controllers = args.controllers.split(",") if args.controllers else list(controllers_for(config))
+    except ValueError as error:  # a camera named like a controller
+        raise ConfigError(str(error)) from None
     step_logs: dict[str, list[dict[str, Any]]] = {"oracle": []} if "oracle" in controllers else {}
     if args.video is not None and not 0 <= args.video_episode < args.episodes:
         raise ConfigError(f"--video-episode {args.video_episode} is not among the {args.episodes} episodes (0..)")
@@ -462,7 +466,7 @@ def build_parser() -> argparse.ArgumentParser:
     _experiment_args(compare_parser)
     compare_parser.add_argument(
         "--variants",
-        help=f"comma-separated subset of {','.join(VARIANTS)} "
+        help=f"comma-separated subset of {','.join(VARIANTS)}, or any camera's name for that camera alone "
         f"(default: {','.join(COMPARED_VARIANTS)}; the others are learner-design cells, run by name)",
     )
     _add_config_args(compare_parser, "base config.json (variant, seed, episodes come from the profile)")
@@ -487,7 +491,10 @@ def build_parser() -> argparse.ArgumentParser:
     diagnose_parser.add_argument("--seed", type=int, default=0, help="episode i is reset with seed + i")
     diagnose_parser.add_argument("--out", default="diagnose", help="folder for the table, CSVs and figure")
     diagnose_parser.add_argument("--preset", choices=sorted(TASK_PRESETS), default="default", help="task to start from")
-    diagnose_parser.add_argument("--controllers", help=f"comma-separated subset of {','.join(CONTROLLERS)}")
+    diagnose_parser.add_argument(
+        "--controllers",
+        help=f"comma-separated subset of {','.join(CONTROLLERS)} (any camera's name for its perception controller)",
+    )
     add_dashed_flag(diagnose_parser, "--no-progress", action="store_true", help="no progress bar")
     _add_video_args(diagnose_parser, each="one file per controller: PATH's name with -CONTROLLER added, ")
     add_dashed_flag(

@@ -131,21 +131,27 @@ THREE_CAMERAS_FLAG = json.dumps(
 )
 
 
-@pytest.mark.parametrize(
-    ("command", "who"),
-    [
-        (["train", "--episodes", "1"], "the trainer takes"),
-        (["diagnose", "--episodes", "1", "--env.switcher-actions", "cycle"], "diagnose's reference controllers take"),
-    ],
-)
-def test_a_three_camera_task_is_refused_in_one_line_where_two_are_needed(tmp_path, capsys, command, who):
-    """The env takes any camera set; the trainer and diagnose read head and hand by name for now."""
-    out = ["--run-dir" if command[0] == "train" else "--out", str(tmp_path / "out")]
-    code = cli.main([*command, *out, "--env.sim.cameras", THREE_CAMERAS_FLAG])
-    assert code == 2
-    error = capsys.readouterr().err
-    assert (
-        f"{who} only the two cameras ('head', 'hand') for now; this task's sim.cameras are ('head', 'hand', 'front')"
-        in error
-    )
-    assert "Traceback" not in error
+def test_a_three_camera_task_trains_from_the_command_line_with_a_camera_as_variant(tmp_path):
+    """``--env.sim.cameras`` takes a JSON list; ``--variant front`` is the front camera alone."""
+    for variant in ("switching", "front"):
+        run_dir = tmp_path / variant
+        assert (
+            cli.main(
+                [
+                    "train",
+                    "--run-dir",
+                    str(run_dir),
+                    "--variant",
+                    variant,
+                    *TINY,
+                    "--env.sim.cameras",
+                    THREE_CAMERAS_FLAG,
+                ]
+            )
+            == 0
+        )
+        saved = json.loads((run_dir / "config.json").read_text())
+        assert [camera["name"] for camera in saved["env"]["sim"]["cameras"]] == ["head", "hand", "front"]
+        assert saved["run"]["env"]["switcher_actions"] == "direct"
+        header = (run_dir / "metrics.csv").read_text().splitlines()[0].split(",")
+        assert {"hand_fraction", "front_fraction", "head_visible", "hand_visible", "front_visible"} <= set(header)

@@ -7,23 +7,25 @@ controller runs on any episode through the same loop, exactly as a learned polic
 - ``oracle`` knows the cube's true position (``infos["cube"]``) and reaches for it greedily.
 - ``blind`` ignores the cube and reaches for the centre of the cube's start distribution:
   the best fixed reach, what a policy that never looks can do.
-- ``head`` / ``hand`` perception see only what that camera shows: each step the cube's
-  pixel centroid in the camera's segmentation mask (a perfect detector) is back-projected
-  through the camera's pose (a calibrated camera, from the joint angles) onto the plane of
-  cube centres. When the camera does not see the cube they keep their last estimate, or
-  the prior mean if there was none, and reach for the estimate like the oracle.
+- ``head`` / ``hand`` perception (and so for any camera of the task, by its name: ``front``)
+  see only what that camera shows: each step the cube's pixel centroid in the camera's
+  segmentation mask (a perfect detector) is back-projected through the camera's pose (a
+  calibrated camera, from the joint angles, or fixed in the world) onto the plane of cube
+  centres. When the camera does not see the cube they keep their last estimate, or the prior
+  mean if there was none, and reach for the estimate like the oracle.
 - ``switching`` perception does the same with whichever camera it chose, and chooses by a
   rule that uses only what it has seen and its own kinematics: keep the camera while it
-  sees the cube; when it loses it, look through the other camera if the estimate lies in
-  that camera's field of view, and otherwise come back to (or stay with) the head camera,
-  which covers the most table.
+  sees the cube; when it loses it, look through the next camera (in the cameras' order,
+  wrapping round) whose field of view holds the estimate, and otherwise come back to (or stay
+  with) the first camera, the head camera by default, which covers the most table. With two
+  cameras the next camera is the other one.
 
 Perception notices a faulty camera as a real one would, from its own pixels and never from
 the info (``ImageCheck``): a constant image (blackout), an image equal to the last one it got
 from that camera (a freeze: the arm and the cube move every step, so a live view changes), or
 far more pixel noise than the camera's nominal level. It then keeps its last estimate, and
-switching-perception looks through the other camera, and does not come back to a camera it
-found faulty until ``RECHECK_STEPS`` steps later (it cannot know when the camera recovers
+switching-perception looks through the next camera it has not found faulty lately, and does
+not come back to a camera it found faulty until ``RECHECK_STEPS`` steps later (it cannot know when the camera recovers
 without looking). A freeze that began while it looked elsewhere costs it one stale sighting:
 the first frozen frame it gets is one it never saw.
 
@@ -44,21 +46,32 @@ from numpy.typing import NDArray
 
 from marl_switch.control.interface import Controller
 from marl_switch.control.reaching import ArmModel, GreedyReacher
-from marl_switch.envs.actions import (
-    HAND,
-    HEAD,
-    joint_actions_from_deltas,
-    switcher_action_for,
-)
+from marl_switch.envs.actions import joint_actions_from_deltas, switcher_action_for
 from marl_switch.envs.config import SawyerSwitchConfig
 from marl_switch.envs.observations import Observation
-from marl_switch.sim.cameras import CAMERA_NAMES, CameraName
+from marl_switch.sim.cameras import CameraName
 from marl_switch.sim.scene import CUBE_CENTER_Z
 from marl_switch.sim.types import FloatArray
 
-ControllerName = Literal["oracle", "blind", "head", "hand", "switching"]
+ControllerName = str
+"""``oracle``, ``blind``, ``switching``, or the name of a camera (its perception controller)."""
 CONTROLLERS: tuple[ControllerName, ...] = ("oracle", "blind", "head", "hand", "switching")
-"""Controller names in table order."""
+"""Controller names in table order, on the default cameras (``controllers_for`` any task's)."""
+NON_CAMERA_CONTROLLERS = ("oracle", "blind", "switching")
+"""The controllers not named after a camera."""
+
+
+def controllers_for(config: SawyerSwitchConfig) -> tuple[ControllerName, ...]:
+    """The controllers of a task in table order: the oracle, the blind reach, one perception
+    controller per camera (named after it) and switching-perception. Refuses a camera named like
+    one of the others."""
+    clashing = [name for name in config.camera_names if name in NON_CAMERA_CONTROLLERS]
+    if clashing:
+        raise ValueError(
+            f"camera(s) {clashing} share their name with a reference controller {NON_CAMERA_CONTROLLERS}; rename them"
+        )
+    return ("oracle", "blind", *config.camera_names, "switching")
+
 
 Observations = Mapping[str, Any]
 Info = Mapping[str, Any]
@@ -132,10 +145,6 @@ def _joints(observation: Any) -> FloatArray:
     if not isinstance(observation, Mapping) or "joints" not in observation:
         raise ValueError("reference controllers need dict observations with joint angles (obs_layout='dict')")
     return np.asarray(observation["joints"], dtype=np.float64)
-
-
-def _camera_index(info: Info) -> int:
-    return CAMERA_NAMES.index(info["camera"])
 
 
 class TruePosition:
@@ -222,9 +231,9 @@ def keep_camera(joints: FloatArray, info: Info) -> int | None:
     return None
 
 
-def always(camera: CameraName) -> CameraRule:
-    """Always look through ``camera``."""
-    index = CAMERA_NAMES.index(camera)
+def always(camera: CameraName, cameras: tuple[CameraName, ...]) -> CameraRule:
+    """Always look through ``camera`` (one of ``cameras``, the task's in order)."""
+    index = cameras.index(camera)
 
     def rule(joints: FloatArray, info: Info) -> int:
         return index
@@ -232,22 +241,30 @@ def always(camera: CameraName) -> CameraRule:
     return rule
 
 
-def switch_on_loss(estimate: CameraEstimate) -> CameraRule:
-    """Keep the camera while it sees the cube; when it loses it, try the other camera if the
-    estimate lies in that camera's field of view, else the head camera. A faulty image sends it
-    to the other camera; a camera found faulty is not chosen again for ``RECHECK_STEPS``."""
+def switch_on_loss(estimate: CameraEstimate, cameras: tuple[CameraName, ...]) -> CameraRule:
+    """Keep the camera while it sees the cube; when it loses it, try the next of ``cameras`` (in
+    their order after the observed one, wrapping round) whose field of view holds the estimate,
+    else the first camera (the head camera by default). A faulty image sends it to the next camera
+    it has not found faulty lately (else simply the next); a camera found faulty is not chosen again
+    for ``RECHECK_STEPS``. With two cameras, "the next" is the other one."""
 
     def rule(joints: FloatArray, info: Info) -> int | None:
-        current = _camera_index(info)
-        other = HAND if current == HEAD else HEAD
+        current = cameras.index(info["camera"])
+        step = int(info["step"])
+        others = [(current + offset) % len(cameras) for offset in range(1, len(cameras))]
         if estimate.faulty_last_step:
-            return other
+            trusted = [index for index in others if not estimate.recently_faulty(cameras[index], step)]
+            return (trusted or others)[0]
         if estimate.saw_last_step:
             return None
-        wanted = other if estimate.model.in_view(joints, CAMERA_NAMES[other], estimate.estimate) else HEAD
-        if wanted != current and estimate.recently_faulty(CAMERA_NAMES[wanted], int(info["step"])):
+        in_view = [index for index in others if estimate.model.in_view(joints, cameras[index], estimate.estimate)]
+        trusted = [index for index in in_view if not estimate.recently_faulty(cameras[index], step)]
+        if in_view:
+            return trusted[0] if trusted else None
+        home = 0
+        if home != current and estimate.recently_faulty(cameras[home], step):
             return None
-        return wanted
+        return home
 
     return rule
 
@@ -305,9 +322,11 @@ class ReferenceController(Controller):
         return joints
 
     def _switcher_action(self, joints: FloatArray, info: Mapping[str, Any]) -> int:
-        current = _camera_index(info)
+        cameras = self.config.camera_names
+        current = cameras.index(info["camera"])
         wanted = self._camera_rule(joints, info)
-        return int(switcher_action_for(current, current if wanted is None else wanted, self.config.switcher_actions))
+        chosen = current if wanted is None else wanted
+        return int(switcher_action_for(current, chosen, self.config.switcher_actions, len(cameras)))
 
 
 def prior_mean(config: SawyerSwitchConfig) -> FloatArray:
@@ -316,19 +335,21 @@ def prior_mean(config: SawyerSwitchConfig) -> FloatArray:
 
 
 def make_controller(name: ControllerName, config: SawyerSwitchConfig, model: ArmModel) -> ReferenceController:
-    """A reference controller by name, sharing ``model`` (the arm's kinematics)."""
+    """A reference controller by name (``controllers_for``), sharing ``model`` (the arm's kinematics)."""
+    cameras = config.camera_names
+    names = controllers_for(config)
     if name == "oracle":
         return ReferenceController(name, config, model, TruePosition())
     if name == "blind":
         return ReferenceController(name, config, model, FixedPoint(prior_mean(config)))
-    if name in ("head", "hand"):
+    if name in cameras:
         if config.cameras not in ("switch", name):
             raise ValueError(f"the {name} controller needs cameras 'switch' or {name!r}, got {config.cameras!r}")
         source = CameraEstimate(model, prior_mean(config), (name,), ImageCheck(config))
-        return ReferenceController(name, config, model, source, always(name))
+        return ReferenceController(name, config, model, source, always(name, cameras))
     if name == "switching":
         if config.cameras != "switch":
             raise ValueError(f"the switching controller needs cameras='switch', got {config.cameras!r}")
-        estimate = CameraEstimate(model, prior_mean(config), CAMERA_NAMES, ImageCheck(config))
-        return ReferenceController(name, config, model, estimate, switch_on_loss(estimate))
-    raise ValueError(f"unknown controller {name!r}; controllers are {CONTROLLERS}")
+        estimate = CameraEstimate(model, prior_mean(config), cameras, ImageCheck(config))
+        return ReferenceController(name, config, model, estimate, switch_on_loss(estimate, cameras))
+    raise ValueError(f"unknown controller {name!r}; this task's controllers are {names}")

@@ -16,7 +16,6 @@ from typing import Any, ClassVar, Literal
 from marl_switch.choices import check_choice
 from marl_switch.envs.domain import DomainConfig
 from marl_switch.envs.faults import FIELD_CAMERA_NAMES, FaultConfig
-from marl_switch.sim.cameras import CAMERA_NAMES as DEFAULT_CAMERA_NAMES
 from marl_switch.sim.cameras import CameraName, CameraOffset
 from marl_switch.sim.cube_motion import CubeMotionConfig, Workspace
 from marl_switch.sim.sawyer import (
@@ -276,19 +275,6 @@ class SawyerSwitchConfig:
     def replace(self, **changes: Any) -> SawyerSwitchConfig:
         """A copy with some fields changed (validated like a new config)."""
         return make_config(self, **changes)
-
-
-def require_head_and_hand(config: SawyerSwitchConfig, user: str) -> None:
-    """Refuse a camera set other than the default's two cameras, ``head`` and ``hand`` in that order,
-    for code that reads those cameras by name and does not take K cameras yet (the trainer's
-    metrics and variants, the reference controllers of ``diagnose``). ``user`` says who, with its
-    verb: "the trainer takes"."""
-    if config.camera_names != DEFAULT_CAMERA_NAMES:
-        raise ValueError(
-            f"{user} only the two cameras ('head', 'hand') for now; this task's sim.cameras are "
-            f"{config.camera_names}. The env itself takes any camera set (a MARL library of your own can "
-            "train on it)"
-        )
 
 
 CONFIG_FIELDS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(SawyerSwitchConfig))

@@ -84,15 +84,19 @@ def write_manifest(results: Path, kind: str, profile: Profile, **fields: Any) ->
 def comparison_specs(
     results: Path, profile: Profile, variants: Sequence[str], seeds: Sequence[int], base: TrainConfig, env_worker: bool
 ) -> list[RunSpec]:
-    unknown = sorted(set(variants) - set(VARIANTS))
+    cameras = base.env.camera_names
+    unknown = sorted(set(variants) - set(VARIANTS) - set(cameras))
     if unknown:
-        raise ConfigError(f"unknown variant(s) {unknown}; choose from {list(VARIANTS)}")
+        raise ConfigError(
+            f"unknown variant(s) {unknown}; choose from {list(VARIANTS)} or the task's cameras {list(cameras)} "
+            "(a camera's name is the variant that observes it alone)"
+        )
     specs = []
     for variant in variants:
         for seed in seeds:
             config = dataclasses.replace(
                 base,
-                variant=variant,  # type: ignore[arg-type]  # checked against VARIANTS above
+                variant=variant,
                 seed=seed,
                 episodes=profile.episodes,
                 checkpoint_every=profile.checkpoint_every,

@@ -27,9 +27,9 @@ import numpy as np
 from numpy.typing import NDArray
 from tqdm import tqdm
 
-from marl_switch.control.controllers import CONTROLLERS, ControllerName, make_controller
+from marl_switch.control.controllers import NON_CAMERA_CONTROLLERS, ControllerName, controllers_for, make_controller
 from marl_switch.control.reaching import ArmModel
-from marl_switch.envs.config import SawyerSwitchConfig, require_head_and_hand
+from marl_switch.envs.config import SawyerSwitchConfig
 from marl_switch.envs.sawyer_switch import SawyerSwitchEnv
 from marl_switch.envs.system import SystemView
 from marl_switch.experiments.stats import Comparison, Interval, mean_ci, welch
@@ -57,16 +57,39 @@ LABELS = {
     "hand": "hand-perception",
     "switching": "switching-perception",
 }
-CONTROLLER_EPISODE_COLUMNS = (
-    "controller",
-    "episode",
-    "seed",
-    *METRICS,
-    "steps",
-    "seen_fraction",
-    "hand_fraction",
-    "faulty_fraction",
-)
+"""The default task's controllers' names in tables (``label``: any camera's)."""
+CAMERA_WORDS = {"hand": "wrist"}
+"""How a table's column headers name a camera (the hand camera is the wrist camera), else by its name."""
+
+
+def label(controller: str) -> str:
+    """A controller's name in tables: ``LABELS``, else ``<camera>-perception`` for a camera's."""
+    return LABELS.get(controller, f"{controller}-perception")
+
+
+def is_camera_controller(controller: str) -> bool:
+    """Whether ``controller`` is a camera's perception controller (named after its camera)."""
+    return controller not in NON_CAMERA_CONTROLLERS
+
+
+def controller_episode_columns(cameras: Sequence[str] = CAMERA_NAMES) -> tuple[str, ...]:
+    """episodes.csv's columns in a world with ``cameras``: the metrics, then the shares of the
+    observations that saw the cube, came through each camera but the first (``hand_fraction``
+    by default) and came from a faulty camera."""
+    return (
+        "controller",
+        "episode",
+        "seed",
+        *METRICS,
+        "steps",
+        "seen_fraction",
+        *(f"{camera}_fraction" for camera in cameras[1:]),
+        "faulty_fraction",
+    )
+
+
+CONTROLLER_EPISODE_COLUMNS = controller_episode_columns()
+"""``controller_episode_columns`` of the default cameras."""
 EPISODES_FILE = "episodes.csv"
 TABLE_CSV = "sensor_value.csv"
 TABLE_MD = "sensor_value.md"
@@ -106,14 +129,22 @@ def targets_for(preset: str | None) -> Targets:
 VISIBILITY_BANDS: tuple[float, ...] = (0.1, 0.3)
 """Distance (m, end point to cube) edges of the visibility table's bands."""
 VISIBILITY_COLUMNS = ("band", "steps", "head", "hand", "either", "neither")
+"""visibility.csv's columns on the default cameras (``visibility_columns``: any task's)."""
+
+
+def visibility_columns(cameras: Sequence[str] = CAMERA_NAMES) -> tuple[str, ...]:
+    """visibility.csv's columns: the band, its steps, each camera's share, either and neither."""
+    return ("band", "steps", *cameras, "either", "neither")
+
+
 VISIBILITY_FILE = "visibility.csv"
 
 
-def controller_row(metrics: EpisodeMetrics, use: CameraUse) -> dict[str, float]:
+def controller_row(metrics: EpisodeMetrics, use: CameraUse, cameras: Sequence[str] = CAMERA_NAMES) -> dict[str, float]:
     """An episode of a reference controller as diagnose reports it: reward, success, tracking
-    error and final distance, and of the observations its steps led to, the share that came from
-    the hand camera, the share that saw the cube through their camera, and the share that came
-    from a faulty camera."""
+    error and final distance, and of the observations its steps led to, the share that saw the
+    cube through their camera, the share that came from each camera but the first (``hand`` by
+    default), and the share that came from a faulty camera."""
     return {
         "success": float(metrics.success),
         "reward": metrics.return_ext,
@@ -121,7 +152,7 @@ def controller_row(metrics: EpisodeMetrics, use: CameraUse) -> dict[str, float]:
         "final_distance": float(metrics.final_distance),
         "steps": float(metrics.steps),
         "seen_fraction": use.seen / use.steps,
-        "hand_fraction": use.hand / use.steps,
+        **{f"{camera}_fraction": use.observed.get(camera, 0) / use.steps for camera in cameras[1:]},
         "faulty_fraction": use.faulty / use.steps,
     }
 
@@ -131,7 +162,7 @@ def run_diagnosis(
     *,
     episodes: int = DEFAULT_EPISODES,
     seed: int = 0,
-    controllers: Sequence[ControllerName] = CONTROLLERS,
+    controllers: Sequence[ControllerName] | None = None,
     progress: bool = True,
     seeds: Sequence[int] | None = None,
     step_logs: dict[str, list[dict[str, Any]]] | None = None,
@@ -144,16 +175,17 @@ def run_diagnosis(
     its episode index. ``videos[name]`` records episode ``video_episode`` of that controller
     (the env then renders ``rgb_array`` frames; no trajectory changes)."""
     try:
-        require_head_and_hand(config, "diagnose's reference controllers take")
+        names = controllers_for(config)
     except ValueError as error:
         raise ConfigError(str(error)) from None
+    controllers = list(controllers) if controllers is not None else list(names)
     seeds = list(seeds) if seeds is not None else [seed + episode for episode in range(episodes)]
     episodes = len(seeds)
     if episodes < 2:
         raise ValueError(f"diagnose needs at least 2 episodes per controller for intervals, got {episodes}")
-    unknown = [name for name in controllers if name not in CONTROLLERS]
+    unknown = [name for name in controllers if name not in names]
     if unknown:
-        raise ValueError(f"unknown controller(s) {unknown}; controllers are {list(CONTROLLERS)}")
+        raise ValueError(f"unknown controller(s) {unknown}; this task's controllers are {list(names)}")
     model = ArmModel(config)
     try:
         built = [make_controller(name, config, model) for name in controllers]  # refuse bad configs first
@@ -177,12 +209,13 @@ def run_diagnosis(
                 use = CameraUse()
                 filmed = [video] if video is not None and episode == video_episode else []
                 for recorder in filmed:
-                    recorder.start(f"{LABELS.get(name, name)}, episode {episode}")
+                    recorder.start(f"{label(name)}, episode {episode}")
                 metrics = run_episode(
                     system, controller, episode=episode, env_seed=env_seed, epsilon=0.0, learn=False,
                     observers=[use, *log, *filmed],
                 )  # fmt: skip
-                rows.append({"controller": name, "episode": episode, "seed": env_seed, **controller_row(metrics, use)})
+                row = controller_row(metrics, use, config.camera_names)
+                rows.append({"controller": name, "episode": episode, "seed": env_seed, **row})
                 bar.update()
     finally:
         bar.close()
@@ -254,8 +287,9 @@ def target_checks(rows: Sequence[dict[str, Any]], targets: Targets | None = None
         if "oracle" in table:
             met, comparison = test("oracle", "blind", "reward")
             checks.append(("blind reward clearly below the oracle's", met, _evidence(comparison)))
-    for camera in ("head", "hand"):
-        if camera in table and "oracle" in table:
+    cameras = [name for name in table if is_camera_controller(name)]
+    for camera in cameras:
+        if "oracle" in table:
             _, comparison = test("oracle", camera, "success")
             checks.append(
                 (
@@ -264,8 +298,8 @@ def target_checks(rows: Sequence[dict[str, Any]], targets: Targets | None = None
                     _evidence(comparison),
                 )
             )
-    for camera in ("head", "hand"):
-        if camera in table and "switching" in table:
+    for camera in cameras:
+        if "switching" in table:
             by_success, on_success = test("switching", camera, "success")
             _, on_distance = test("switching", camera, "final_distance")
             checks.append(
@@ -317,40 +351,43 @@ def visibility(steps: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     env's render-free ray test (``infos["cube_visible"]``).
     """
     distance = np.array([step["distance"] for step in steps], dtype=np.float64)
-    head = np.array([step["head_visible"] for step in steps], dtype=bool)
-    hand = np.array([step["hand_visible"] for step in steps], dtype=bool)
+    cameras = [key.removesuffix("_visible") for key in (steps[0] if steps else {}) if key.endswith("_visible")]
+    seen = {camera: np.array([step[f"{camera}_visible"] for step in steps], dtype=bool) for camera in cameras}
+    anyone = np.logical_or.reduce(list(seen.values())) if seen else np.zeros(len(steps), dtype=bool)
     bands = np.digitize(distance, VISIBILITY_BANDS)
     rows = []
     for index, name in enumerate(_band_names()):
         inside = bands == index
         n = int(inside.sum())
 
-        def share(seen: NDArray[np.bool_], inside: NDArray[np.bool_] = inside, n: int = n) -> float:
-            return float(seen[inside].mean()) if n else math.nan
+        def share(flags: NDArray[np.bool_], inside: NDArray[np.bool_] = inside, n: int = n) -> float:
+            return float(flags[inside].mean()) if n else math.nan
 
         rows.append(
             {
                 "band": name,
                 "steps": n,
-                "head": share(head),
-                "hand": share(hand),
-                "either": share(head | hand),
-                "neither": share(~(head | hand)),
+                **{camera: share(flags) for camera, flags in seen.items()},
+                "either": share(anyone),
+                "neither": share(~anyone),
             }
         )
     return rows
 
 
 def visibility_markdown(rows: Sequence[dict[str, Any]], controller: str = "oracle") -> str:
+    cameras = [key for key in (rows[0] if rows else {}) if key not in ("band", "steps", "either", "neither")]
     out = [
-        f"Where each camera sees the cube, on the {LABELS.get(controller, controller)}'s path: the fraction of "
+        f"Where each camera sees the cube, on the {label(controller)}'s path: the fraction of "
         "steps, by the end point's distance to the cube.",
         "",
-        "| distance to the cube | steps | head sees it | wrist sees it | either | neither |",
-        "|---|---|---|---|---|---|",
+        "| distance to the cube | steps | "
+        + " | ".join(f"{CAMERA_WORDS.get(camera, camera)} sees it" for camera in cameras)
+        + (" | either | neither |" if len(cameras) == 2 else " | any | none |"),
+        "|---|---|" + "---|" * (len(cameras) + 2),
     ]
     for row in rows:
-        cells = [f"{row[key]:.2f}" for key in ("head", "hand", "either", "neither")]
+        cells = [f"{row[key]:.2f}" for key in (*cameras, "either", "neither")]
         out.append(f"| {row['band']} | {row['steps']} | " + " | ".join(cells) + " |")
     return "\n".join(out) + "\n"
 
@@ -373,27 +410,31 @@ def fault_lines(config: SawyerSwitchConfig) -> list[str]:
     if not config.faults.enabled:
         return []
     lines = ["Camera faults (seeded, independent of the actions; the same on every controller's episodes):", ""]
-    lines += [f"- {name} camera: {config.faults.of(name).describe()}" for name in CAMERA_NAMES]
+    lines += [f"- {name} camera: {config.faults.of(name).describe()}" for name in config.camera_names]
     return [*lines, ""]
 
 
 USE_COLUMNS = ("hand_fraction", "seen_fraction", "faulty_fraction")
-"""The camera-use table's columns (episodes.csv's names), in table order."""
+"""The camera-use table's columns (episodes.csv's names) on the default cameras, in table order."""
 
 
 def camera_use_markdown(rows: Sequence[dict[str, Any]]) -> str:
-    """Per controller, the mean share of its observations through the wrist camera, that saw the
-    cube, and that came from a faulty camera."""
+    """Per controller, the mean share of its observations through each camera but the first (the
+    wrist camera by default), that saw the cube, and that came from a faulty camera."""
+    fractions = [key for key in (rows[0] if rows else {}) if key.endswith("_fraction") and key not in USE_COLUMNS[1:]]
+    columns = (*fractions, *USE_COLUMNS[1:])
+    cameras = [CAMERA_WORDS.get(key.removesuffix("_fraction"), key.removesuffix("_fraction")) for key in fractions]
+    through = " camera, the ".join(cameras)
     out = [
-        "Camera use: the mean share of each controller's observations that came through the wrist camera, "
+        f"Camera use: the mean share of each controller's observations that came through the {through} camera, "
         "that showed the cube (in view and unoccluded, through a working camera), and that came from a faulty camera.",
         "",
-        "| controller | wrist camera | cube shown | faulty camera |",
-        "|---|---|---|---|",
+        "| controller | " + " | ".join(f"{camera} camera" for camera in cameras) + " | cube shown | faulty camera |",
+        "|---|" + "---|" * len(columns),
     ]
-    for name, shares in _grouped(rows, USE_COLUMNS).items():
-        cells = [f"{np.mean(shares[column]):.3f}" for column in USE_COLUMNS]
-        out.append(f"| {LABELS.get(name, name)} | " + " | ".join(cells) + " |")
+    for name, shares in _grouped(rows, columns).items():
+        cells = [f"{np.mean(shares[column]):.3f}" for column in columns]
+        out.append(f"| {label(name)} | " + " | ".join(cells) + " |")
     return "\n".join(out) + "\n"
 
 
@@ -416,7 +457,7 @@ def summary_markdown(
     out.append("| controller | " + " | ".join(METRIC_LABELS[m] for m in METRICS) + " |")
     out.append("|---|" + "---|" * len(METRICS))
     for name, metrics in table.items():
-        out.append(f"| {LABELS.get(name, name)} | " + " | ".join(_fmt(metrics[m]) for m in METRICS) + " |")
+        out.append(f"| {label(name)} | " + " | ".join(_fmt(metrics[m]) for m in METRICS) + " |")
     out += ["", "Welch tests, a - b: difference of means [95 % interval], p.", ""]
     out.append("| a - b | " + " | ".join(METRIC_LABELS[m] for m in METRICS) + " |")
     out.append("|---|" + "---|" * len(METRICS))
@@ -496,14 +537,16 @@ def write_report(
     ``config`` is given and its ``targets``), the visibility table (when given) and the figure
     under ``out``."""
     episodes = out / EPISODES_FILE
-    atomic_write_text(episodes, records_csv(CONTROLLER_EPISODE_COLUMNS, rows))
+    columns = controller_episode_columns(config.camera_names) if config is not None else tuple(rows[0])
+    atomic_write_text(episodes, records_csv(columns, rows))
     table_csv, table_md = out / TABLE_CSV, out / TABLE_MD
     atomic_write_text(table_csv, summary_csv(rows))
     table = summary_markdown(rows, command, config=config, targets=targets)
     written = [episodes, table_csv, table_md]
     if visibility_rows is not None:
         table += "\n" + visibility_markdown(visibility_rows)
-        atomic_write_text(out / VISIBILITY_FILE, records_csv(VISIBILITY_COLUMNS, visibility_rows))
+        columns = visibility_columns(config.camera_names) if config is not None else VISIBILITY_COLUMNS
+        atomic_write_text(out / VISIBILITY_FILE, records_csv(columns, visibility_rows))
         written.append(out / VISIBILITY_FILE)
     atomic_write_text(table_md, table)
     return DiagnoseReport(written=[*written, plot(rows, out / FIGURE)], table=table)

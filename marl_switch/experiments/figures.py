@@ -14,7 +14,7 @@ from __future__ import annotations
 import io
 import math
 import statistics
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -23,6 +23,8 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from marl_switch.experiments.diagnose import LABELS as REFERENCE_LABELS
+from marl_switch.experiments.diagnose import is_camera_controller
+from marl_switch.experiments.diagnose import label as reference_label
 from marl_switch.experiments.page import results_page
 from marl_switch.experiments.stats import ALPHA, Interval, mean_ci, welch
 from marl_switch.results import (
@@ -39,7 +41,7 @@ from marl_switch.train import config_io
 from marl_switch.train.closed_loop import summarize
 from marl_switch.train.config import TrainConfig
 from marl_switch.train.plots import moving_average
-from marl_switch.train.variants import VARIANT_SPECS, VARIANTS
+from marl_switch.train.variants import VARIANT_SPECS, VARIANTS, is_single_camera, variant_color, variant_label
 
 TRANSFER_GROUPS: dict[str, tuple[str, str]] = {
     "finetune": ("fine-tuned from the default domain", "C3"),
@@ -61,9 +63,7 @@ def label_of(name: str) -> str:
     """Display name of a variant, transfer group or the switching-perception reference."""
     if name == REFERENCE_STEPS:
         return f"{REFERENCE_LABELS['switching']} (reference)"
-    if name in VARIANT_SPECS:
-        return VARIANT_SPECS[name].label
-    return TRANSFER_GROUPS[name][0] if name in TRANSFER_GROUPS else name
+    return TRANSFER_GROUPS[name][0] if name in TRANSFER_GROUPS else variant_label(name)
 
 
 PRIVILEGED_LABEL = "privileged training"
@@ -90,9 +90,7 @@ def group_label(name: str, runs: Sequence[Run]) -> str:
 def color_of(name: str) -> str:
     if name == REFERENCE_STEPS:
         return "k"
-    if name in VARIANT_SPECS:
-        return VARIANT_SPECS[name].color
-    return TRANSFER_GROUPS[name][1] if name in TRANSFER_GROUPS else "C9"
+    return TRANSFER_GROUPS[name][1] if name in TRANSFER_GROUPS else variant_color(name)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -210,7 +208,7 @@ def plot_curves(
         axis.axhline(reference, color="k", linestyle="--", linewidth=1, label="before transfer (default domain)")
     for name, value in (controllers or {}).items():
         axis.axhline(value, color="k", linestyle=REFERENCE_STYLES.get(name, "--"), linewidth=1,
-                     label=f"{REFERENCE_LABELS[name]} (reference, greedy)")  # fmt: skip
+                     label=f"{reference_label(name)} (reference, greedy)")  # fmt: skip
         rows.append((-1, f"reference:{name}", value, value, value, 0))
     axis.set_xlabel("episode")
     axis.set_ylabel(f"{ylabel} (mean of {window} episodes)")
@@ -234,9 +232,11 @@ VISIBILITY = (("neither", 0, 0), ("head only", 1, 0), ("hand only", 0, 1), ("bot
 def plot_camera_usage(step_groups: dict[str, list[dict[str, str]]], path: Path) -> Path | None:
     """How often each camera-choosing variant (and the switching-perception controller) looks through
     the hand camera, against the tip-to-cube distance (sextiles of all their steps) and against
-    which cameras see the cube."""
+    which cameras see the cube. A task without the head and hand cameras has no such figure (None)."""
     step_groups = {name: steps for name, steps in step_groups.items() if steps}
-    if not step_groups:
+    if not step_groups or any(
+        "hand_visible" not in steps[0] or "head_visible" not in steps[0] for steps in step_groups.values()
+    ):
         return None
     everything = np.array([float(step["distance"]) for steps in step_groups.values() for step in steps])
     edges = np.quantile(everything, np.linspace(0, 1, 7))
@@ -338,31 +338,34 @@ REFERENCE_COLUMNS = {"return_ext": "reward", "tracking_error": "tracking_error",
 
 
 def switching_headroom_line(reference: dict[str, list[dict[str, float]]]) -> str | None:
-    """The task's switching headroom on these episodes: switching-perception minus the better
-    single-camera perception, in reward and success (None without those reference rows)."""
-    if not all(name in reference for name in ("head", "hand", "switching")):
+    """The task's switching headroom on these episodes: switching-perception minus the best
+    single-camera perception, in reward and success (None without those reference rows: the
+    switching controller and, on the default task, both cameras')."""
+    cameras = [name for name in reference if is_camera_controller(name)]
+    if "switching" not in reference or len(cameras) < 2:
         return None
     cells = []
     for column, label, digits in (("reward", "reward", 3), ("success", "success", 2)):
-        means = {
-            name: statistics.fmean(row[column] for row in reference[name]) for name in ("head", "hand", "switching")
-        }
-        best = max(("head", "hand"), key=lambda name: means[name])
+        means = {name: statistics.fmean(row[column] for row in reference[name]) for name in (*cameras, "switching")}
+        best = max(cameras, key=lambda name: means[name])
         cells.append(f"{means['switching'] - means[best]:+.{digits}f} {label} (over {best}-perception)")
+    better = "better" if len(cameras) == 2 else "best"
     return (
-        "Switching headroom of this task (switching-perception minus the better single-camera perception): "
+        f"Switching headroom of this task (switching-perception minus the {better} single-camera perception): "
         + ", ".join(cells)
         + "."
     )
 
 
-def comparison_pairs() -> list[tuple[str, str]]:
+def comparison_pairs(groups: Iterable[str] = ()) -> list[tuple[str, str]]:
     """Every Welch test of the summary: switching against each single camera and each switching
-    control, every camera-using variant against the blind baseline."""
+    control, every camera-using variant against the blind baseline. The single cameras are the
+    table's and those of ``groups`` named after a camera of their task (``front``)."""
+    cameras = [name for name in groups if name not in DISPLAY_ORDER and is_single_camera(name)]
     return (
-        [("switching", other) for other in SINGLE_SENSOR]
+        [("switching", other) for other in (*SINGLE_SENSOR, *cameras)]
         + [("switching", other) for other in SWITCH_CONTROLS]
-        + [(variant, "blind") for variant in CAMERA_VARIANTS]
+        + [(variant, "blind") for variant in (*CAMERA_VARIANTS, *cameras)]
     )
 
 
@@ -397,7 +400,7 @@ def summary(
             interval = mean_ci([row[REFERENCE_COLUMNS[column]] for row in episode_rows])
             cells.append(_fmt(interval, digits))
             rows.append((f"reference:{name}", column, interval.mean, interval.low, interval.high, interval.n))
-        lines.append(f"| reference: {REFERENCE_LABELS[name]} | - | {len(episode_rows)} | " + " | ".join(cells) + " |")
+        lines.append(f"| reference: {reference_label(name)} | - | {len(episode_rows)} | " + " | ".join(cells) + " |")
     if reference:
         lines.append(
             "\nReference rows: the controllers of `marl-switch diagnose` on the same evaluation episodes "
@@ -407,7 +410,7 @@ def summary(
         if headroom:
             lines.append(f"\n{headroom}")
     tests = []
-    for first, other in comparison_pairs():
+    for first, other in comparison_pairs(groups):
         if first not in groups or other not in groups:
             continue
         for column, label, digits in metrics:

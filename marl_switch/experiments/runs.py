@@ -26,7 +26,7 @@ from marl_switch.train import config_io
 from marl_switch.train.allocator import keep_freed_memory
 from marl_switch.train.checkpoint import load_checkpoint
 from marl_switch.train.config import TrainConfig
-from marl_switch.train.observers import STEP_COLUMNS
+from marl_switch.train.observers import step_columns
 from marl_switch.train.trainer import evaluate, train
 
 
@@ -126,7 +126,7 @@ def execute_run(spec: RunSpec, on_checkpoint: Callable[[Path], None] | None = No
             )
         steps: list[dict[str, Any]] = []
         result = evaluate(files.checkpoint, episodes=spec.evaluation_episodes, progress=False, step_log=steps)
-        atomic_write_text(files.evaluation_steps, records_csv(STEP_COLUMNS, steps))
+        atomic_write_text(files.evaluation_steps, records_csv(step_columns(config.env.camera_names), steps))
         atomic_write_text(files.evaluation, records_csv(result.columns, result.rows))
     return {"name": spec.name, "run_dir": spec.run_dir}
 

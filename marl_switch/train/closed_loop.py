@@ -14,7 +14,7 @@ same randomness of the policy, but another draw of the cube's start and path. Th
   sum(df . dc) / sum(|dc|^2): about 1 when the flange ends at the cube wherever it is, 0
   when it ends at the same place whatever the cube did, or moves at random relative to it.
 - **camera on cube**: at steps where exactly one camera sees the cube, how often the
-  camera chosen next is that one (switching agents only; chance is about one half).
+  camera chosen next is that one (switching agents only; chance is about 1/K of K cameras).
 - the spread (RMS distance from their mean) of the final flange and the final cube
   positions over all episodes, twins included.
 
@@ -38,7 +38,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from marl_switch.envs.actions import JOINT_AGENTS
-from marl_switch.sim.cameras import CAMERA_NAMES
 
 if TYPE_CHECKING:
     pass
@@ -94,8 +93,8 @@ class EpisodeTrace:
     """Camera of each observation acted on."""
     next_cameras: list[str] = field(default_factory=list)
     """Camera of the observation after each step (what a switcher chose)."""
-    visible: list[tuple[bool, bool]] = field(default_factory=list)
-    """Cube visible to (head, hand) at each observation acted on."""
+    seeing: list[tuple[str, ...]] = field(default_factory=list)
+    """The cameras that saw the cube at each observation acted on, in camera order."""
     final_flange: NDArray[np.float64] = field(default_factory=lambda: np.full(3, math.nan))
     final_cube: NDArray[np.float64] = field(default_factory=lambda: np.full(3, math.nan))
     joint_rows: tuple[int, ...] = ()
@@ -118,8 +117,7 @@ class EpisodeTrace:
         self.joint_actions.append(tuple(int(a) for a in joint_actions))
         self.cameras.append(str(info["camera"]))
         self.next_cameras.append(str(next_info["camera"]))
-        seen = info["cube_visible"]
-        self.visible.append((bool(seen[CAMERA_NAMES[0]]), bool(seen[CAMERA_NAMES[1]])))
+        self.seeing.append(tuple(camera for camera, seen in info["cube_visible"].items() if seen))
         self.final_flange = np.asarray(next_info["end_effector"], dtype=np.float64)
         self.final_cube = np.asarray(next_info["cube"], dtype=np.float64)
 
@@ -137,8 +135,8 @@ def camera_on_cube(trace: EpisodeTrace) -> float:
     came from that camera (nan when no step qualifies or the camera never changes)."""
     if len(set(trace.cameras) | set(trace.next_cameras)) < 2:
         return math.nan  # a fixed-camera agent: nothing chosen
-    one_camera = [k for k, seen in enumerate(trace.visible) if sum(seen) == 1]
-    hits = [trace.next_cameras[k] == CAMERA_NAMES[trace.visible[k].index(True)] for k in one_camera]
+    one_camera = [k for k, seeing in enumerate(trace.seeing) if len(seeing) == 1]
+    hits = [trace.next_cameras[k] == trace.seeing[k][0] for k in one_camera]
     return _share(hits)
 
 

@@ -9,10 +9,11 @@ from typing import Any, ClassVar
 
 from marl_switch.agents.config import LearnerConfig, NetworkConfig
 from marl_switch.agents.presets import DEFAULT_PRESET, learner_preset
-from marl_switch.choices import check_choice
-from marl_switch.envs.config import SawyerSwitchConfig, require_head_and_hand
+from marl_switch.envs.actions import per_camera_switcher
+from marl_switch.envs.config import SawyerSwitchConfig
+from marl_switch.sim.cameras import CAMERA_NAMES
 from marl_switch.train.config_io import to_dict
-from marl_switch.train.variants import VARIANT_SPECS, VARIANTS, Variant, VariantSpec
+from marl_switch.train.variants import VARIANT_SPECS, VARIANTS, Variant, VariantSpec, clashing_cameras, variant_spec
 
 __all__ = ["EVALUATION_SEED", "SET_BY_THE_RUN", "TWIN_SEED", "VARIANTS", "TrainConfig", "Variant"]
 
@@ -40,8 +41,9 @@ LEARNER_ENV_FORMAT: dict[str, object] = {
     "agent_id": False,
 }
 """The env settings the trainer reads: dict observations with uint8 channels-last images,
-the binary switcher (the camera of the next observation, the switcher head's 2 outputs)
-and no agent id (every head already knows its agent)."""
+the switcher that names the camera of the next observation (the switcher head's one output per
+camera: ``binary`` for two cameras, ``direct`` for more, ``run_env``) and no agent id (every
+head already knows its agent)."""
 
 SET_BY_THE_RUN: dict[str, str] = {
     "env.cameras": "the variant (--variant)",
@@ -68,16 +70,17 @@ class TrainConfig:
     FIELDS_SET_BY_THE_RUN: ClassVar[dict[str, str]] = SET_BY_THE_RUN
     """Dotted fields no flag sets (``config_io.add_config_flags`` refuses them, naming who sets them)."""
 
-    variant: Variant = "switching"
-    """``switching``: Algorithm 1 with head and hand networks and a switcher; ``random-switch``: the
+    variant: str = "switching"
+    """``switching``: Algorithm 1 with one network per camera and a switcher; ``random-switch``: the
     same learner with the camera chosen uniformly at random every step; ``rule-switch``: the same
     with the camera chosen by diagnose's switching rule (a diagnostic: the rule reads the
-    segmentation mask); ``shared-switch``: one network for both cameras, the camera a one-hot input;
-    ``extrinsic-switch``: the
-    same with the switcher trained on r_ext; ``head`` / ``hand``: one network on that camera only
-    (the paper's baselines); ``both``: one network seeing both images; ``blind``: the same learner
-    and network without the image input (joint angles only), the baseline a camera-using variant
-    must beat for its cameras to count; ``random``: uniform random actions, no learning."""
+    segmentation mask); ``shared-switch``: one network for every camera, the camera a one-hot
+    input; ``extrinsic-switch``: the same with the switcher trained on r_ext; ``head`` / ``hand``:
+    one network on that camera only (the paper's baselines), and so for any camera of
+    ``env.sim.cameras`` by its name (a fixed camera ``front``: ``--variant front``); ``both``: one
+    network seeing every image stacked; ``blind``: the same learner and network without the image
+    input (joint angles only), the baseline a camera-using variant must beat for its cameras to
+    count; ``random``: uniform random actions, no learning."""
     episodes: int = 150
     """Training episodes, of at most ``env.max_cycles`` steps each."""
     seed: int = 0
@@ -104,7 +107,10 @@ class TrainConfig:
     """Also write the per-episode metrics as TensorBoard scalars."""
 
     def __post_init__(self) -> None:
-        check_choice("TrainConfig.variant", self.variant, Variant)
+        try:
+            _ = self.variant_spec
+        except ValueError as error:
+            raise ValueError(f"TrainConfig.variant: {error}") from None
         if not (isinstance(self.envs, int) and 1 <= self.envs <= MAX_ENVS):
             raise ValueError(
                 f"TrainConfig.envs (--envs) must be an integer in [1, {MAX_ENVS}] (envs per learner), got {self.envs!r}"
@@ -127,10 +133,12 @@ class TrainConfig:
                     f"TrainConfig.{dotted}={value!r}: a run sets this field itself (it follows {setter}); "
                     f"leave it at its default {default!r}"
                 )
-        try:
-            require_head_and_hand(self.env, "the trainer takes")
-        except ValueError as error:
-            raise ValueError(f"TrainConfig.env: {error}") from None
+        clashing = clashing_cameras(self.env.camera_names)
+        if clashing:
+            raise ValueError(
+                f"TrainConfig.env.sim.cameras: camera(s) {clashing} share their name with a variant of another kind "
+                f"(a camera's name is its single-camera variant's); rename them"
+            )
         spec = self.variant_spec
         if self.learner.reconstruction_weight > 0 and not (spec.image_input and spec.learns):
             raise ValueError(
@@ -156,8 +164,13 @@ class TrainConfig:
 
     @property
     def run_env(self) -> SawyerSwitchConfig:
-        """The env that runs: the task in the variant's camera setup and the learner's format."""
-        return self.env.replace(cameras=self.variant_spec.cameras, **LEARNER_ENV_FORMAT)
+        """The env that runs: the task in the variant's camera setup and the learner's format, with
+        the switcher that names the next camera (``binary`` for two cameras, ``direct`` for more)."""
+        names = self.env.camera_names
+        return self.env.replace(
+            cameras=self.variant_spec.camera_setup(names),
+            **{**LEARNER_ENV_FORMAT, "switcher_actions": per_camera_switcher(len(names))},
+        )
 
     @property
     def run_learner(self) -> LearnerConfig:
@@ -186,9 +199,9 @@ class TrainConfig:
         variant = upgraded.get("variant", upgraded.get("agent", cls.variant))
         spec = VARIANT_SPECS.get(variant)
         if spec is None:
-            return upgraded  # refused by name when the config is built
-        ran: dict[str, dict[str, object]] = {
-            "env": {"cameras": spec.cameras, **LEARNER_ENV_FORMAT},
+            return upgraded  # a camera's own variant (no older files), or refused by name when built
+        ran: dict[str, dict[str, object]] = {  # files before run existed had the default cameras only
+            "env": {"cameras": spec.camera_setup(CAMERA_NAMES), **LEARNER_ENV_FORMAT},
             "learner": {"switcher_reward": spec.switcher_reward},
         }
         renamed = {"env": SawyerSwitchConfig.RENAMED_FIELDS, "learner": {}}
@@ -211,12 +224,18 @@ class TrainConfig:
 
     @property
     def variant_spec(self) -> VariantSpec:
-        """The variant's record: camera setup, network modes, label, colour."""
-        return VARIANT_SPECS[self.variant]
+        """The variant's record: camera setup, how its networks follow the cameras, label, colour."""
+        return variant_spec(self.variant, self.env.camera_names)
+
+    @property
+    def network_modes(self) -> dict[str, str]:
+        """The learner mode of each camera the run's env reports (``VariantSpec.network_modes``)."""
+        return self.variant_spec.network_modes(self.env.camera_names)
 
     @property
     def modes(self) -> tuple[str, ...]:
-        return self.variant_spec.modes
+        """The learner's modes in order: one network, target and buffer each."""
+        return self.variant_spec.modes(self.env.camera_names)
 
     @property
     def image_input(self) -> bool:

@@ -62,17 +62,19 @@ class _Tally:
     intrinsic_steps: int = 0
     steps: int = 0
     switches: int = 0
-    hand_steps: int = 0
-    head_seen: int = 0
-    hand_seen: int = 0
+    camera_steps: dict[str, int] = field(default_factory=dict)
+    """Steps observed through each camera (``info["camera"]``: ``both`` in that mode)."""
+    camera_seen: dict[str, int] = field(default_factory=dict)
+    """Steps at which each camera saw the cube, every camera of the world in its order."""
     losses: list[float] = field(default_factory=list)
     distances: list[float] = field(default_factory=list)
 
     def acted(self) -> None:
         """Count the observation about to be acted on."""
-        self.hand_steps += self.info["camera"] == "hand"
-        self.head_seen += self.info["cube_visible"]["head"]
-        self.hand_seen += self.info["cube_visible"]["hand"]
+        camera = self.info["camera"]
+        self.camera_steps[camera] = self.camera_steps.get(camera, 0) + 1
+        for name, seen in self.info["cube_visible"].items():
+            self.camera_seen[name] = self.camera_seen.get(name, 0) + int(seen)
 
     def stepped(self, step: SystemStep, intrinsic: float | None) -> None:
         """Count what the step led to, and move on to its observation."""
@@ -99,9 +101,11 @@ class _Tally:
             final_distance=info["distance"],
             min_distance=min(self.distances[1:]),
             switches=self.switches,
-            hand_fraction=self.hand_steps / steps if not both_cameras else math.nan,
-            head_visible=self.head_seen / steps,
-            hand_visible=self.hand_seen / steps,
+            camera_fraction={
+                name: self.camera_steps.get(name, 0) / steps if not both_cameras else math.nan
+                for name in self.camera_seen
+            },
+            camera_visible={name: seen / steps for name, seen in self.camera_seen.items()},
             loss=float(np.mean(losses)) if losses else math.nan,
             updates=len(losses),
             epsilon=self.plan.epsilon,

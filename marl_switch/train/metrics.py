@@ -6,12 +6,13 @@ times, so two runs with the same seed and config write the same file byte for by
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from dataclasses import asdict, dataclass, fields
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
 from marl_switch.results import atomic_write_text, csv_line, records_csv
+from marl_switch.sim.cameras import CAMERA_NAMES
 from marl_switch.train.closed_loop import CLOSED_LOOP_COLUMNS
 
 
@@ -35,31 +36,74 @@ class EpisodeMetrics:
     min_distance: float
     switches: int
     """Camera changes during the episode."""
-    hand_fraction: float
-    """Fraction of steps observing the hand camera (nan in ``both`` mode)."""
-    head_visible: float
-    """Fraction of steps in which the cube was visible to the head camera."""
-    hand_visible: float
+    camera_fraction: Mapping[str, float]
+    """Each camera's fraction of the steps observing it (nan in ``both`` mode); the row holds every
+    camera's but the first's (``<camera>_fraction``: ``hand_fraction`` with the default cameras),
+    which is one minus the others'."""
+    camera_visible: Mapping[str, float]
+    """Each camera's fraction of the steps in which the cube was visible to it (``<camera>_visible``)."""
     loss: float
     """Mean loss of this episode's updates (nan when none ran)."""
     updates: int
     epsilon: float
     total_steps: int
 
+    def row(self) -> dict[str, Any]:
+        """The episode as one flat record: its fields, with each camera's figures as columns of
+        their own (``camera_columns``), in ``vector_columns``' order."""
+        row: dict[str, Any] = {}
+        for field in fields(self):
+            if field.name == "camera_fraction":
+                row.update({f"{camera}_fraction": value for camera, value in list(self.camera_fraction.items())[1:]})
+            elif field.name == "camera_visible":
+                row.update({f"{camera}_visible": value for camera, value in self.camera_visible.items()})
+            else:
+                row[field.name] = getattr(self, field.name)
+        return row
 
-VECTOR_COLUMNS: tuple[str, ...] = tuple(field.name for field in fields(EpisodeMetrics))
-"""The columns of a run with several envs: every episode's row says which env played it."""
-COLUMNS: tuple[str, ...] = tuple(name for name in VECTOR_COLUMNS if name != "env")
-"""The columns of a run with one env (the files written before runs had several envs, unchanged)."""
+
+def camera_columns(cameras: Sequence[str]) -> tuple[str, ...]:
+    """The per-camera columns of a metrics row: the fraction of steps on each camera but the first,
+    then each camera's visibility (``hand_fraction, head_visible, hand_visible`` by default)."""
+    return (*(f"{camera}_fraction" for camera in cameras[1:]), *(f"{camera}_visible" for camera in cameras))
 
 
-def metrics_columns(envs: int) -> tuple[str, ...]:
-    """The metrics file's columns of a run with ``envs`` envs."""
-    return COLUMNS if envs == 1 else VECTOR_COLUMNS
+def vector_columns(cameras: Sequence[str] = CAMERA_NAMES) -> tuple[str, ...]:
+    """The columns of a run with several envs and ``cameras``: every episode's row says which env played it."""
+    names: list[str] = []
+    for field in fields(EpisodeMetrics):
+        if field.name == "camera_fraction":
+            names += [f"{camera}_fraction" for camera in cameras[1:]]
+        elif field.name == "camera_visible":
+            names += [f"{camera}_visible" for camera in cameras]
+        else:
+            names.append(field.name)
+    return tuple(names)
 
 
-EVALUATION_COLUMNS: tuple[str, ...] = COLUMNS + CLOSED_LOOP_COLUMNS
-"""Columns of a run's evaluation file: the episode metrics and the closed-loop check's figures."""
+def single_env_columns(cameras: Sequence[str] = CAMERA_NAMES) -> tuple[str, ...]:
+    """The columns of a run with one env (those written before runs had several envs, unchanged)."""
+    return tuple(name for name in vector_columns(cameras) if name != "env")
+
+
+VECTOR_COLUMNS: tuple[str, ...] = vector_columns()
+"""The columns of a run with several envs on the default cameras."""
+COLUMNS: tuple[str, ...] = single_env_columns()
+"""The columns of a run with one env on the default cameras."""
+
+
+def metrics_columns(envs: int, cameras: Sequence[str] = CAMERA_NAMES) -> tuple[str, ...]:
+    """The metrics file's columns of a run with ``envs`` envs in a world with ``cameras``."""
+    return single_env_columns(cameras) if envs == 1 else vector_columns(cameras)
+
+
+def evaluation_columns(cameras: Sequence[str] = CAMERA_NAMES) -> tuple[str, ...]:
+    """Columns of a run's evaluation file: the episode metrics and the closed-loop check's figures."""
+    return single_env_columns(cameras) + CLOSED_LOOP_COLUMNS
+
+
+EVALUATION_COLUMNS: tuple[str, ...] = evaluation_columns()
+"""``evaluation_columns`` of the default cameras."""
 
 
 class MetricsLog:
@@ -84,13 +128,14 @@ class MetricsLog:
             self._board = SummaryWriter(str(tensorboard_dir), purge_step=len(self.rows))
 
     def append(self, metrics: EpisodeMetrics, extra_scalars: dict[str, float] | None = None) -> None:
-        row = asdict(metrics)
+        row = metrics.row()
         self.rows.append(row)
         self._file.write(csv_line(row[name] for name in self.columns))
         self._file.flush()
         if self._board is not None:
-            for name in COLUMNS[2:]:  # not the episode's number or seed (nor its env)
-                self._board.add_scalar(f"episode/{name}", row[name], metrics.episode)
+            for name in self.columns:
+                if name not in ("episode", "env", "env_seed"):  # the episode's number, seed and env are no scalars
+                    self._board.add_scalar(f"episode/{name}", row[name], metrics.episode)
             for name, value in (extra_scalars or {}).items():
                 self._board.add_scalar(f"speed/{name}", value, metrics.episode)
 

@@ -10,6 +10,7 @@ cameras a controller used are observers of it, never copies of it.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any, Protocol
 
 import numpy as np
@@ -18,10 +19,18 @@ from numpy.typing import NDArray
 from marl_switch.envs.faults import NO_FAULT
 from marl_switch.envs.observations import Observation
 from marl_switch.envs.system import SystemStep
+from marl_switch.sim.cameras import CAMERA_NAMES
 
-STEP_COLUMNS = ("episode", "step", "camera", "distance", "head_visible", "hand_visible")
-"""A step log's columns: for every observation acted on, its camera, the end point's distance
-to the cube and whether each camera saw the cube (evaluation_steps.csv, reference/steps.csv)."""
+
+def step_columns(cameras: Sequence[str] = CAMERA_NAMES) -> tuple[str, ...]:
+    """A step log's columns in a world with ``cameras``: for every observation acted on, its camera,
+    the end point's distance to the cube and whether each camera saw the cube (``<camera>_visible``;
+    evaluation_steps.csv, reference/steps.csv)."""
+    return ("episode", "step", "camera", "distance", *(f"{camera}_visible" for camera in cameras))
+
+
+STEP_COLUMNS = step_columns()
+"""``step_columns`` of the default cameras: ``head_visible``, ``hand_visible``."""
 
 
 class EpisodeObserver(Protocol):
@@ -35,7 +44,7 @@ class EpisodeObserver(Protocol):
 
 
 class StepLog:
-    """One ``STEP_COLUMNS`` row per observation acted on, over every episode observed."""
+    """One ``step_columns`` row per observation acted on, over every episode observed."""
 
     def __init__(self, rows: list[dict[str, Any]] | None = None) -> None:
         self.rows: list[dict[str, Any]] = rows if rows is not None else []
@@ -52,23 +61,29 @@ class StepLog:
                 "step": self._step,
                 "camera": info["camera"],
                 "distance": info["distance"],
-                "head_visible": int(info["cube_visible"]["head"]),
-                "hand_visible": int(info["cube_visible"]["hand"]),
+                **{f"{camera}_visible": int(seen) for camera, seen in info["cube_visible"].items()},
             }
         )
         self._step += 1
 
 
 class CameraUse:
-    """Of the observations a step led to: how many came from the hand camera, how many showed
-    the cube (in view and unoccluded through a working camera; none counted in ``both`` mode),
-    and how many came from a faulty camera (in ``both`` mode: with either camera faulty)."""
+    """Of the observations a step led to: how many came from each camera (``observed``), how many
+    showed the cube (in view and unoccluded through a working camera; none counted in ``both``
+    mode), and how many came from a faulty camera (in ``both`` mode: with any camera faulty)."""
 
     def __init__(self) -> None:
-        self.steps = self.hand = self.seen = self.faulty = 0
+        self.steps = self.seen = self.faulty = 0
+        self.observed: dict[str, int] = {}
+
+    @property
+    def hand(self) -> int:
+        """The observations from the camera named ``hand``."""
+        return self.observed.get("hand", 0)
 
     def on_reset(self, system: Any, episode: int, observation: Observation, info: dict[str, Any]) -> None:
-        self.steps = self.hand = self.seen = self.faulty = 0
+        self.steps = self.seen = self.faulty = 0
+        self.observed = {}
 
     def on_step(self, actions: NDArray[np.int64], info: dict[str, Any], step: SystemStep) -> None:
         camera = step.info["camera"]
@@ -77,5 +92,5 @@ class CameraUse:
         faulty = any(kind != NO_FAULT for kind in observed)
         self.steps += 1
         self.seen += bool(step.info["cube_visible"][camera]) and not faulty if camera != "both" else 0
-        self.hand += camera == "hand"
+        self.observed[camera] = self.observed.get(camera, 0) + 1
         self.faulty += faulty

@@ -30,7 +30,6 @@ from marl_switch.agents.switching_dqn import SwitchingDQN
 from marl_switch.control.interface import Actions, Feedback
 from marl_switch.envs.observations import Observation
 from marl_switch.envs.system import SystemStep
-from marl_switch.sim.cameras import CAMERA_NAMES
 from marl_switch.train.timing import LoopTimer
 
 
@@ -85,8 +84,8 @@ class _Stream:
 class LearnedPolicy:
     """The state switching DQN acting and learning through the policy interface.
 
-    ``network_modes`` maps each camera the env can report (``info["camera"]``: ``head``,
-    ``hand`` or ``both``) to the learner mode, one Q-network and buffer, that acts on it.
+    ``network_modes`` maps each camera the env can report (``info["camera"]``: a camera's name,
+    or ``both``) to the learner mode, one Q-network and buffer, that acts on it.
     Q-values are computed when an observation arrives (``observe``: the intrinsic reward needs
     them) and reused to act on it, one forward pass per mode over the batch's envs in that mode.
     """
@@ -97,7 +96,7 @@ class LearnedPolicy:
         network_modes: Mapping[str, str],
         *,
         cube_state: bool = False,
-        camera_input: bool = False,
+        camera_input: tuple[str, ...] = (),
         privileged_bounds: tuple[ArrayLike, ArrayLike] | None = None,
         timer: LoopTimer | None = None,
     ) -> None:
@@ -107,8 +106,8 @@ class LearnedPolicy:
         """The privileged ``state`` variant: the true cube position (x, y, from the info) is read
         beside the joint angles."""
         self.camera_input = camera_input
-        """One network for both cameras (``shared-switch``): a one-hot of the observed camera is read
-        beside the joint angles."""
+        """One network for every camera (``shared-switch``): a one-hot of the observed camera over
+        these cameras, in the env's order, is read beside the joint angles (empty: no one-hot)."""
         self.privileged_bounds = (
             None
             if privileged_bounds is None
@@ -129,7 +128,8 @@ class LearnedPolicy:
         if self.cube_state:
             parts.append(np.asarray(info["cube"][:2], dtype=np.float32))
         if self.camera_input:
-            parts.append((np.arange(len(CAMERA_NAMES)) == CAMERA_NAMES.index(info["camera"])).astype(np.float32))
+            observed = self.camera_input.index(info["camera"])
+            parts.append((np.arange(len(self.camera_input)) == observed).astype(np.float32))
         return parts[0] if len(parts) == 1 else np.concatenate(parts)
 
     def privileged(self, info: Mapping[str, Any]) -> NDArray[np.float32]:

@@ -15,7 +15,7 @@ import statistics
 import threading
 import time
 from collections.abc import Callable, Collection
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
 from typing import Any
@@ -39,7 +39,6 @@ from marl_switch.envs.config import MAX_EXTRINSIC_REWARD, SawyerSwitchConfig
 from marl_switch.envs.sawyer_switch import SawyerSwitchEnv
 from marl_switch.envs.system import System, SystemView
 from marl_switch.results import CHECKPOINT, RunDir, atomic_write_text
-from marl_switch.sim.cameras import CAMERA_NAMES
 from marl_switch.train import config_io
 from marl_switch.train.checkpoint import CheckpointError, CheckpointWriter, load_checkpoint
 from marl_switch.train.closed_loop import ClosedLoopFigures, EpisodeTrace, pair_figures, summarize, twin_options
@@ -61,8 +60,7 @@ __all__ = [
     "run_episodes",
     "train",
 ]
-from marl_switch.train.metrics import COLUMNS as METRIC_COLUMNS
-from marl_switch.train.metrics import EVALUATION_COLUMNS, MetricsLog, metrics_columns
+from marl_switch.train.metrics import MetricsLog, evaluation_columns, metrics_columns
 from marl_switch.train.policy import (
     CameraChooser,
     ControllerCameras,
@@ -113,8 +111,8 @@ def build_learner(config: TrainConfig, env: SawyerSwitchEnv | RemoteEnv) -> Swit
         low += [float(v) for v in config.env.workspace.low]
         high += [float(v) for v in config.env.workspace.high]
     if config.variant_spec.camera_input:  # a one-hot of the observed camera, in [0, 1]
-        low += [0.0] * len(CAMERA_NAMES)
-        high += [1.0] * len(CAMERA_NAMES)
+        low += [0.0] * len(config.env.camera_names)
+        high += [1.0] * len(config.env.camera_names)
     layout = HeadLayout(
         image_shape=image_shape,
         joint_low=tuple(low),
@@ -156,9 +154,9 @@ def build_policy(
     privileged = config.run_learner.privileged_auxiliary_weight > 0
     policy = LearnedPolicy(
         build_learner(config, system.env),
-        spec.network_modes,
+        config.network_modes,
         cube_state=spec.cube_state,
-        camera_input=spec.camera_input,
+        camera_input=config.env.camera_names if spec.camera_input else (),
         privileged_bounds=(config.env.workspace.low, config.env.workspace.high) if privileged else None,
         timer=timer,
     )
@@ -274,7 +272,10 @@ def _train(
     atomic_write_text(files.config, json.dumps(config.record(), indent=2, sort_keys=True) + "\n")
 
     log = MetricsLog(
-        files.metrics, rows, files.tensorboard if config.tensorboard else None, metrics_columns(config.envs)
+        files.metrics,
+        rows,
+        files.tensorboard if config.tensorboard else None,
+        metrics_columns(config.envs, config.env.camera_names),
     )
     writer = CheckpointWriter()
     bar = tqdm(
@@ -368,14 +369,16 @@ class Evaluation:
     mean_tracking_error: float
     success_rate: float
     rows: list[dict[str, Any]]
-    """One row per episode: EpisodeMetrics' fields, plus closed_loop.CLOSED_LOOP_COLUMNS when checked."""
+    """One row per episode: ``EpisodeMetrics.row()``, plus closed_loop.CLOSED_LOOP_COLUMNS when checked."""
+    cameras: tuple[str, ...]
+    """The world's cameras, whose figures the rows hold (``metrics.camera_columns``)."""
     closed_loop: ClosedLoopFigures | None = None
     """The closed-loop check over these episodes and their twins (None when not run)."""
 
     @property
     def columns(self) -> tuple[str, ...]:
         """The columns of ``rows``: evaluation.csv's, without the twin figures when the check did not run."""
-        return EVALUATION_COLUMNS if self.closed_loop is not None else METRIC_COLUMNS
+        return evaluation_columns(self.cameras) if self.closed_loop is not None else metrics_columns(1, self.cameras)
 
 
 def evaluate(
@@ -458,7 +461,7 @@ def evaluate_policy(
         for recorder in filmed:
             recorder.start(f"{config.variant}, evaluation episode {index}")
         observers: list[EpisodeObserver] = [*log, *([trace] if trace else []), *filmed]
-        row = asdict(play(env_seed=episode_seed(EVALUATION_SEED, index), observers=observers))
+        row = play(env_seed=episode_seed(EVALUATION_SEED, index), observers=observers).row()
         if trace is not None:
             after = policy.state_dict()
             policy.load_state_dict(at_start)
@@ -474,5 +477,6 @@ def evaluate_policy(
         mean_tracking_error=statistics.fmean(r["tracking_error"] for r in rows),
         success_rate=statistics.fmean(r["success"] for r in rows),
         rows=rows,
+        cameras=config.env.camera_names,
         closed_loop=summarize(rows) if closed_loop else None,
     )

@@ -2,12 +2,18 @@
 
 ``marl-switch train --variant NAME`` picks one; the comparison runs them in this table's
 order, which is also the order of every figure's legend and table.
+
+A variant says how its networks follow the cameras (``NetworkModes``), not which cameras there
+are: the modes come from the task's camera names when a run is built (``VariantSpec.network_modes``),
+so ``switching`` on three cameras has three networks. Besides the table, every camera of a task is
+a single-camera variant of its own name (``variant_spec``): ``head`` and ``hand`` are in the table
+with the paper's labels; a fixed camera ``front`` is the variant ``front``.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, cast
 
 from marl_switch.agents.config import SwitcherReward
 from marl_switch.envs.config import CameraSetup
@@ -26,19 +32,27 @@ Variant = Literal[
     "random",
 ]
 CameraChoice = Literal["learned", "random", "rule"]
+NetworkModes = Literal["per-camera", "shared", "both", "blind", "state", "none"]
+"""How a variant's learner modes follow the cameras the env reports (``info["camera"]``):
+``per-camera``, one mode (network, target, buffer) per camera, named after it (Algorithm 1);
+``shared``, one mode for every camera; ``both``, the one mode of the stacked images; ``blind`` and
+``state``, one mode that reads no image; ``none``, no learner."""
+
+SINGLE_CAMERA_COLORS = ("tab:olive", "navy", "teal", "goldenrod", "crimson", "indigo", "darkkhaki", "slategray")
+"""Colours of the single-camera variants of cameras beyond the table's (``variant_color``)."""
 
 
 @dataclass(frozen=True, kw_only=True)
 class VariantSpec:
     """One variant."""
 
-    name: Variant
-    cameras: CameraSetup
-    """The env's camera setup for this variant."""
-    network_modes: dict[str, str]
-    """Learner mode (one Q-network, target and replay buffer) of each camera the env reports
-    (``info["camera"]``: ``head``, ``hand`` or ``both``), in the learner's mode order; empty for
-    a variant that does not learn."""
+    name: str
+    """A ``Variant``, or the name of the one camera a single-camera variant observes."""
+    cameras: CameraSetup | None
+    """The env's camera setup for this variant: ``switch``, ``both`` or a camera's name; None for a
+    variant that reads no image (the env then renders its first camera, never read: ``camera_setup``)."""
+    networks: NetworkModes
+    """How its learner modes follow the cameras (``network_modes``)."""
     image_input: bool
     """Whether its networks read the image (all learning variants but ``blind`` and ``state``)."""
     cube_state: bool = False
@@ -69,23 +83,45 @@ class VariantSpec:
     color: str
     """Matplotlib colour of its curves and bars."""
 
-    @property
-    def modes(self) -> tuple[str, ...]:
+    def camera_setup(self, camera_names: tuple[str, ...]) -> CameraSetup:
+        """The env's ``cameras`` for this variant in a world with ``camera_names``."""
+        return camera_names[0] if self.cameras is None else self.cameras
+
+    def reported_cameras(self, camera_names: tuple[str, ...]) -> tuple[str, ...]:
+        """The values ``info["camera"]`` takes in this variant's env: every camera when it switches,
+        ``both`` when it stacks them, else its one camera."""
+        setup = self.camera_setup(camera_names)
+        if setup == "switch":
+            return camera_names
+        return (setup,)
+
+    def network_modes(self, camera_names: tuple[str, ...]) -> dict[str, str]:
+        """Learner mode (one Q-network, target and replay buffer) of each camera the env reports,
+        in the learner's mode order; empty for a variant that does not learn."""
+        reported = self.reported_cameras(camera_names)
+        if self.networks == "none":
+            return {}
+        if self.networks == "per-camera":
+            return {camera: camera for camera in reported}
+        mode = {"shared": "shared", "both": "both", "blind": "blind", "state": "state"}[self.networks]
+        return dict.fromkeys(reported, mode)
+
+    def modes(self, camera_names: tuple[str, ...]) -> tuple[str, ...]:
         """The learner's modes, in order (each gets its own network and buffer)."""
-        return tuple(dict.fromkeys(self.network_modes.values()))
+        return tuple(dict.fromkeys(self.network_modes(camera_names).values()))
 
     @property
     def learns(self) -> bool:
-        return bool(self.network_modes)
+        return self.networks != "none"
 
 
-VARIANT_SPECS: dict[Variant, VariantSpec] = {
+VARIANT_SPECS: dict[str, VariantSpec] = {
     spec.name: spec
     for spec in (
         VariantSpec(
             name="switching",
             cameras="switch",
-            network_modes={"head": "head", "hand": "hand"},
+            networks="per-camera",
             image_input=True,
             label="state switching",
             color="C1",
@@ -93,7 +129,7 @@ VARIANT_SPECS: dict[Variant, VariantSpec] = {
         VariantSpec(
             name="random-switch",
             cameras="switch",
-            network_modes={"head": "head", "hand": "hand"},
+            networks="per-camera",
             image_input=True,
             camera_choice="random",
             label="random switching",
@@ -102,7 +138,7 @@ VARIANT_SPECS: dict[Variant, VariantSpec] = {
         VariantSpec(
             name="rule-switch",
             cameras="switch",
-            network_modes={"head": "head", "hand": "hand"},
+            networks="per-camera",
             image_input=True,
             camera_choice="rule",
             diagnostic=True,
@@ -113,17 +149,17 @@ VARIANT_SPECS: dict[Variant, VariantSpec] = {
         VariantSpec(
             name="shared-switch",
             cameras="switch",
-            network_modes={"head": "shared", "hand": "shared"},
+            networks="shared",
             image_input=True,
             camera_input=True,
             in_default_comparison=False,
-            label="switching, one network for both cameras",
+            label="switching, one network for every camera",
             color="C3",
         ),
         VariantSpec(
             name="extrinsic-switch",
             cameras="switch",
-            network_modes={"head": "head", "hand": "hand"},
+            networks="per-camera",
             image_input=True,
             switcher_reward="extrinsic",
             label="switching on r_ext",
@@ -132,7 +168,7 @@ VARIANT_SPECS: dict[Variant, VariantSpec] = {
         VariantSpec(
             name="head",
             cameras="head",
-            network_modes={"head": "head"},
+            networks="per-camera",
             image_input=True,
             label="head camera only",
             color="C0",
@@ -140,7 +176,7 @@ VARIANT_SPECS: dict[Variant, VariantSpec] = {
         VariantSpec(
             name="hand",
             cameras="hand",
-            network_modes={"hand": "hand"},
+            networks="per-camera",
             image_input=True,
             label="hand camera only",
             color="C2",
@@ -148,23 +184,23 @@ VARIANT_SPECS: dict[Variant, VariantSpec] = {
         VariantSpec(
             name="both",
             cameras="both",
-            network_modes={"both": "both"},
+            networks="both",
             image_input=True,
             label="both cameras",
             color="C4",
         ),
         VariantSpec(
             name="blind",
-            cameras="head",  # the env still renders the head camera; the network does not read it
-            network_modes={"head": "blind"},
+            cameras=None,  # the env still renders its first camera; the network does not read it
+            networks="blind",
             image_input=False,
             label="blind (joint angles only)",
             color="C5",
         ),
         VariantSpec(
             name="state",
-            cameras="head",  # rendered but never read, as for blind
-            network_modes={"head": "state"},
+            cameras=None,  # rendered but never read, as for blind
+            networks="state",
             image_input=False,
             cube_state=True,
             label="privileged: cube position (upper bound)",
@@ -173,7 +209,7 @@ VARIANT_SPECS: dict[Variant, VariantSpec] = {
         VariantSpec(
             name="random",
             cameras="switch",  # the random policy switches at random
-            network_modes={},
+            networks="none",
             image_input=False,
             label="random policy",
             color="0.5",
@@ -182,10 +218,70 @@ VARIANT_SPECS: dict[Variant, VariantSpec] = {
 }
 """Every variant, in display order."""
 
-VARIANTS: tuple[Variant, ...] = tuple(VARIANT_SPECS)
+VARIANTS: tuple[Variant, ...] = cast(tuple[Variant, ...], tuple(VARIANT_SPECS))
 """The variants in display order (a test checks it is ``Variant``'s)."""
 
-COMPARED_VARIANTS: tuple[Variant, ...] = tuple(
-    name for name, spec in VARIANT_SPECS.items() if spec.in_default_comparison
-)
+COMPARED_VARIANTS: tuple[Variant, ...] = tuple(name for name in VARIANTS if VARIANT_SPECS[name].in_default_comparison)
 """What a comparison runs unless told (``--variants``): every variant but the learner-design cells."""
+
+SINGLE_CAMERA_VARIANTS: tuple[Variant, ...] = tuple(
+    name for name in VARIANTS if VARIANT_SPECS[name].cameras == name and VARIANT_SPECS[name].networks == "per-camera"
+)
+"""The table's single-camera variants (``head``, ``hand``): each named after the camera it observes."""
+
+
+def variant_spec(name: str, camera_names: tuple[str, ...]) -> VariantSpec:
+    """The variant ``name`` in a world with ``camera_names``: the table's, or the single-camera
+    variant of the camera called ``name``. Refuses a name that is neither, and a table
+    single-camera variant whose camera the world lacks, naming both lists."""
+    if name in SINGLE_CAMERA_VARIANTS and name not in camera_names:
+        raise ValueError(
+            f"variant {name!r} observes the camera {name!r}, which this task lacks (its cameras are "
+            f"{list(camera_names)}); a single-camera variant is named after one of them"
+        )
+    if name in VARIANT_SPECS:
+        return VARIANT_SPECS[name]
+    if name in camera_names:
+        return single_camera_spec(name)
+    raise ValueError(
+        f"unknown variant {name!r}; choose one of {list(VARIANTS)} or a camera of the task for that camera "
+        f"alone ({list(camera_names)})"
+    )
+
+
+def clashing_cameras(camera_names: tuple[str, ...]) -> list[str]:
+    """The cameras named like a table variant of another kind (a camera ``blind``): their own
+    single-camera variant could not be named, so a run refuses them."""
+    return [name for name in camera_names if name in VARIANT_SPECS and name not in SINGLE_CAMERA_VARIANTS]
+
+
+def single_camera_spec(camera: str) -> VariantSpec:
+    """The variant that observes ``camera`` alone, with one network."""
+    return VariantSpec(
+        name=camera,
+        cameras=camera,
+        networks="per-camera",
+        image_input=True,
+        label=f"{camera} camera only",
+        color=variant_color(camera),
+    )
+
+
+def variant_label(name: str) -> str:
+    """A variant's name in figures and tables: the table's label, else that of a single-camera variant."""
+    spec = VARIANT_SPECS.get(name)
+    return spec.label if spec is not None else f"{name} camera only"
+
+
+def variant_color(name: str) -> str:
+    """A variant's colour: the table's, else one of ``SINGLE_CAMERA_COLORS`` fixed by the name (the same in
+    every figure, whatever the camera's position in its task)."""
+    spec = VARIANT_SPECS.get(name)
+    if spec is not None:
+        return spec.color
+    return SINGLE_CAMERA_COLORS[sum(name.encode()) % len(SINGLE_CAMERA_COLORS)]
+
+
+def is_single_camera(name: str) -> bool:
+    """Whether the variant ``name`` observes one camera alone (``head``, ``hand``, or a camera's own name)."""
+    return name in SINGLE_CAMERA_VARIANTS or name not in VARIANT_SPECS

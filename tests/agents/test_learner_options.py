@@ -144,7 +144,7 @@ def test_an_episode_with_n_step_returns_stores_every_step_with_its_n_step_sum(mo
         dqn = build_learner(config, env)
         kept: list[tuple[str, Transition]] = []
         monkeypatch.setattr(dqn, "store", lambda mode, t, **_: kept.append((mode, t)))
-        policy = LearnedPolicy(dqn, config.variant_spec.network_modes)
+        policy = LearnedPolicy(dqn, config.network_modes)
         run_episode(SystemView(env), policy, episode=0, env_seed=5, epsilon=1.0, learn=True, total_steps=0)
         env.close()
         return kept
@@ -266,7 +266,7 @@ def test_the_state_variant_reads_the_true_cube_position_beside_the_joint_angles(
         return result
 
     monkeypatch.setattr(env, "step", recording_step)
-    policy = LearnedPolicy(dqn, config.variant_spec.network_modes, cube_state=True)
+    policy = LearnedPolicy(dqn, config.network_modes, cube_state=True)
     run_episode(SystemView(env), policy, episode=0, env_seed=2, epsilon=1.0, learn=True, total_steps=0)
     env.close()
     assert len(kept) == len(cubes) == FAST.env.max_cycles

@@ -327,7 +327,7 @@ def recorded_episode(config, monkeypatch, *, env_seed: int = 11):
         return observations, infos
 
     monkeypatch.setattr(env, "reset", reset)
-    policy = LearnedPolicy(dqn, config.variant_spec.network_modes)
+    policy = LearnedPolicy(dqn, config.network_modes)
     metrics = run_episode(SystemView(env), policy, episode=0, env_seed=env_seed, epsilon=1.0, learn=True, total_steps=0)
     env.close()
     return dqn, stored, observation_cameras + cameras, metrics

@@ -138,7 +138,7 @@ def test_bad_requests_are_refused():
     with pytest.raises(ValueError, match="at least 2 episodes"):
         run_diagnosis(config, episodes=1, progress=False)
     with pytest.raises(ValueError, match="unknown controller"):
-        run_diagnosis(config, episodes=2, controllers=("psychic",), progress=False)  # type: ignore[arg-type]
+        run_diagnosis(config, episodes=2, controllers=("psychic",), progress=False)
     with pytest.raises(ValueError, match="obs_layout"):
         run_diagnosis(dataclasses.replace(config, obs_layout="flat"), episodes=2, progress=False)
     with pytest.raises(ValueError, match="info_format"):

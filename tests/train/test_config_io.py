@@ -52,7 +52,7 @@ def test_overrides_reach_nested_fields_and_are_validated():
     ("data", "message"),
     [
         ({"episodes": "ten"}, "episodes must be an integer"),
-        ({"variant": "genius"}, r"variant must be one of"),
+        ({"variant": "genius"}, r"variant: unknown variant 'genius'; choose one of"),
         ({"learner": {"gamma": True}}, "learner.gamma must be a number"),
         ({"env": {"cube": {"speed": 1}}}, r"unknown field\(s\) \['env.cube.speed'\]"),
         ({"network": {"head_hidden": [1, "x"]}}, r"network.head_hidden\[1\] must be an integer"),

@@ -25,7 +25,6 @@ from tests.envs.camera_sets import THREE_CAMERAS
 
 DEFAULTS = config_io.to_dict(TrainConfig())
 REFUSED_ALONE: dict[str, Any] = {
-    "env.sim.cameras": THREE_CAMERAS.cameras,  # the env takes any camera set; the trainer head and hand, for now
     "env.faults.by_name": (NamedCameraFaults(camera="front", kind="blackout"),),  # the default task has no front
     "env.sim.gripper": False,  # the default end point is the gripper tip: it needs the gripper
     "learner.device": "cuda:7",  # no such GPU here
@@ -34,6 +33,8 @@ REFUSED_ALONE: dict[str, Any] = {
 }
 """Flags whose non-default values need another flag too (or a machine this is not): refused, by name."""
 EXPLICIT: dict[str, Any] = {
+    "variant": "head",  # a table variant, or a camera's name (tests/train/test_three_cameras.py)
+    "env.sim.cameras": THREE_CAMERAS.cameras,  # the trainer takes any camera set: switching gets three networks
     "env.initial_camera": "hand",
     "env.image_size": (64, 48),
     "env.start_pose": (0.1, -1.18, 0.0, 2.18, 0.0, -1.0008, 3.3161),
@@ -89,7 +90,10 @@ def at(config: Any, dotted: str) -> Any:
 
 
 def listed(value: Any) -> Any:
-    return list(value) if isinstance(value, tuple) else value
+    """A tuple as to_dict writes it: a list, of dicts where it holds configs."""
+    if isinstance(value, tuple):
+        return [config_io.to_dict(v) if dataclasses.is_dataclass(v) else v for v in value]
+    return value
 
 
 FLAGS = [(dotted, kind) for dotted, kind in config_io.flat_fields(TrainConfig) if dotted not in SET_BY_THE_RUN]
@@ -120,7 +124,8 @@ def test_the_flag_reaches_the_run_or_is_refused_by_name(dotted, kind):
     if section == "env":
         env = build_env(config)
         try:
-            assert listed(at(env.config, dotted.removeprefix("env."))) == pytest.approx(listed(value))
+            reached = listed(at(env.config, dotted.removeprefix("env.")))
+            assert reached == listed(value) or reached == pytest.approx(listed(value))
         finally:
             env.close()
     elif section == "learner":
@@ -134,7 +139,7 @@ def test_the_flag_reaches_the_run_or_is_refused_by_name(dotted, kind):
     else:
         assert listed(at(config, dotted)) == listed(value)
         if dotted == "variant":
-            assert config.run_env.cameras == config.variant_spec.cameras
+            assert config.run_env.cameras == config.variant_spec.camera_setup(config.env.camera_names)
 
 
 def built_learner(config: TrainConfig) -> Any:

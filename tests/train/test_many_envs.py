@@ -72,7 +72,7 @@ def test_acting_is_one_forward_pass_per_mode_and_matches_acting_env_by_env():
     config = fast(envs=4)
     env = build_env(config)
     learner = build_learner(config, env)
-    policy = LearnedPolicy(learner, config.variant_spec.network_modes)
+    policy = LearnedPolicy(learner, config.network_modes)
     counter = CountingLearner(learner)
     observations, infos = {}, {}
     for index, camera in enumerate(["head", "hand", "head", "hand"]):
@@ -81,7 +81,7 @@ def test_acting_is_one_forward_pass_per_mode_and_matches_acting_env_by_env():
     actions = policy.act(observations, infos, dict.fromkeys(range(4), 0.0))
     assert sorted(counter.calls) == [("hand", 2), ("head", 2)]  # two passes for four envs, not four
     for index in range(4):
-        mode = config.variant_spec.network_modes[infos[index]["camera"]]
+        mode = config.network_modes[infos[index]["camera"]]
         alone = learner.q_values(mode, observations[index]["image"], observations[index]["joints"])
         batched = policy._streams[index].q
         assert batched is not None and np.allclose(batched, alone, atol=1e-5)

@@ -35,8 +35,8 @@ def test_each_learning_kind_maps_every_camera_its_env_reports_to_one_of_its_mode
         sizes = np.array(system.action_sizes)
         cameras.add(system.step(np.arange(len(sizes)) % sizes).info["camera"])
     env.close()
-    assert cameras <= set(config.variant_spec.network_modes)
-    assert set(config.variant_spec.network_modes.values()) == set(config.modes)
+    assert cameras <= set(config.network_modes)
+    assert set(config.network_modes.values()) == set(config.modes)
 
 
 def test_the_system_view_sends_one_action_per_agent_and_reports_the_joints_view():
