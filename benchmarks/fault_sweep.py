@@ -20,14 +20,14 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from tqdm import tqdm
 
+from benchmarks.sweeps import resumable_sweep
 from marl_switch.control.controllers import ControllerName
 from marl_switch.envs.config import SawyerSwitchConfig
 from marl_switch.envs.faults import CameraFaults, FaultConfig
 from marl_switch.envs.presets import FAULTS_CUBE_KICK, FAULTS_CUBE_SPEED
 from marl_switch.experiments.diagnose import intervals, run_diagnosis
-from marl_switch.results import atomic_write_text, read_text_rows, records_csv
+from marl_switch.results import atomic_write_text
 
 PERCEPTION: tuple[ControllerName, ...] = ("head", "hand", "switching")
 COLUMNS = (
@@ -129,19 +129,16 @@ def main() -> None:
     parser.add_argument("--only", nargs="*", help="run just these candidates (names as in the table)")
     args = parser.parse_args()
     csv_path, md_path = args.out / "fault_sweep.csv", args.out / "fault_sweep.md"
-    done = {
-        row["candidate"]: row
-        for row in (read_text_rows(csv_path) if csv_path.exists() else [])
-        if int(row["episodes"]) == args.episodes
-    }
     tasks = candidates()
     wanted = [name for name in tasks if not args.only or name in args.only]
-    rows: list[dict[str, Any]] = []
-    for name in tqdm(wanted, desc="fault sweep", unit="candidate"):
-        row = done.get(name) or sweep_row(name, tasks[name], args.episodes)
-        rows.append(row)
-        kept = rows + [r for n, r in done.items() if n not in {x["candidate"] for x in rows}]
-        atomic_write_text(csv_path, records_csv(COLUMNS, kept))  # after every candidate: resumable
+    rows = resumable_sweep(
+        csv_path,
+        COLUMNS,
+        wanted,
+        args.episodes,
+        lambda name: sweep_row(name, tasks[name], args.episodes),
+        "fault sweep",
+    )
     atomic_write_text(md_path, markdown(rows))
     print(markdown(rows))
     print(f"wrote {csv_path} and {md_path}")

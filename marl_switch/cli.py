@@ -49,7 +49,7 @@ try:
     from marl_switch.train.config import TrainConfig
     from marl_switch.train.config_io import ConfigError, ConfigFlags, add_dashed_flag
     from marl_switch.train.trainer import evaluate, load_run_config, train
-    from marl_switch.train.variants import COMPARED_VARIANTS, VARIANTS
+    from marl_switch.train.variants import COMPARED_VARIANTS, VARIANTS, compared_variants
     from marl_switch.train.video import VIDEO_SUFFIXES, EpisodeRecorder
 except ModuleNotFoundError as missing:  # the env alone was installed, without the [train] extra
     raise SystemExit(f"marl-switch needs the training extra ({missing}): pip install 'marl-switch[train]'") from missing
@@ -270,13 +270,14 @@ def _compare(args: argparse.Namespace) -> int:
 
     profile = PROFILES[args.profile]
     seeds = _seeds(args)
-    variants = args.variants.split(",") if args.variants else list(COMPARED_VARIANTS)
+    base = _config_from(args)
+    variants = args.variants.split(",") if args.variants else list(compared_variants(base.env.camera_names))
     report = run_comparison(
         Path(args.results),
         profile,
         variants=variants,
         seeds=seeds,
-        base=_config_from(args),
+        base=base,
         workers=args.workers,
         progress=not args.no_progress,
         submit=_submitter(args),
@@ -467,7 +468,8 @@ def build_parser() -> argparse.ArgumentParser:
     compare_parser.add_argument(
         "--variants",
         help=f"comma-separated subset of {','.join(VARIANTS)}, or any camera's name for that camera alone "
-        f"(default: {','.join(COMPARED_VARIANTS)}; the others are learner-design cells, run by name)",
+        f"(default: {','.join(COMPARED_VARIANTS)}, and each camera beyond head and hand; the others are "
+        "learner-design cells, run by name)",
     )
     _add_config_args(compare_parser, "base config.json (variant, seed, episodes come from the profile)")
     compare_parser.set_defaults(handler=_compare)

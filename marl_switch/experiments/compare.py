@@ -20,7 +20,7 @@ from marl_switch.results import ResultsDir, atomic_write_text, run_name
 from marl_switch.train import config_io
 from marl_switch.train.config import VARIANTS, TrainConfig
 from marl_switch.train.config_io import ConfigError
-from marl_switch.train.variants import COMPARED_VARIANTS
+from marl_switch.train.variants import compared_variants
 
 
 def git_commit() -> str:
@@ -118,7 +118,7 @@ def run_comparison(
     results: Path,
     profile: Profile,
     *,
-    variants: Sequence[str] = COMPARED_VARIANTS,
+    variants: Sequence[str] | None = None,
     seeds: Sequence[int] | None = None,
     base: TrainConfig | None = None,
     workers: int | None = None,
@@ -129,8 +129,12 @@ def run_comparison(
     """Train and evaluate every (variant, seed) run, resuming finished work (and skipping committed
     complete runs, so later calls with other ``seeds`` add runs); then the reference controllers on
     the same evaluation episodes (``results/reference``, once), every figure and table, and the
-    measured timing (``timing.md``). Returns what was written and the summaries."""
+    measured timing (``timing.md``). ``variants`` by default: ``compared_variants`` of the task's
+    cameras. Returns what was written and the summaries."""
     workers = workers or default_workers()
+    variants = (
+        list(variants) if variants is not None else list(compared_variants((base or TrainConfig()).env.camera_names))
+    )
     seeds = list(seeds) if seeds is not None else list(range(profile.seeds))
     env_worker = env_worker_per_run(workers)
     specs = comparison_specs(results, profile, variants, seeds, base or TrainConfig(), env_worker)

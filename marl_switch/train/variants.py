@@ -249,6 +249,16 @@ def variant_spec(name: str, camera_names: tuple[str, ...]) -> VariantSpec:
     )
 
 
+def compared_variants(camera_names: tuple[str, ...]) -> tuple[str, ...]:
+    """What a comparison on a task with ``camera_names`` runs unless told: ``COMPARED_VARIANTS``
+    without a table single-camera variant whose camera the task lacks, and with the single-camera
+    variant of each of its other cameras after the table's (``head, hand, front``)."""
+    kept = [name for name in COMPARED_VARIANTS if name not in SINGLE_CAMERA_VARIANTS or name in camera_names]
+    others = [name for name in camera_names if name not in SINGLE_CAMERA_VARIANTS]
+    last_single = max((kept.index(name) for name in SINGLE_CAMERA_VARIANTS if name in kept), default=len(kept) - 1)
+    return (*kept[: last_single + 1], *others, *kept[last_single + 1 :])
+
+
 def clashing_cameras(camera_names: tuple[str, ...]) -> list[str]:
     """The cameras named like a table variant of another kind (a camera ``blind``): their own
     single-camera variant could not be named, so a run refuses them."""

@@ -23,6 +23,7 @@ from marl_switch.train.config import TrainConfig
 from marl_switch.train.metrics import COLUMNS, metrics_columns
 from marl_switch.train.observers import STEP_COLUMNS
 from marl_switch.train.trainer import CHECKPOINT, build_env, build_learner, load_run_config
+from marl_switch.train.variants import COMPARED_VARIANTS, compared_variants
 from tests.envs.camera_sets import FRONT, THREE_CAMERAS
 from tests.train.helpers import FAST
 
@@ -187,3 +188,15 @@ def test_rule_switching_over_three_cameras_takes_the_cameras_the_rule_chooses(tm
     rows = read_csv(tmp_path / "metrics.csv")
     assert {"hand_fraction", "front_fraction"} <= set(rows[0])
     assert set(load_checkpoint(tmp_path / CHECKPOINT)["policy"]["buffers"]) == {"head", "hand", "front"}
+
+
+def test_a_comparison_runs_every_camera_alone_unless_told():
+    assert compared_variants(("head", "hand")) == COMPARED_VARIANTS  # the default task: as before
+    three = compared_variants(("head", "hand", "front"))
+    assert three == (
+        *COMPARED_VARIANTS[: COMPARED_VARIANTS.index("hand") + 1],
+        "front",
+        *COMPARED_VARIANTS[COMPARED_VARIANTS.index("hand") + 1 :],
+    )
+    no_hand = compared_variants(("head", "front"))
+    assert "hand" not in no_hand and no_hand.index("front") == no_hand.index("head") + 1
