@@ -28,7 +28,7 @@ from typing import Any
 from benchmarks.sweeps import resumable_sweep
 from marl_switch.envs.config import SawyerSwitchConfig
 from marl_switch.envs.faults import CameraFaults, FaultConfig, NamedCameraFaults
-from marl_switch.envs.presets import FAULTS_HEAD_CAMERA, faults_task
+from marl_switch.envs.presets import FAULTS_HEAD_CAMERA, FRONT_CAMERA, faults_task
 from marl_switch.experiments.diagnose import comparisons, intervals, run_diagnosis
 from marl_switch.experiments.reference import evaluation_seeds
 from marl_switch.results import atomic_write_text
@@ -59,7 +59,7 @@ COLUMNS = (
 )
 
 POSES: dict[str, FixedCamera] = {
-    "far side, low": FixedCamera(name=THIRD, eye=(1.65, 0.0, 0.35), target=(0.6, 0.05, -0.13)),
+    "far side, low": FRONT_CAMERA,  # the three_cameras preset's, chosen by this sweep
     "far side, high": FixedCamera(name=THIRD, eye=(1.45, 0.05, 0.85), target=(0.6, 0.05, -0.13)),
     "left side": FixedCamera(name=THIRD, eye=(0.6, 1.0, 0.35), target=(0.6, 0.05, -0.13)),
     "right side": FixedCamera(name=THIRD, eye=(0.6, -0.95, 0.35), target=(0.6, 0.05, -0.13)),

@@ -1,5 +1,6 @@
-"""Named tasks: the current default, the faults task (a head camera that fails), and
-marl-switch v0's task that the committed quick results (results/quick) were made with.
+"""Named tasks: the current default, the faults task (a head camera that fails), the
+three-camera task (the faults task with a fixed camera that fails too), and marl-switch v0's
+task that the committed quick results (results/quick) were made with.
 
     from marl_switch.envs.presets import task_preset
     config = task_preset("v0", max_cycles=30)   # v0's task, one field changed
@@ -15,7 +16,8 @@ from collections.abc import Callable
 from typing import Any
 
 from marl_switch.envs.config import SawyerSwitchConfig, make_config
-from marl_switch.envs.faults import CameraFaults, FaultConfig
+from marl_switch.envs.faults import CameraFaults, FaultConfig, NamedCameraFaults
+from marl_switch.sim.camera_set import FixedCamera, HeadCamera, WristCamera
 
 
 def default_task() -> SawyerSwitchConfig:
@@ -68,9 +70,35 @@ def faults_task() -> SawyerSwitchConfig:
     return dataclasses.replace(base, cube=cube, faults=FaultConfig(head=FAULTS_HEAD_CAMERA))
 
 
+FRONT_CAMERA = FixedCamera(name="front", eye=(1.65, 0.0, 0.35), target=(0.6, 0.05, -0.13))
+"""The three-camera task's third camera: on the far side of the table, 1.65 m out and 0.35 m up,
+facing the robot and looking at the centre of the cube's start distribution (robosuite's
+``frontview``), 45 x 45 degrees. With a perfect detector the pose hardly matters
+(docs/sensor-value.md, "A third camera"): any of the five swept sees the whole workspace."""
+FRONT_CAMERA_FAULTS = NamedCameraFaults(camera="front", kind="blackout", mean_steps_between=25, mean_outage=50)
+"""The third camera fails as the head camera does, independently of it."""
+
+
+def three_cameras_task() -> SawyerSwitchConfig:
+    """The faults task with a third camera, fixed on the far side of the table, that blacks out as
+    the head camera does (two steps in three, independently): the candidate of the three-camera
+    sweep in which switching-perception earns the most reward over the best single camera on the
+    held-out episodes (+0.048 m and +0.29 in success, docs/sensor-value.md). Its switcher is
+    ``cycle`` (Discrete(3), as the joints'): with three cameras the previous and the next camera
+    are the two others, so it reaches any camera in one step, as ``direct`` does."""
+    base = faults_task()
+    return dataclasses.replace(
+        base,
+        sim=dataclasses.replace(base.sim, cameras=(HeadCamera(), WristCamera(), FRONT_CAMERA)),
+        switcher_actions="cycle",
+        faults=dataclasses.replace(base.faults, by_name=(FRONT_CAMERA_FAULTS,)),
+    )
+
+
 TASK_PRESETS: dict[str, Callable[[], SawyerSwitchConfig]] = {
     "default": default_task,
     "faults": faults_task,
+    "three_cameras": three_cameras_task,
     "published_mount": published_mount_task,
     "v0": v0_task,
 }
@@ -78,6 +106,7 @@ TASK_PRESETS: dict[str, Callable[[], SawyerSwitchConfig]] = {
 TASK_SUMMARIES: dict[str, str] = {
     "default": "the eye-in-hand wrist camera on the gripper, looking along the tool axis",
     "faults": "the default task with a head camera that blacks out two steps in three and a cube three times as fast",
+    "three_cameras": "the faults task with a fixed third camera across the table that fails as the head camera does",
     "published_mount": "the wrist camera at Rethink's published mount, at 90 degrees to the tool axis",
     "v0": "marl-switch v0's task: no gripper, square centre-crop images, the published wrist camera",
 }

@@ -56,6 +56,10 @@ SET_BY_THE_RUN: dict[str, str] = {
 """Fields of the env and learner configs that a run sets itself (dotted name -> who sets it):
 no flag sets them, a config file may only give their defaults, and ``run_env`` /
 ``run_learner`` hold the values that run."""
+TASK_MAY_GIVE = ("env.switcher_actions",)
+"""Fields of ``SET_BY_THE_RUN`` that a task (a preset, a config file) may give another value,
+which the run replaces all the same: a task of more than two cameras needs a switcher defined
+for them (the ``three_cameras`` preset's ``cycle``), and the run's is ``direct``."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -126,6 +130,8 @@ class TrainConfig:
             )
         defaults = {"env": SawyerSwitchConfig(), "learner": LearnerConfig()}
         for dotted, setter in SET_BY_THE_RUN.items():
+            if dotted in TASK_MAY_GIVE:
+                continue
             section, name = dotted.split(".")
             value, default = getattr(getattr(self, section), name), getattr(defaults[section], name)
             if value != default:

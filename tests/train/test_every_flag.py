@@ -18,7 +18,7 @@ from marl_switch.cli import build_parser
 from marl_switch.envs.config import CAMERA_SETUPS, SawyerSwitchConfig
 from marl_switch.envs.faults import NamedCameraFaults
 from marl_switch.train import config_io
-from marl_switch.train.config import SET_BY_THE_RUN, TrainConfig
+from marl_switch.train.config import SET_BY_THE_RUN, TASK_MAY_GIVE, TrainConfig
 from marl_switch.train.config_io import ConfigError
 from marl_switch.train.trainer import build_env, build_learner
 from tests.envs.camera_sets import THREE_CAMERAS
@@ -154,7 +154,7 @@ def head_shapes(learner: Any) -> dict[str, tuple[int, ...]]:
     return {key: tuple(value.shape) for key, value in learner.online["head"].state_dict().items()}
 
 
-@pytest.mark.parametrize("dotted", sorted(SET_BY_THE_RUN))
+@pytest.mark.parametrize("dotted", sorted(set(SET_BY_THE_RUN) - set(TASK_MAY_GIVE)))
 def test_a_field_the_run_sets_is_refused_in_a_config_file_too(dotted):
     """Unless it holds the value the run sets (what config.json files recorded before ``run``)."""
     section, name = dotted.split(".")
@@ -173,3 +173,13 @@ def test_a_field_the_run_sets_is_refused_in_a_config_file_too(dotted):
         assert config_io.from_dict(TrainConfig, {"variant": "head", section: {name: ran}}) == TrainConfig(
             variant="head"
         )
+
+
+@pytest.mark.parametrize("dotted", TASK_MAY_GIVE)
+def test_a_field_a_task_may_give_is_kept_in_the_config_and_replaced_in_the_run(dotted):
+    """The three-camera preset's cycle switcher: config.json keeps the task's, the run uses its own."""
+    section, name = dotted.split(".")
+    for value in ("cycle", "direct"):  # binary is what older files recorded for the run: read as the default
+        config = config_io.from_dict(TrainConfig, {section: {name: value}})
+        assert getattr(config.env, name) == value
+        assert getattr(config.run_env, name) == "binary"  # two cameras: the switcher head names the next one

@@ -6,11 +6,15 @@ infos, not from the code under test."""
 from __future__ import annotations
 
 import dataclasses
+import itertools
 
 import numpy as np
 import pytest
 
+from benchmarks.camera_sweep import FAULTS, POSES, three_camera_task
+from marl_switch.envs.actions import next_camera, switcher_action_for
 from marl_switch.envs.config import SawyerSwitchConfig
+from marl_switch.envs.presets import task_preset
 from marl_switch.experiments.compare import comparison_specs, run_comparison
 from marl_switch.experiments.figures import comparison_pairs
 from marl_switch.experiments.profiles import PROFILES
@@ -200,3 +204,18 @@ def test_a_comparison_runs_every_camera_alone_unless_told():
     )
     no_hand = compared_variants(("head", "front"))
     assert "hand" not in no_hand and no_hand.index("front") == no_hand.index("head") + 1
+
+
+def test_the_three_camera_preset_is_the_sweeps_choice_and_trains(tmp_path):
+    """The preset is the candidate the held-out check ranked first (docs/sensor-value.md), with the
+    cycle switcher, which reaches either other camera in one step; the run replaces it by direct."""
+    preset = task_preset("three_cameras")
+    swept = three_camera_task(POSES["far side, low"], FAULTS["blackout 25/50"])
+    assert preset == swept.replace(switcher_actions="cycle")
+    for current, wanted in itertools.product(range(3), repeat=2):
+        action = switcher_action_for(current, wanted, "cycle", 3)
+        assert next_camera(current, action, "cycle", 3) == wanted
+    config = dataclasses.replace(FAST, env=preset.replace(max_cycles=6, image_size=(24, 24)))
+    assert config.run_env.switcher_actions == "direct" and config.modes == ("head", "hand", "front")
+    train(dataclasses.replace(config, episodes=1), tmp_path, progress=False)
+    assert "front_fraction" in (tmp_path / "metrics.csv").read_text().splitlines()[0]
