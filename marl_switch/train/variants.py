@@ -70,7 +70,7 @@ class VariantSpec:
     """Reads more than the agents' observations (``rule``): never a result."""
     camera_input: bool = False
     """Its one network reads which camera the image came from (a one-hot over the cameras beside
-    the joint angles): one network and replay buffer for both cameras, against Algorithm 1's one
+    the joint angles): one network and replay buffer for every camera, against Algorithm 1's one
     per mode."""
     in_default_comparison: bool = True
     """Whether ``compare`` runs it when no ``--variants`` are named (the learner-design cells of
@@ -103,8 +103,7 @@ class VariantSpec:
             return {}
         if self.networks == "per-camera":
             return {camera: camera for camera in reported}
-        mode = {"shared": "shared", "both": "both", "blind": "blind", "state": "state"}[self.networks]
-        return dict.fromkeys(reported, mode)
+        return dict.fromkeys(reported, self.networks)  # one mode, named after the rule: shared, both, blind, state
 
     def modes(self, camera_names: tuple[str, ...]) -> tuple[str, ...]:
         """The learner's modes, in order (each gets its own network and buffer)."""
