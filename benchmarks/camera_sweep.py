@@ -20,18 +20,16 @@ already in the CSV (same candidate, episodes and seeds) are kept: an interrupted
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 from pathlib import Path
 from typing import Any
 
-from benchmarks.sweeps import resumable_sweep
+from benchmarks.sweeps import resumable_sweep, sweep_parser, write_table
 from marl_switch.envs.config import SawyerSwitchConfig
 from marl_switch.envs.faults import CameraFaults, FaultConfig, NamedCameraFaults
 from marl_switch.envs.presets import FAULTS_HEAD_CAMERA, FRONT_CAMERA, faults_task
 from marl_switch.experiments.diagnose import comparisons, intervals, run_diagnosis
 from marl_switch.experiments.reference import evaluation_seeds
-from marl_switch.results import atomic_write_text
 from marl_switch.sim.camera_set import FixedCamera, HeadCamera, WristCamera
 
 THIRD = "front"
@@ -180,27 +178,22 @@ def markdown(rows: list[dict[str, Any]]) -> str:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--episodes", type=int, default=40)
-    parser.add_argument("--out", type=Path, default=Path("docs/sensor-value/camera-sweep"))
-    parser.add_argument("--only", nargs="*", help="run just these candidates (names as in the CSV)")
+    parser = sweep_parser(__doc__, 40, Path("docs/sensor-value/camera-sweep"))
     parser.add_argument("--held-out", action="store_true", help="play the held-out evaluation episodes")
     args = parser.parse_args()
     stem = "camera_check" if args.held_out else "camera_sweep"
     csv_path, md_path = args.out / f"{stem}.csv", args.out / f"{stem}.md"
     tasks = candidates()
-    wanted = [name for name in tasks if not args.only or name in args.only]
     rows = resumable_sweep(
         csv_path,
         COLUMNS,
-        wanted,
+        list(tasks),
+        args.only,
         args.episodes,
         lambda name: sweep_row(name, *tasks[name], args.episodes, args.held_out),
         "camera sweep",
     )
-    atomic_write_text(md_path, markdown(rows))
-    print(markdown(rows))
-    print(f"wrote {csv_path} and {md_path}")
+    write_table(rows, csv_path, md_path, markdown)
 
 
 if __name__ == "__main__":

@@ -14,20 +14,18 @@ Rows already in the CSV (same candidate, same episodes) are kept: an interrupted
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from benchmarks.sweeps import resumable_sweep
+from benchmarks.sweeps import resumable_sweep, sweep_parser, write_table
 from marl_switch.control.controllers import ControllerName
 from marl_switch.envs.config import SawyerSwitchConfig
 from marl_switch.envs.faults import CameraFaults, FaultConfig
 from marl_switch.envs.presets import FAULTS_CUBE_KICK, FAULTS_CUBE_SPEED
 from marl_switch.experiments.diagnose import intervals, run_diagnosis
-from marl_switch.results import atomic_write_text
 
 PERCEPTION: tuple[ControllerName, ...] = ("head", "hand", "switching")
 COLUMNS = (
@@ -123,25 +121,20 @@ def markdown(rows: list[dict[str, Any]]) -> str:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--episodes", type=int, default=60)
-    parser.add_argument("--out", type=Path, default=Path("docs/sensor-value/fault-sweep"))
-    parser.add_argument("--only", nargs="*", help="run just these candidates (names as in the table)")
+    parser = sweep_parser(__doc__, 60, Path("docs/sensor-value/fault-sweep"))
     args = parser.parse_args()
     csv_path, md_path = args.out / "fault_sweep.csv", args.out / "fault_sweep.md"
     tasks = candidates()
-    wanted = [name for name in tasks if not args.only or name in args.only]
     rows = resumable_sweep(
         csv_path,
         COLUMNS,
-        wanted,
+        list(tasks),
+        args.only,
         args.episodes,
         lambda name: sweep_row(name, tasks[name], args.episodes),
         "fault sweep",
     )
-    atomic_write_text(md_path, markdown(rows))
-    print(markdown(rows))
-    print(f"wrote {csv_path} and {md_path}")
+    write_table(rows, csv_path, md_path, markdown)
 
 
 if __name__ == "__main__":
