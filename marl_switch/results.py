@@ -240,7 +240,7 @@ class ReferenceDir:
 
     @property
     def episodes(self) -> Path:
-        """One row per controller and episode (``experiments.diagnose.CONTROLLER_EPISODE_COLUMNS``)."""
+        """One row per controller and episode (``experiments.diagnose.controller_episode_columns``)."""
         return self.path / "episodes.csv"
 
     @property

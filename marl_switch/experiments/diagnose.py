@@ -88,8 +88,6 @@ def controller_episode_columns(cameras: Sequence[str] = CAMERA_NAMES) -> tuple[s
     )
 
 
-CONTROLLER_EPISODE_COLUMNS = controller_episode_columns()
-"""``controller_episode_columns`` of the default cameras."""
 EPISODES_FILE = "episodes.csv"
 TABLE_CSV = "sensor_value.csv"
 TABLE_MD = "sensor_value.md"
@@ -128,8 +126,6 @@ def targets_for(preset: str | None) -> Targets:
 
 VISIBILITY_BANDS: tuple[float, ...] = (0.1, 0.3)
 """Distance (m, end point to cube) edges of the visibility table's bands."""
-VISIBILITY_COLUMNS = ("band", "steps", "head", "hand", "either", "neither")
-"""visibility.csv's columns on the default cameras (``visibility_columns``: any task's)."""
 
 
 def visibility_columns(cameras: Sequence[str] = CAMERA_NAMES) -> tuple[str, ...]:
@@ -414,15 +410,15 @@ def fault_lines(config: SawyerSwitchConfig) -> list[str]:
     return [*lines, ""]
 
 
-USE_COLUMNS = ("hand_fraction", "seen_fraction", "faulty_fraction")
-"""The camera-use table's columns (episodes.csv's names) on the default cameras, in table order."""
+USE_SHARES = ("seen_fraction", "faulty_fraction")
+"""The camera-use table's columns after the per-camera shares (episodes.csv's names), in table order."""
 
 
 def camera_use_markdown(rows: Sequence[dict[str, Any]]) -> str:
     """Per controller, the mean share of its observations through each camera but the first (the
     wrist camera by default), that saw the cube, and that came from a faulty camera."""
-    fractions = [key for key in (rows[0] if rows else {}) if key.endswith("_fraction") and key not in USE_COLUMNS[1:]]
-    columns = (*fractions, *USE_COLUMNS[1:])
+    fractions = [key for key in (rows[0] if rows else {}) if key.endswith("_fraction") and key not in USE_SHARES]
+    columns = (*fractions, *USE_SHARES)
     cameras = [CAMERA_WORDS.get(key.removesuffix("_fraction"), key.removesuffix("_fraction")) for key in fractions]
     through = " camera, the ".join(cameras)
     out = [
@@ -545,7 +541,7 @@ def write_report(
     written = [episodes, table_csv, table_md]
     if visibility_rows is not None:
         table += "\n" + visibility_markdown(visibility_rows)
-        columns = visibility_columns(config.camera_names) if config is not None else VISIBILITY_COLUMNS
+        columns = visibility_columns(config.camera_names) if config is not None else tuple(visibility_rows[0])
         atomic_write_text(out / VISIBILITY_FILE, records_csv(columns, visibility_rows))
         written.append(out / VISIBILITY_FILE)
     atomic_write_text(table_md, table)

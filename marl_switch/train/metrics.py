@@ -50,32 +50,31 @@ class EpisodeMetrics:
 
     def row(self) -> dict[str, Any]:
         """The episode as one flat record: its fields, with each camera's figures as columns of
-        their own (``camera_columns``), in ``vector_columns``' order."""
+        their own (``PER_CAMERA``), in ``vector_columns``' order."""
+        cameras = tuple(self.camera_visible)
         row: dict[str, Any] = {}
         for field in fields(self):
-            if field.name == "camera_fraction":
-                row.update({f"{camera}_fraction": value for camera, value in list(self.camera_fraction.items())[1:]})
-            elif field.name == "camera_visible":
-                row.update({f"{camera}_visible": value for camera, value in self.camera_visible.items()})
+            value = getattr(self, field.name)
+            if field.name in PER_CAMERA:
+                suffix, first = PER_CAMERA[field.name]
+                row.update({f"{camera}{suffix}": value[camera] for camera in cameras[first:]})
             else:
-                row[field.name] = getattr(self, field.name)
+                row[field.name] = value
         return row
 
 
-def camera_columns(cameras: Sequence[str]) -> tuple[str, ...]:
-    """The per-camera columns of a metrics row: the fraction of steps on each camera but the first,
-    then each camera's visibility (``hand_fraction, head_visible, hand_visible`` by default)."""
-    return (*(f"{camera}_fraction" for camera in cameras[1:]), *(f"{camera}_visible" for camera in cameras))
+PER_CAMERA: dict[str, tuple[str, int]] = {"camera_fraction": ("_fraction", 1), "camera_visible": ("_visible", 0)}
+"""The per-camera fields of ``EpisodeMetrics``: each camera's column suffix, and the first camera
+with a column (the first camera's fraction is one minus the others')."""
 
 
 def vector_columns(cameras: Sequence[str] = CAMERA_NAMES) -> tuple[str, ...]:
     """The columns of a run with several envs and ``cameras``: every episode's row says which env played it."""
     names: list[str] = []
     for field in fields(EpisodeMetrics):
-        if field.name == "camera_fraction":
-            names += [f"{camera}_fraction" for camera in cameras[1:]]
-        elif field.name == "camera_visible":
-            names += [f"{camera}_visible" for camera in cameras]
+        if field.name in PER_CAMERA:
+            suffix, first = PER_CAMERA[field.name]
+            names += [f"{camera}{suffix}" for camera in cameras[first:]]
         else:
             names.append(field.name)
     return tuple(names)

@@ -76,11 +76,6 @@ class CameraUse:
         self.steps = self.seen = self.faulty = 0
         self.observed: dict[str, int] = {}
 
-    @property
-    def hand(self) -> int:
-        """The observations from the camera named ``hand``."""
-        return self.observed.get("hand", 0)
-
     def on_reset(self, system: Any, episode: int, observation: Observation, info: dict[str, Any]) -> None:
         self.steps = self.seen = self.faulty = 0
         self.observed = {}

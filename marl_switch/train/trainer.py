@@ -371,7 +371,7 @@ class Evaluation:
     rows: list[dict[str, Any]]
     """One row per episode: ``EpisodeMetrics.row()``, plus closed_loop.CLOSED_LOOP_COLUMNS when checked."""
     cameras: tuple[str, ...]
-    """The world's cameras, whose figures the rows hold (``metrics.camera_columns``)."""
+    """The world's cameras, whose figures the rows hold (``metrics.PER_CAMERA``)."""
     closed_loop: ClosedLoopFigures | None = None
     """The closed-loop check over these episodes and their twins (None when not run)."""
 
