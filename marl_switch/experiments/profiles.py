@@ -50,6 +50,14 @@ PROFILES: dict[str, Profile] = {
         checkpoint_every=50,
         target_seeds=MEDIUM_TARGET_SEEDS,
     ),
+    "first-look": Profile(
+        name="first-look",
+        episodes=1000,
+        seeds=3,
+        evaluation_episodes=100,
+        transfer_episodes=300,
+        checkpoint_every=50,
+    ),
     "long": Profile(
         name="long", episodes=2000, seeds=3, evaluation_episodes=100, transfer_episodes=300, checkpoint_every=50
     ),
@@ -67,4 +75,6 @@ simulated episodes as the paper (section 4) and 6000 of fine-tuning, as its real
 evaluated as ``medium`` is (the same 100 held-out episodes) and checkpointed as often, so that a
 ``medium`` run's folder copied into a ``long`` results folder is extended from its 600-episode
 checkpoint, the same run as one trained to 2000 episodes from the start (epsilon's ``episode``
-schedule does not depend on the budget); ``tiny``: the smallest end-to-end run, for tests."""
+schedule does not depend on the budget); ``first-look``: 1000 episodes, 3 seeds, evaluated and
+checkpointed as ``long`` is, for a first look at a new task (the three-camera task,
+results/three-cameras), half of ``long``'s budget and extendable to it the same way; ``tiny``: the smallest end-to-end run, for tests."""
