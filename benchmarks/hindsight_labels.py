@@ -10,6 +10,10 @@ epsilon 1, the start of training) and ``reaching`` (the oracle reference control
 joint's action replaced at random with probability 0.3, as a learner that has begun to reach).
 The axes: the cube's speed (``cube.max_speed``: still, the default 5 cm/s, twice that) and the
 stretch each fit sees (the whole episode, or a window of W steps centred on the labelled step).
+The last columns are the labels the learner trains on (``LearnerConfig.hindsight_*``:
+``label_episode``, one fit per block of ``hindsight_window`` steps, blocks whose residual
+exceeds ``hindsight_max_residual`` unlabelled): their error over the labelled steps, the share
+of steps labelled, and the fit's time per episode beside the time the episode took to play.
 Rewards are rounded to float32, as the replay buffer stores them.
 
     python -m benchmarks.hindsight_labels --episodes 40
@@ -19,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import time
 from collections.abc import Sequence
 from typing import Any
 
@@ -26,7 +31,8 @@ import numpy as np
 from tqdm import tqdm
 
 from benchmarks.runner import machine_line
-from marl_switch.agents.hindsight import fit_cube_track
+from marl_switch.agents.config import LearnerConfig
+from marl_switch.agents.hindsight import fit_cube_track, label_episode
 from marl_switch.control.controllers import make_controller, prior_mean
 from marl_switch.control.interface import Controller
 from marl_switch.control.reaching import ArmModel
@@ -54,7 +60,13 @@ def play(config: SawyerSwitchConfig, behaviour: str, seeds: Sequence[int]) -> li
     model = ArmModel(config) if behaviour == "reaching" else None
     controller = make_controller("oracle", config, model) if model is not None else None
     try:
-        return [_episode(env, controller, seed) for seed in seeds]
+        episodes = []
+        for seed in seeds:
+            started = time.perf_counter()
+            episode = _episode(env, controller, seed)
+            episode["seconds"] = np.array(time.perf_counter() - started)
+            episodes.append(episode)
+        return episodes
     finally:
         env.close()
         if model is not None:
@@ -120,6 +132,22 @@ def label_errors(episode: dict[str, np.ndarray], config: SawyerSwitchConfig, win
     return errors
 
 
+def learner_labels(episode: dict[str, np.ndarray], config: SawyerSwitchConfig) -> tuple[np.ndarray, float]:
+    """The learner's labels of ``episode`` (NaN where unlabelled) and the seconds they took."""
+    learner = LearnerConfig()
+    started = time.perf_counter()
+    labels = label_episode(
+        episode["tips"],
+        episode["rewards"],
+        window=learner.hindsight_window,
+        plane_z=CUBE_CENTER_Z,
+        starts=grid(config),
+        max_residual=learner.hindsight_max_residual,
+        success_radius=config.success_radius if bool(episode["success"]) else None,
+    )
+    return labels, time.perf_counter() - started
+
+
 def summary(values: list[np.ndarray]) -> str:
     flat = np.concatenate(values) * 100
     return f"{np.median(flat):.1f} / {np.percentile(flat, 90):.1f}"
@@ -146,11 +174,30 @@ def main() -> None:
         }
         for window in WINDOWS:
             row[f"window {window or 'all'}"] = summary([label_errors(e, config, window) for e in episodes])
+        labelled = [learner_labels(e, config) for e in episodes]
+        errors = [
+            np.linalg.norm(labels - e["cubes"][:, :2], axis=1)
+            for (labels, _), e in zip(labelled, episodes, strict=True)
+        ]
+        row["learner's labels"] = summary([error[np.isfinite(error)] for error in errors])
+        row["labelled"] = f"{np.mean(np.concatenate([np.isfinite(error) for error in errors])):.2f}"
+        fit_ms = 1000 * np.mean([seconds for _, seconds in labelled])
+        play_ms = 1000 * np.mean([float(e["seconds"]) for e in episodes])
+        row["fit / episode (ms)"] = f"{fit_ms:.0f} / {play_ms:.0f}"
         rows.append(row)
     print(machine_line())
     print(f"{args.episodes} episodes per setting (seeds {args.seed}..); label error per step, cm: median / 90th pct")
     print()
-    columns = ["behaviour", "speed", "length", "prior", *(f"window {w or 'all'}" for w in WINDOWS)]
+    columns = [
+        "behaviour",
+        "speed",
+        "length",
+        "prior",
+        *(f"window {w or 'all'}" for w in WINDOWS),
+        "learner's labels",
+        "labelled",
+        "fit / episode (ms)",
+    ]
     print("| " + " | ".join(columns) + " |")
     print("|" + "---|" * len(columns))
     for row in rows:

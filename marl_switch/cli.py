@@ -117,8 +117,8 @@ def _train(args: argparse.Namespace) -> int:
     else:
         config = _config_from(args)
     run_dir = Path(args.run_dir) if args.run_dir else Path("runs") / run_name(config.variant, config.seed)
-    dropped = config.learner.privileged_auxiliary_weight > 0 and config.run_learner.privileged_auxiliary_weight == 0
-    note = " (this variant has no image trunk: it trains without the privileged auxiliary loss)" if dropped else ""
+    dropped = config.learner.position_auxiliary_weight > 0 and config.run_learner.position_auxiliary_weight == 0
+    note = " (this variant has no image trunk: it trains without the auxiliary position loss)" if dropped else ""
     print(f"{config.variant}: {describe(config.learner)}{note}")
     result = train(
         config,

@@ -112,6 +112,9 @@ class LearnerConfig:
         "switcher_reward": "intrinsic",
         "epsilon_schedule": "episode",
         "epsilon_decay_fraction": 0.5,
+        "hindsight_auxiliary_weight": 0.0,
+        "hindsight_window": 10,
+        "hindsight_max_residual": 0.01,
     }
     """Fields added since 0.1 (field -> the value runs had before): older ``config.json`` files load as they ran."""
 
@@ -163,6 +166,23 @@ class LearnerConfig:
     policy still acts from the image and joint angles alone, and the auxiliary head's output is
     never an input. A run with it is "privileged training" in every table: it never stands in for
     a camera result. 0: no auxiliary head (the paper). Needs a variant that reads images."""
+    hindsight_auxiliary_weight: float = 0.0
+    """Hindsight labels (issue 42): the auxiliary head of ``privileged_auxiliary_weight``, the same
+    loss and weight, trained on cube positions fitted in hindsight to a finished episode's
+    rewards and tip path (``agents.hindsight.label_episode``: r_ext is a difference of
+    tip-to-cube distances, so the rewards along a known tip path pin the cube down) instead of
+    the cube's true position. Needs no privileged data: the rewards, the joint angles' forward
+    kinematics (the info's ``end_effector``, the paper's section 3.1) and the table's height. A
+    transition is stored unlabelled and labelled when its episode ends; the loss skips the
+    unlabelled ones (an episode still running, a fit that failed ``hindsight_max_residual``).
+    0: no hindsight labels. At most one of the two label sources. Needs a variant that reads images."""
+    hindsight_window: int = 10
+    """Points (steps) per hindsight fit: an episode is cut into consecutive blocks of this many,
+    each with a constant-velocity cube track of its own (docs/learning.md section 12: 10 points
+    label the cube within 1.7 cm median under random actions, 0.5 cm while reaching)."""
+    hindsight_max_residual: float = 0.01
+    """A block's fit whose root-mean-square residual (m, of the distance differences) exceeds
+    this labels nothing: the constant-velocity model did not explain the rewards."""
     reconstruction_weight: float = 0.0
     """Image reconstruction (SAC-AE, Yarats et al., 2021): weight of an auxiliary squared-error loss,
     added to every update's TD loss, of a decoder (the trunk's blocks in reverse) that rebuilds the
@@ -236,6 +256,11 @@ class LearnerConfig:
     order is fixed by the loop, so a seeded run is still the same bytes every time. Off, every
     update runs before the next action is chosen from its weights, as Algorithm 1 reads."""
 
+    @property
+    def position_auxiliary_weight(self) -> float:
+        """The auxiliary head's weight, whichever label source trains it (0: no head)."""
+        return self.privileged_auxiliary_weight or self.hindsight_auxiliary_weight
+
     def __post_init__(self) -> None:
         checks = (
             ("gamma", 0 <= self.gamma < 1, "[0, 1)"),
@@ -243,6 +268,8 @@ class LearnerConfig:
             ("switcher_loss_weight", self.switcher_loss_weight >= 0, "[0, inf)"),
             ("privileged_auxiliary_weight", self.privileged_auxiliary_weight >= 0, "[0, inf)"),
             ("reconstruction_weight", self.reconstruction_weight >= 0, "[0, inf)"),
+            ("hindsight_auxiliary_weight", self.hindsight_auxiliary_weight >= 0, "[0, inf)"),
+            ("hindsight_max_residual", self.hindsight_max_residual > 0, "> 0"),
             ("learning_rate", 0 < self.learning_rate < 1, "(0, 1)"),
             ("rms_rho", 0 < self.rms_rho < 1, "(0, 1)"),
             ("rms_eps", 0 < self.rms_eps < 1, "(0, 1)"),
@@ -258,6 +285,21 @@ class LearnerConfig:
         for name, ok, allowed in checks:
             if not ok:
                 raise ValueError(f"LearnerConfig.{name} must be in {allowed}, got {getattr(self, name)!r}")
+        if self.privileged_auxiliary_weight > 0 and self.hindsight_auxiliary_weight > 0:
+            raise ValueError(
+                f"LearnerConfig.privileged_auxiliary_weight={self.privileged_auxiliary_weight} and "
+                f"hindsight_auxiliary_weight={self.hindsight_auxiliary_weight} both train the one auxiliary head: "
+                "choose one label source (the other 0)"
+            )
+        if not (
+            isinstance(self.hindsight_window, int)
+            and not isinstance(self.hindsight_window, bool)
+            and self.hindsight_window >= 3
+        ):
+            raise ValueError(
+                "LearnerConfig.hindsight_window must be an integer >= 3 (points per fit), "
+                f"got {self.hindsight_window!r}"
+            )
         for name in ("batch_size", "buffer_capacity", "updates_per_trigger", "n_step"):
             value = getattr(self, name)
             if not (isinstance(value, int) and not isinstance(value, bool) and value >= 1):

@@ -20,6 +20,7 @@ of sight undetermined, and the fit says so.
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
@@ -133,3 +134,54 @@ def fit_cube_track(
         residual=float(np.sqrt(np.mean(residual**2))),
         sensitivity=float(singular[-1]),
     )
+
+
+def label_episode(
+    tips: FloatArray,
+    rewards: FloatArray,
+    *,
+    window: int,
+    plane_z: float,
+    starts: FloatArray,
+    max_residual: float,
+    success_radius: float | None = None,
+    velocity_prior: float = 1.0,
+) -> FloatArray:
+    """Hindsight labels of one finished episode: the fitted cube (x, y) at each of its steps.
+
+    The episode's points 0 .. T (tips ``(T + 1, 3)``, rewards ``(T,)``, reward k earned between
+    points k - 1 and k) are cut into consecutive blocks of ``window`` points, the last block
+    taking the remainder (a remainder of fewer than half a window, which would fit poorly, joins
+    the block before it), and each block is fitted on its own (``fit_cube_track``): one fit per block
+    rather than one per step keeps the cost a few fits per episode. A block whose fit leaves a
+    root-mean-square residual above ``max_residual`` (m) is not trusted: its points get NaN, no
+    label. ``success_radius``: the episode ended in success, which the last block's fit uses.
+
+    Returns (T + 1, 2), NaN where no label.
+    """
+    tips = np.asarray(tips, dtype=np.float64)
+    rewards = np.asarray(rewards, dtype=np.float64)
+    points = len(tips)
+    if tips.ndim != 2 or tips.shape[1] != 3 or rewards.shape != (points - 1,):
+        raise ValueError(f"label_episode needs tips (T + 1, 3) and rewards (T,), got {tips.shape}, {rewards.shape}")
+    if not (isinstance(window, int) and window >= 3):
+        raise ValueError(f"label_episode needs a window of at least 3 points, got {window!r}")
+    labels = np.full((points, 2), np.nan)
+    bounds = [*range(0, points, window), points]
+    if len(bounds) > 2 and bounds[-1] - bounds[-2] < max(3, window // 2):
+        del bounds[-2]
+    for first, end in itertools.pairwise(bounds):
+        if end - first < 3:  # a whole episode of fewer than 3 points: nothing to fit
+            continue
+        returns = np.concatenate([[0.0], np.cumsum(rewards[first : end - 1])])
+        fit = fit_cube_track(
+            tips[first:end],
+            returns,
+            plane_z=plane_z,
+            starts=starts,
+            velocity_prior=velocity_prior,
+            success_radius=success_radius if end == points else None,
+        )
+        if fit.residual <= max_residual:
+            labels[first:end] = fit.positions(end - first)
+    return labels

@@ -18,6 +18,7 @@ PRESET_CHANGES: dict[str, dict[str, Any]] = {
     "replay": {"updates_per_trigger": 8},
     "privileged": {"updates_per_trigger": 8, "privileged_auxiliary_weight": 0.1},
     "privileged-averaged": {"updates_per_trigger": 8, "privileged_auxiliary_weight": 0.1, "policy_average": 0.01},
+    "hindsight": {"updates_per_trigger": 8, "hindsight_auxiliary_weight": 0.1, "policy_average": 0.01},
 }
 """Preset name -> the fields it changes from ``LearnerConfig()`` (the paper's). ``replay``: 8
 gradient steps per D new transitions (replay ratio 8), the one change of docs/learning.md's
@@ -34,7 +35,11 @@ the moving average of the online weights (``policy_average`` 0.01, docs/learning
 training is the same bit for bit, and the greedy policy no longer swings with the last updates,
 which on an AVX-512 machine had one of four 600-episode runs collapse at its final weights (0.21 m
 against 0.46 m averaged). ``privileged`` stays as it was, so the committed commands that name it
-reproduce their figures and resume their folders."""
+reproduce their figures and resume their folders. ``hindsight``: ``privileged-averaged`` with
+the auxiliary head trained on hindsight labels instead of the cube's position (``hindsight_
+auxiliary_weight`` 0.1: cube positions fitted to each finished episode's rewards and tip path,
+issue 42): it needs nothing but the reward and the arm's own kinematics, so its results are not
+privileged training."""
 
 PRESETS: tuple[str, ...] = tuple(PRESET_CHANGES)
 

@@ -8,6 +8,7 @@ the update can bootstrap from that mode's target network.
 from __future__ import annotations
 
 import typing
+from collections.abc import Sequence
 from dataclasses import dataclass, field, fields
 from typing import Any
 
@@ -103,13 +104,33 @@ class ReplayBuffer:
     def __len__(self) -> int:
         return self.size
 
-    def add(self, transition: Transition) -> None:
+    def add(self, transition: Transition) -> int:
+        """Store ``transition`` (over the oldest when full); returns its serial, the count of
+        transitions added before it, by which ``label`` finds it while it is still held."""
         index = self._cursor
         for name in FIELDS:
             self._arrays[name][index] = getattr(transition, name)
         self._cursor = (index + 1) % self.capacity
         self.size = min(self.size + 1, self.capacity)
         self.added += 1
+        return self.added - 1
+
+    def label(self, serials: Sequence[int], privileged: NDArray[np.floating]) -> int:
+        """Set the auxiliary target of the transitions ``serials`` (``add``'s returns) to the rows
+        of ``privileged``, skipping those overwritten since (hindsight labels come when an episode
+        ends, after its transitions were stored). Returns how many were still held.
+
+        Serial s sits ``added - s`` slots behind the cursor, in the ring."""
+        values = np.asarray(privileged, dtype=np.float32)
+        if values.shape != (len(serials), *self._arrays["privileged"].shape[1:]):
+            raise ValueError(
+                f"label needs one target of shape {self._arrays['privileged'].shape[1:]} per serial "
+                f"({len(serials)}), got {values.shape}"
+            )
+        held = [row for row, serial in enumerate(serials) if self.added - self.size <= serial < self.added]
+        slots = [(self._cursor - (self.added - serials[row])) % self.capacity for row in held]
+        self._arrays["privileged"][slots] = values[held]
+        return len(held)
 
     def sample(self, batch_size: int) -> Batch:
         """A uniform minibatch (with replacement across calls, without within one)."""

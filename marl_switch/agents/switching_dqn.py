@@ -115,6 +115,16 @@ def warn_if_bfloat16_is_emulated(precision: str, device: torch.device) -> None:
         )
 
 
+def labelled_mse(predicted: Tensor, labels: Tensor) -> Tensor:
+    """Mean squared error over the rows whose label is finite (a hindsight label is NaN until its
+    episode has ended, and stays NaN where the fit was not trusted); 0, with zero gradients, when
+    no row of the batch has one."""
+    rows = torch.isfinite(labels).all(dim=1)
+    if not bool(rows.any()):
+        return predicted.sum() * 0.0
+    return functional.mse_loss(predicted[rows], labels[rows])
+
+
 class SwitchingDQN:
     """Per-mode networks, targets, optimisers and buffers, with Algorithm 1's update rule.
 
@@ -138,10 +148,11 @@ class SwitchingDQN:
         seed: int,
         device: torch.device | None = None,
     ) -> None:
-        if (learner.privileged_auxiliary_weight > 0) != (layout.privileged_size > 0):
+        if (learner.position_auxiliary_weight > 0) != (layout.privileged_size > 0):
             raise ValueError(
-                f"LearnerConfig.privileged_auxiliary_weight={learner.privileged_auxiliary_weight} needs a layout with "
-                f"an auxiliary target, and only then (HeadLayout.privileged_size={layout.privileged_size})"
+                f"LearnerConfig.privileged_auxiliary_weight={learner.privileged_auxiliary_weight} and "
+                f"hindsight_auxiliary_weight={learner.hindsight_auxiliary_weight}: an auxiliary head needs a layout "
+                f"with an auxiliary target, and only then (HeadLayout.privileged_size={layout.privileged_size})"
             )
         self.layout = layout
         self.modes = tuple(modes)
@@ -311,7 +322,7 @@ class SwitchingDQN:
         loss = (errors * self._loss_weights).mean()
         total = loss
         if auxiliary is not None:
-            total = total + self.config.privileged_auxiliary_weight * auxiliary
+            total = total + self.config.position_auxiliary_weight * auxiliary
         if reconstruction is not None:
             total = total + self.config.reconstruction_weight * reconstruction
         optimizer = self.optimizers[mode]
@@ -330,11 +341,15 @@ class SwitchingDQN:
         return self._losses(mode, batch, auxiliary=False)[0]
 
     def auxiliary_error(self, mode: str, batch: Batch) -> float:
-        """Mean squared error of ``mode``'s privileged auxiliary head on ``batch`` (scaled units)."""
+        """Mean squared error of ``mode``'s auxiliary head on ``batch`` (scaled units; with hindsight
+        labels, over the labelled rows)."""
         with torch.no_grad():
             auxiliary = self._losses(mode, batch)[1]
         if auxiliary is None:
-            raise ValueError("this learner has no auxiliary head (LearnerConfig.privileged_auxiliary_weight is 0)")
+            raise ValueError(
+                "this learner has no auxiliary head "
+                "(LearnerConfig.privileged_auxiliary_weight and hindsight_auxiliary_weight are 0)"
+            )
         return float(auxiliary.item())
 
     def reconstruction_error(self, mode: str, batch: Batch) -> float:
@@ -365,7 +380,11 @@ class SwitchingDQN:
         errors = functional.huber_loss(q_taken, self.targets(batch), delta=self.config.huber_delta, reduction="none")
         auxiliary_loss = reconstruction_loss = None
         if predicted is not None:
-            auxiliary_loss = functional.mse_loss(predicted, torch.from_numpy(batch.privileged).to(device))
+            labels = torch.from_numpy(batch.privileged).to(device)
+            if self.config.hindsight_auxiliary_weight > 0:  # transitions not (yet) labelled hold NaN
+                auxiliary_loss = labelled_mse(predicted, labels)
+            else:
+                auxiliary_loss = functional.mse_loss(predicted, labels)
         if reconstructed is not None and network.decoder is not None:
             reconstruction_loss = functional.mse_loss(reconstructed, network.decoder.target(images))
         return errors, auxiliary_loss, reconstruction_loss

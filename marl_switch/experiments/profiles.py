@@ -77,4 +77,5 @@ evaluated as ``medium`` is (the same 100 held-out episodes) and checkpointed as 
 checkpoint, the same run as one trained to 2000 episodes from the start (epsilon's ``episode``
 schedule does not depend on the budget); ``first-look``: 1000 episodes, 3 seeds, evaluated and
 checkpointed as ``long`` is, for a first look at a new task (the three-camera task,
-results/three-cameras), half of ``long``'s budget and extendable to it the same way; ``tiny``: the smallest end-to-end run, for tests."""
+results/three-cameras), half of ``long``'s budget and extendable to it the same way; ``tiny``:
+the smallest end-to-end run, for tests."""

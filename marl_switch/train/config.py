@@ -158,10 +158,11 @@ class TrainConfig:
                 "spatial softmax leaves only keypoint positions"
             )
         unused_auxiliary = self.network.auxiliary_hidden != NetworkConfig().auxiliary_hidden
-        if self.learner.privileged_auxiliary_weight == 0 and unused_auxiliary:
+        if self.learner.position_auxiliary_weight == 0 and unused_auxiliary:
             raise ValueError(
-                f"TrainConfig.network.auxiliary_hidden={self.network.auxiliary_hidden} shapes the privileged auxiliary "
-                "head, which exists only with learner.privileged_auxiliary_weight > 0 (it is 0)"
+                f"TrainConfig.network.auxiliary_hidden={self.network.auxiliary_hidden} shapes the auxiliary head, "
+                "which exists only with learner.privileged_auxiliary_weight or learner.hindsight_auxiliary_weight > 0 "
+                "(both are 0)"
             )
         try:  # the learner that runs takes the variant's switcher reward: it must be valid too
             _ = self.run_learner
@@ -190,6 +191,7 @@ class TrainConfig:
             self.learner,
             switcher_reward=spec.switcher_reward,
             privileged_auxiliary_weight=self.learner.privileged_auxiliary_weight if trains_a_trunk else 0.0,
+            hindsight_auxiliary_weight=self.learner.hindsight_auxiliary_weight if trains_a_trunk else 0.0,
         )
 
     def record(self) -> dict[str, Any]:

@@ -30,6 +30,7 @@ from marl_switch.agents.switching_dqn import SwitchingDQN
 from marl_switch.control.interface import Actions, Feedback
 from marl_switch.envs.observations import Observation
 from marl_switch.envs.system import SystemStep
+from marl_switch.train.hindsight_labels import EpisodeRecord, HindsightSetup
 from marl_switch.train.timing import LoopTimer
 
 
@@ -79,6 +80,8 @@ class _Stream:
     """The episode's transitions waiting for their n-th reward (``LearnerConfig.n_step``)."""
     privileged: NDArray[np.float32] = field(default_factory=lambda: np.zeros(0, np.float32))
     """The privileged-training target of the observation acted on next (``LearnedPolicy.privileged``)."""
+    record: EpisodeRecord | None = None
+    """The episode's tips, rewards and stored transitions, for its hindsight labels (``LearnedPolicy.hindsight``)."""
 
 
 class LearnedPolicy:
@@ -98,6 +101,7 @@ class LearnedPolicy:
         cube_state: bool = False,
         camera_input: tuple[str, ...] = (),
         privileged_bounds: tuple[ArrayLike, ArrayLike] | None = None,
+        hindsight: HindsightSetup | None = None,
         timer: LoopTimer | None = None,
     ) -> None:
         self.learner = learner
@@ -116,6 +120,13 @@ class LearnedPolicy:
         """Privileged training (``LearnerConfig.privileged_auxiliary_weight``): the (low, high) of the
         cube's x, y, which each stored transition's auxiliary target is scaled by to [-1, 1]; None
         without an auxiliary head."""
+        if hindsight is not None and privileged_bounds is not None:
+            raise ValueError(
+                "LearnedPolicy takes one label source for its auxiliary head: privileged_bounds or hindsight"
+            )
+        self.hindsight = hindsight
+        """Hindsight labels (``LearnerConfig.hindsight_auxiliary_weight``): each transition is stored
+        unlabelled and labelled when its episode ends (``train.hindsight_labels``); None: none."""
         self.timer = timer or LoopTimer()
         self._streams: dict[int, _Stream] = {}
         self._due: list[int] = []
@@ -134,7 +145,10 @@ class LearnedPolicy:
 
     def privileged(self, info: Mapping[str, Any]) -> NDArray[np.float32]:
         """The auxiliary head's target for the observation of ``info``: the cube's x, y scaled to
-        [-1, 1] by ``privileged_bounds`` (empty without them). Stored for learning only, never acted on."""
+        [-1, 1] by ``privileged_bounds`` (empty without them; NaN, not yet labelled, with
+        ``hindsight``, which never reads the cube). Stored for learning only, never acted on."""
+        if self.hindsight is not None:
+            return self.hindsight.unlabelled
         if self.privileged_bounds is None:
             return np.zeros(0, np.float32)
         low, high = self.privileged_bounds
@@ -174,6 +188,9 @@ class LearnedPolicy:
             assert stream.q is not None
             stream.observation = observations[env]
             stream.privileged = self.privileged(infos[env])
+            if self.hindsight is not None:
+                stream.record = stream.record or EpisodeRecord()
+                stream.record.see(infos[env])
             # stored as executed: a wrapper changing an entry (RandomCameras) changes it here
             stream.actions = actions[env] = self.learner.act(stream.q, epsilon[env])
         return actions
@@ -206,10 +223,20 @@ class LearnedPolicy:
                     next_mode=learner.modes.index(next_modes[env]),
                     privileged=stream.privileged,
                 )
+                record = stream.record
+                if record is not None:
+                    record.rewards.append(step.reward)
                 for mode, ready in stream.window.push(stream.mode, transition, ended=ended):
                     due = learner.updates_due
                     learner.store(mode, ready, defer=True)
                     self._due += [env] * (learner.updates_due - due)
+                    if record is not None:  # the serial add() gave it: the buffer's last
+                        record.stored.append((mode, learner.buffers[mode].added - 1))
+                if ended and record is not None and self.hindsight is not None:
+                    record.see(step.info)
+                    record.label(self.hindsight, learner.buffers, success=step.terminated)
+            if ended:
+                stream.record = None
             stream.mode, stream.q, stream.features = next_modes[env], None if ended else next_q[env], next_features[env]
         self.timer.lap("act")
         return feedback

@@ -46,6 +46,7 @@ from marl_switch.train.config import TWIN_SEED, TrainConfig
 from marl_switch.train.config_io import ConfigError
 from marl_switch.train.env_worker import EnvWorker, RemoteEnv
 from marl_switch.train.episode import EVALUATION_SEED, EpisodePlan, episode_seed, run_episode, run_episodes
+from marl_switch.train.hindsight_labels import HindsightSetup
 from marl_switch.train.observers import EpisodeObserver, StepLog
 from marl_switch.train.video import EpisodeRecorder
 
@@ -121,7 +122,7 @@ def build_learner(config: TrainConfig, env: SawyerSwitchEnv | RemoteEnv) -> Swit
         sigmoid_heads=tuple(agent == SWITCHER and config.network.switcher_output == "sigmoid" for agent in agents),
         **switcher_range(config.run_learner),
         image_input=config.image_input,
-        privileged_size=len(config.env.workspace.low) if config.run_learner.privileged_auxiliary_weight > 0 else 0,
+        privileged_size=len(config.env.workspace.low) if config.run_learner.position_auxiliary_weight > 0 else 0,
     )
     try:
         device = resolve_device(config.learner.device)
@@ -152,12 +153,14 @@ def build_policy(
         return RandomPolicy(system.action_sizes, rng)
     spec = config.variant_spec
     privileged = config.run_learner.privileged_auxiliary_weight > 0
+    hindsight = config.run_learner.hindsight_auxiliary_weight > 0
     policy = LearnedPolicy(
         build_learner(config, system.env),
         config.network_modes,
         cube_state=spec.cube_state,
         camera_input=config.env.camera_names if spec.camera_input else (),
         privileged_bounds=(config.env.workspace.low, config.env.workspace.high) if privileged else None,
+        hindsight=HindsightSetup.for_task(config.run_learner, config.run_env) if hindsight else None,
         timer=timer,
     )
     if config.variant_spec.camera_choice == "random":  # a stream of its own: the learner's is seeded with the run seed

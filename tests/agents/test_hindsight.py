@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from marl_switch.agents.hindsight import fit_cube_track
+from marl_switch.agents.hindsight import fit_cube_track, label_episode
 
 PLANE_Z = -0.13
 GRID = np.array([[x, y] for x in (0.45, 0.75, 1.05) for y in (-0.3, 0.0, 0.3)])
@@ -53,3 +53,63 @@ def test_a_tip_that_barely_moves_says_the_fit_is_undetermined():
 def test_bad_shapes_are_refused():
     with pytest.raises(ValueError, match=r"tips \(T \+ 1, 3\) with T >= 2"):
         fit_cube_track(np.zeros((2, 3)), np.zeros(2), plane_z=0.0, starts=GRID)
+
+
+def changing_track(rng: np.random.Generator, points: int, turn: int):
+    """Tips and rewards of a cube that moves at one velocity until point ``turn`` and another after."""
+    velocities = np.where(np.arange(points - 1)[:, None] < turn, [0.004, 0.0], [-0.003, 0.004])
+    start = np.array([0.7, 0.0])
+    cubes = np.vstack([start, start + np.cumsum(velocities, axis=0)])
+    tips = np.array([0.5, 0.0, 0.15]) + np.cumsum(rng.normal(0.0, 0.04, (points, 3)), axis=0)
+    distance = np.linalg.norm(tips - np.column_stack([cubes, np.full(points, PLANE_Z)]), axis=1)
+    return tips, distance[:-1] - distance[1:], cubes
+
+
+def test_episode_labels_come_from_one_fit_per_block_of_window_points():
+    """The cube turns at point 10, the block boundary: each block's constant-velocity fit gives its
+    points back (a fit over the whole episode, or blocks cut elsewhere, cannot). The 4-point
+    remainder (points 20-23), under half a window, joins the block before it."""
+    tips, rewards, cubes = changing_track(np.random.default_rng(5), 24, turn=10)
+    labels = label_episode(
+        tips, rewards, window=10, plane_z=PLANE_Z, starts=GRID, max_residual=0.01, velocity_prior=0.01
+    )
+    assert labels.shape == (24, 2)
+    np.testing.assert_allclose(labels, cubes, atol=1e-3)
+    whole = label_episode(tips, rewards, window=24, plane_z=PLANE_Z, starts=GRID, max_residual=1.0, velocity_prior=0.01)
+    assert np.max(np.linalg.norm(whole - cubes, axis=1)) > 5e-3
+
+
+def test_a_block_the_model_does_not_explain_gets_no_label():
+    """The cube turns inside the second block (at point 15): that block's residual exceeds a tight
+    threshold and its points are NaN, while the first block keeps its labels."""
+    tips, rewards, cubes = changing_track(np.random.default_rng(6), 20, turn=15)
+    labels = label_episode(
+        tips, rewards, window=10, plane_z=PLANE_Z, starts=GRID, max_residual=1e-4, velocity_prior=0.01
+    )
+    np.testing.assert_allclose(labels[:10], cubes[:10], atol=1e-3)
+    assert np.isnan(labels[10:]).all()
+
+
+def test_an_episode_ending_in_success_puts_the_cube_within_the_radius_of_the_last_tip():
+    """Two points and one reward say little; success says the last tip was within the radius.
+    With the success row, the label of the last point is within the radius of the last tip."""
+    tips = np.array([[0.5, 0.0, 0.1], [0.6, 0.05, 0.0], [0.7, 0.02, -0.1]])
+    cube = np.array([0.72, 0.0])
+    distance = np.linalg.norm(tips - [*cube, PLANE_Z], axis=1)
+    labels = label_episode(
+        tips,
+        distance[:-1] - distance[1:],
+        window=10,
+        plane_z=PLANE_Z,
+        starts=GRID,
+        max_residual=0.01,
+        success_radius=0.05,
+    )
+    assert np.linalg.norm([*labels[-1], PLANE_Z] - tips[-1]) <= 0.05 + 1e-6
+
+
+def test_bad_episode_shapes_and_windows_are_refused():
+    with pytest.raises(ValueError, match=r"tips \(T \+ 1, 3\) and rewards \(T,\)"):
+        label_episode(np.zeros((5, 3)), np.zeros(5), window=10, plane_z=0.0, starts=GRID, max_residual=0.01)
+    with pytest.raises(ValueError, match="window of at least 3 points, got 2"):
+        label_episode(np.zeros((5, 3)), np.zeros(4), window=2, plane_z=0.0, starts=GRID, max_residual=0.01)

@@ -131,7 +131,7 @@ def test_bad_privileged_settings_are_refused_by_name_and_useless_ones_dropped():
     weighted = dataclasses.replace(FAST.learner, privileged_auxiliary_weight=0.1)
     for variant in ("blind", "state"):  # no image trunk to teach: the run goes without the loss
         assert TrainConfig(variant=variant, learner=weighted).run_learner.privileged_auxiliary_weight == 0
-    with pytest.raises(ValueError, match=r"network.auxiliary_hidden=\(64,\) shapes the privileged auxiliary head"):
+    with pytest.raises(ValueError, match=r"network.auxiliary_hidden=\(64,\) shapes the auxiliary head"):
         TrainConfig(learner=FAST.learner, network=dataclasses.replace(FAST.network, auxiliary_hidden=(64,)))
     with pytest.raises(ValueError, match="needs a layout with an auxiliary target"):
         SwitchingDQN(layout(), ("head",), switcher_head=7, network=TINY_NETWORK, learner=weighted, seed=0)
