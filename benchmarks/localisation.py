@@ -15,7 +15,14 @@ the ms per update measured in the same run:
 
     python benchmarks/localisation.py [--train 5000] [--test 1000] [--checkpoints 250 1000 4000]
         [--pose-noise 0.5] [--near D] [--network.conv-channels 16 32 4 ...] [--reconstruction-weight W]
-        [--out results/localisation]
+        [--labels hindsight] [--out results/localisation]
+
+``--labels hindsight`` trains on the labels a learner without position labels has (issue 42):
+each training sample's cube is the hindsight fit (``agents.hindsight.label_episode``, the
+learner's window and residual guard) of a labelling episode of random actions played from the
+same reset (same pose and cube, no images needed), its first point's label; samples whose fit
+is not trusted are left out of training, as the learner's loss leaves them out. The held-out
+error is always against the true cube.
 
 The dataset is cached under ``out/localisation/`` (ignored by git); results go to ``--out``
 (``errors.csv``, one row per input and checkpoint; written atomically) and a figure of error
@@ -27,6 +34,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import time
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -36,12 +44,14 @@ from gymnasium import spaces
 from numpy.typing import NDArray
 from tqdm import tqdm
 
-from marl_switch.agents.config import NetworkConfig
+from marl_switch.agents.config import LearnerConfig, NetworkConfig
+from marl_switch.agents.hindsight import label_episode
 from marl_switch.agents.networks import HeadLayout, QNetwork
 from marl_switch.envs import sawyer_switch_v0
 from marl_switch.envs.sawyer_switch import SawyerSwitchEnv
 from marl_switch.results import atomic_write_text, records_csv
 from marl_switch.sim.cameras import CAMERA_NAMES
+from marl_switch.sim.scene import CUBE_CENTER_Z
 
 CACHE = Path("out/localisation")
 COLUMNS = ("input", "updates", "error_cm", "ms_per_update")
@@ -55,6 +65,9 @@ class Dataset:
     joints: NDArray[np.float32]
     vectors: NDArray[np.float32]
     """(N, 3): cube centre minus gripper tip (m), world frame."""
+    targets: NDArray[np.float32] | None = None
+    """(N, 3): what training regresses instead of ``vectors`` (``--labels hindsight``: the fitted
+    cube minus the tip, NaN rows where the fit was not trusted); None: the true vectors."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -79,6 +92,26 @@ def joint_range(env: SawyerSwitchEnv) -> JointRange:
     return joints.low, joints.high
 
 
+def _starts(
+    env: SawyerSwitchEnv, samples: int, seed: int, pose_noise: float, near: float | None
+) -> Iterator[tuple[NDArray[np.float64], NDArray[np.float64]]]:
+    """The (pose, cube) of each sample drawn from ``seed``: the same in any env of the default task."""
+    low, high = joint_range(env)
+    rng = np.random.default_rng(seed)
+    observations, _ = env.reset(seed=seed)
+    start = observations[env.possible_agents[0]]["joints"].astype(np.float64)
+    workspace = env.config.workspace
+    centre, half = np.array(workspace.center), np.array(workspace.half_extents)
+    for _ in range(samples):
+        pose = np.clip(start + rng.uniform(-pose_noise, pose_noise, start.shape), low, high)
+        cube = centre + rng.uniform(-half, half)
+        if near is not None:
+            _, infos = env.reset(seed=seed, options={"joint_angles": pose.tolist(), "cube_position": tuple(cube)})
+            tip = infos[env.possible_agents[0]]["end_effector"][:2]
+            cube = np.clip(tip + rng.uniform(-near, near, 2), centre - half, centre + half)
+        yield pose, cube
+
+
 def draw_dataset(samples: int, seed: int, pose_noise: float, near: float | None) -> Dataset:
     """``samples`` resets of the default task in the ``both`` camera mode, with their images and targets.
 
@@ -86,20 +119,9 @@ def draw_dataset(samples: int, seed: int, pose_noise: float, near: float | None)
     the workspace, instead of anywhere on it: the states of an approach, where the eye-in-hand
     camera can see the cube, without the joint angles of a reach pointing at it."""
     env = sawyer_switch_v0.parallel_env(cameras="both", start_joint_noise=0.0)
-    low, high = joint_range(env)
-    rng = np.random.default_rng(seed)
-    observations, _ = env.reset(seed=seed)
-    start = observations[env.possible_agents[0]]["joints"].astype(np.float64)
-    workspace = env.config.workspace
-    centre, half = np.array(workspace.center), np.array(workspace.half_extents)
     images, joints, vectors = [], [], []
-    for index in tqdm(range(samples), desc=f"dataset (seed {seed})", unit="reset"):
-        pose = np.clip(start + rng.uniform(-pose_noise, pose_noise, start.shape), low, high)
-        cube = centre + rng.uniform(-half, half)
-        if near is not None:
-            _, infos = env.reset(seed=seed, options={"joint_angles": pose.tolist(), "cube_position": tuple(cube)})
-            tip = infos[env.possible_agents[0]]["end_effector"][:2]
-            cube = np.clip(tip + rng.uniform(-near, near, 2), centre - half, centre + half)
+    starts = _starts(env, samples, seed, pose_noise, near)
+    for index, (pose, cube) in enumerate(tqdm(starts, total=samples, desc=f"dataset (seed {seed})", unit="reset")):
         observations, infos = env.reset(
             seed=seed * 1_000_003 + index, options={"joint_angles": pose.tolist(), "cube_position": tuple(cube)}
         )
@@ -111,18 +133,70 @@ def draw_dataset(samples: int, seed: int, pose_noise: float, near: float | None)
     return Dataset(np.stack(images), np.stack(joints).astype(np.float32), np.stack(vectors).astype(np.float32))
 
 
-def cached_dataset(samples: int, seed: int, pose_noise: float, near: float | None) -> Dataset:
+def hindsight_targets(dataset: Dataset, seed: int, pose_noise: float, near: float | None) -> NDArray[np.float32]:
+    """The hindsight label of each sample of ``draw_dataset(samples, seed, pose_noise, near)``,
+    as the fitted cube minus the tip: a labelling episode of random joint actions from the same
+    reset (``draw_dataset`` draws the same poses and cubes again from its seed), fitted as the
+    learner fits (``LearnerConfig``'s window and residual guard); NaN where no trusted label."""
+    learner = LearnerConfig()
+    env = sawyer_switch_v0.parallel_env(cameras="head", image_size=(8, 8), start_joint_noise=0.0)
+    workspace = env.config.workspace
+    low, high = np.array(workspace.low), np.array(workspace.high)
+    guesses = np.array([[x, y] for x in np.linspace(low[0], high[0], 3) for y in np.linspace(low[1], high[1], 3)])
+    rng = np.random.default_rng(seed + 7_919)
+    targets = np.full((len(dataset.vectors), 3), np.nan, np.float32)
+    agent = env.possible_agents[0]
+    starts = list(_starts(env, len(dataset.vectors), seed, pose_noise, near))
+    for index, (pose, cube) in enumerate(tqdm(starts, desc="labels", unit="episode")):
+        options = {"joint_angles": pose.tolist(), "cube_position": tuple(cube)}
+        _, infos = env.reset(seed=seed * 1_000_003 + index, options=options)
+        tips, rewards, success = [infos[agent]["end_effector"]], [], False
+        while env.agents and len(tips) < learner.hindsight_window:
+            actions = {name: int(rng.integers(int(env.action_space(name).n))) for name in env.agents}
+            _, reward, terminations, _, infos = env.step(actions)
+            tips.append(infos[agent]["end_effector"])
+            rewards.append(np.float32(reward[agent]))
+            success = bool(terminations[agent])
+        if len(tips) < 3:
+            continue
+        fitted = label_episode(
+            np.array(tips),
+            np.array(rewards, dtype=np.float64),
+            window=learner.hindsight_window,
+            plane_z=CUBE_CENTER_Z,
+            starts=guesses,
+            max_residual=learner.hindsight_max_residual,
+            success_radius=env.config.success_radius if success else None,
+        )[0]
+        if np.isfinite(fitted).all():
+            targets[index] = np.array([*fitted, CUBE_CENTER_Z]) - tips[0]
+    env.close()
+    return targets
+
+
+def cached_dataset(samples: int, seed: int, pose_noise: float, near: float | None, labels: str = "truth") -> Dataset:
     where = "anywhere" if near is None else f"near{near}"
     path = CACHE / f"dataset-n{samples}-seed{seed}-noise{pose_noise}-{where}.npz"
     if path.exists():
         with np.load(path) as data:
-            return Dataset(data["images"], data["joints"], data["vectors"])
-    dataset = draw_dataset(samples, seed, pose_noise, near)
-    CACHE.mkdir(parents=True, exist_ok=True)
-    partial = path.with_suffix(".partial.npz")
-    np.savez_compressed(partial, images=dataset.images, joints=dataset.joints, vectors=dataset.vectors)
-    partial.replace(path)
-    return dataset
+            dataset = Dataset(data["images"], data["joints"], data["vectors"])
+    else:
+        dataset = draw_dataset(samples, seed, pose_noise, near)
+        CACHE.mkdir(parents=True, exist_ok=True)
+        partial = path.with_suffix(".partial.npz")
+        np.savez_compressed(partial, images=dataset.images, joints=dataset.joints, vectors=dataset.vectors)
+        partial.replace(path)
+    if labels == "truth":
+        return dataset
+    labels_path = path.with_name(path.stem + f"-{labels}.npy")
+    if labels_path.exists():
+        targets = np.load(labels_path)
+    else:
+        targets = hindsight_targets(dataset, seed, pose_noise, near)
+        partial = labels_path.with_suffix(".partial.npy")
+        np.save(partial, targets)
+        partial.replace(labels_path)
+    return dataclasses.replace(dataset, targets=targets)
 
 
 def layout_for(image_shape: tuple[int, int, int] | None, joints: JointRange) -> HeadLayout:
@@ -158,8 +232,10 @@ def fit(
     decoder = reconstruction_weight > 0 and camera is not None
     model = QNetwork(layout_for((height, width, 1) if camera is not None else None, joints), network, decoder=decoder)
     optimizer = torch.optim.Adam(model.parameters(), lr=1e-3)
-    mean, scale = train.vectors.mean(axis=0), train.vectors.std(axis=0)
-    targets = torch.from_numpy((train.vectors - mean) / scale)
+    vectors = train.vectors if train.targets is None else train.targets
+    usable = np.flatnonzero(np.isfinite(vectors).all(axis=1))  # hindsight: the trusted labels only
+    mean, scale = vectors[usable].mean(axis=0), vectors[usable].std(axis=0)
+    targets = torch.from_numpy((vectors - mean) / scale)
     rng = np.random.default_rng(seed)
     channel = slice(camera, camera + 1) if camera is not None else slice(0, 1)
 
@@ -179,7 +255,7 @@ def fit(
     for checkpoint in checkpoints:
         start = time.perf_counter()
         for _ in range(checkpoint - done):
-            rows = rng.integers(0, len(targets), 32)
+            rows = usable[rng.integers(0, len(usable), 32)]
             images = torch.from_numpy(np.ascontiguousarray(train.images[rows][:, :, :, channel]))
             q, _, reconstructed = model.forward_for_training(images, torch.from_numpy(train.joints[rows]))
             loss = torch.nn.functional.mse_loss(q[:, 0], targets[rows])
@@ -279,6 +355,12 @@ def main() -> None:
         default=0.0,
         help="add the image decoder's squared error, times this, to each camera's loss (SAC-AE; default 0: none)",
     )
+    parser.add_argument(
+        "--labels",
+        choices=("truth", "hindsight"),
+        default="truth",
+        help="what training regresses: the true cube (default) or its hindsight fit (issue 42)",
+    )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--out", type=Path, default=Path("results/localisation"))
@@ -289,13 +371,21 @@ def main() -> None:
     network = network_of(args)
     checkpoints = sorted(set(args.checkpoints))
 
-    train = cached_dataset(args.train, args.seed, args.pose_noise, args.near)
+    train = cached_dataset(args.train, args.seed, args.pose_noise, args.near, args.labels)
+    if train.targets is not None:
+        labelled = np.isfinite(train.targets).all(axis=1)
+        off = np.linalg.norm(train.targets[labelled] - train.vectors[labelled], axis=1) * 100
+        print(
+            f"{args.labels} labels: {labelled.mean():.2f} of the training samples labelled, "
+            f"{np.median(off):.1f} cm median / {np.percentile(off, 90):.1f} cm 90th percentile from the truth"
+        )
     test = cached_dataset(args.test, args.seed + 1, args.pose_noise, args.near)
     env = sawyer_switch_v0.parallel_env()
     joints = joint_range(env)
     env.close()
 
     mean_error = float(np.linalg.norm(test.vectors - train.vectors.mean(axis=0), axis=1).mean() * 100)
+    # the mean row: the true training mean, so that it reads the same whatever the labels
     points = [Point("the mean", 0, mean_error, 0.0)]
     for name in args.inputs:
         camera = CAMERA_NAMES.index(name) if name in CAMERA_NAMES else None
@@ -311,6 +401,7 @@ def main() -> None:
         + (", coordinate channels" if network.coordinate_channels else "")
         + (", spatial softmax" if network.spatial_softmax else "")
         + (f", image reconstruction x {args.reconstruction_weight}" if args.reconstruction_weight else "")
+        + (f", trained on {args.labels} labels" if args.labels != "truth" else "")
     )
     draw(points, args.figure or args.out / "localisation.png", title)
     print(table(points, checkpoints))

@@ -70,10 +70,10 @@ class NetworkConfig:
     training of deep visuomotor policies"). The keypoints are read at the resolution the earlier
     blocks' poolings leave (``pool`` 1: the full image's). Not in the paper (False: its trunk)."""
     auxiliary_hidden: tuple[int, ...] = (128,)
-    """Dense layers (ReLU) of the privileged-training auxiliary head, which regresses the cube's
-    position from the trunk's features and the joint angles; it exists only when
-    ``LearnerConfig.privileged_auxiliary_weight`` > 0 (the widths of the probe in
-    shared/reference/learner-probes.md)."""
+    """Dense layers (ReLU) of the auxiliary head, which regresses the cube's position from the
+    trunk's features and the joint angles; it exists only when
+    ``LearnerConfig.privileged_auxiliary_weight`` or ``hindsight_auxiliary_weight`` > 0 (the
+    widths of the probe in shared/reference/learner-probes.md)."""
     switcher_output: SwitcherOutput = "sigmoid"
     """The paper gives the switcher head sigmoid outputs. A Q-value of discounted intrinsic
     rewards in [0, 1] lies in [0, 1 / (1 - switcher_gamma)], so ``sigmoid`` scales the sigmoid

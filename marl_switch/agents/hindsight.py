@@ -53,26 +53,29 @@ class HindsightFit:
 def _residuals(
     theta: FloatArray, tips: FloatArray, returns: FloatArray, plane_z: float, prior: float, success: float | None
 ) -> tuple[FloatArray, FloatArray]:
-    """Residuals and their Jacobian (rows: steps 1..T, then the prior's two, then success's one)."""
+    """Residuals and their Jacobians of n candidate tracks at once: theta (n, 4) -> (n, rows) and
+    (n, rows, 4) (rows: steps 1..T, then the prior's two, then success's one)."""
+    n = len(theta)
     steps = np.arange(len(tips))
-    cube = np.column_stack([theta[0] + steps * theta[2], theta[1] + steps * theta[3], np.full(len(tips), plane_z)])
-    offset = tips - cube
-    distance = np.linalg.norm(offset, axis=1)
+    cube = np.empty((n, len(tips), 3))
+    cube[:, :, 0] = theta[:, :1] + steps * theta[:, 2:3]
+    cube[:, :, 1] = theta[:, 1:2] + steps * theta[:, 3:4]
+    cube[:, :, 2] = plane_z
+    offset = tips[None] - cube
+    distance = np.linalg.norm(offset, axis=2)
     # d d_k / d(c, u): -(p_k - c_k)_xy / d_k, times 1 for c and k for u
-    unit = -offset[:, :2] / np.maximum(distance, 1e-9)[:, None]
-    grad = np.column_stack([unit, unit * steps[:, None]])
-    residual = (distance[1:] - distance[0]) + returns[1:]
-    jacobian = grad[1:] - grad[0]
-    rows = [residual]
-    jacobians = [jacobian]
+    unit = -offset[:, :, :2] / np.maximum(distance, 1e-9)[:, :, None]
+    grad = np.concatenate([unit, unit * steps[None, :, None]], axis=2)
+    rows = [(distance[:, 1:] - distance[:, :1]) + returns[None, 1:]]
+    jacobians = [grad[:, 1:] - grad[:, :1]]
     if prior > 0:  # the cube moves slowly: a velocity far from rest costs
-        rows.append(prior * theta[2:])
-        jacobians.append(np.column_stack([np.zeros((2, 2)), prior * np.eye(2)]))
+        rows.append(prior * theta[:, 2:])
+        jacobians.append(np.broadcast_to(np.hstack([np.zeros((2, 2)), prior * np.eye(2)]), (n, 2, 4)))
     if success is not None:  # the last step ended the episode: the tip was within the radius
-        excess = distance[-1] - success
-        rows.append(np.array([max(excess, 0.0)]))
-        jacobians.append(grad[-1:] * (excess > 0))
-    return np.concatenate(rows), np.vstack(jacobians)
+        excess = distance[:, -1] - success
+        rows.append(np.maximum(excess, 0.0)[:, None])
+        jacobians.append(grad[:, -1:] * (excess > 0)[:, None, None])
+    return np.concatenate(rows, axis=1), np.concatenate(jacobians, axis=1)
 
 
 def fit_cube_track(
@@ -86,6 +89,10 @@ def fit_cube_track(
     iterations: int = 40,
 ) -> HindsightFit:
     """The cube track that best explains ``returns`` along the tip path ``tips``.
+
+    Levenberg-Marquardt from every start at once (the starts' iterations are independent; run
+    side by side as arrays, they cost about what one start costs in Python's overhead), and the
+    track of least cost wins.
 
     Args:
         tips: (T + 1, 3) tip positions at steps 0 .. T of the stretch (m).
@@ -101,36 +108,42 @@ def fit_cube_track(
         raise ValueError(
             f"fit_cube_track needs tips (T + 1, 3) with T >= 2 and returns (T + 1,), got {tips.shape}, {returns.shape}"
         )
-    best: tuple[float, FloatArray] | None = None
-    for start in np.asarray(starts, dtype=np.float64):
-        theta = np.array([start[0], start[1], 0.0, 0.0])
-        damping = 1e-3
-        residual, jacobian = _residuals(theta, tips, returns, plane_z, velocity_prior, success_radius)
-        cost = float(np.sum(residual**2))
-        for _ in range(iterations):
-            normal = jacobian.T @ jacobian
-            step = np.linalg.solve(normal + damping * np.diag(np.diag(normal) + 1e-9), -jacobian.T @ residual)
-            trial = theta + step
-            trial_residual, trial_jacobian = _residuals(trial, tips, returns, plane_z, velocity_prior, success_radius)
-            trial_cost = float(np.sum(trial_residual**2))
-            if trial_cost < cost:  # accepted: its residuals and Jacobian are the next step's
-                theta, residual, jacobian, cost = trial, trial_residual, trial_jacobian, trial_cost
-                damping *= 0.3
-                if np.max(np.abs(step)) < 1e-7:
-                    break
-            else:
-                damping *= 10.0
-                if damping > 1e8:
-                    break
-        if best is None or cost < best[0]:
-            best = (cost, theta)
-    assert best is not None, "starts must hold at least one guess"
-    theta = best[1]
-    residual, jacobian = _residuals(theta, tips, returns, plane_z, 0.0, None)
-    singular = np.linalg.svd(jacobian[:, :2], compute_uv=False)
+    guesses = np.asarray(starts, dtype=np.float64).reshape(-1, 2)
+    if len(guesses) == 0:
+        raise ValueError("fit_cube_track needs at least one starting guess")
+    theta = np.hstack([guesses, np.zeros_like(guesses)])
+    damping = np.full(len(theta), 1e-3)
+    residual, jacobian = _residuals(theta, tips, returns, plane_z, velocity_prior, success_radius)
+    cost = np.sum(residual**2, axis=1)
+    active = np.ones(len(theta), dtype=bool)
+    for _ in range(iterations):
+        if not active.any():
+            break
+        normal = np.einsum("nri,nrj->nij", jacobian, jacobian)
+        diagonal = np.einsum("nii->ni", normal)
+        damped = normal + (damping[:, None] * (diagonal + 1e-9))[:, :, None] * np.eye(4)
+        step = np.linalg.solve(damped, -np.einsum("nri,nr->ni", jacobian, residual)[:, :, None])[:, :, 0]
+        trial = theta + step
+        trial_residual, trial_jacobian = _residuals(trial, tips, returns, plane_z, velocity_prior, success_radius)
+        trial_cost = np.sum(trial_residual**2, axis=1)
+        accepted = active & (trial_cost < cost)
+        rejected = active & ~accepted
+        # an accepted step's residuals and Jacobian are the next step's
+        theta[accepted], residual[accepted], jacobian[accepted] = (
+            trial[accepted],
+            trial_residual[accepted],
+            trial_jacobian[accepted],
+        )
+        cost[accepted] = trial_cost[accepted]
+        damping[accepted] *= 0.3
+        damping[rejected] *= 10.0
+        active &= ~(accepted & (np.max(np.abs(step), axis=1) < 1e-7)) & ~(rejected & (damping > 1e8))
+    best = theta[int(np.argmin(cost))]
+    residual, jacobian = _residuals(best[None], tips, returns, plane_z, 0.0, None)
+    singular = np.linalg.svd(jacobian[0, :, :2], compute_uv=False)
     return HindsightFit(
-        start=theta[:2].copy(),
-        velocity=theta[2:].copy(),
+        start=best[:2].copy(),
+        velocity=best[2:].copy(),
         residual=float(np.sqrt(np.mean(residual**2))),
         sensitivity=float(singular[-1]),
     )
