@@ -144,6 +144,7 @@ def learner_labels(episode: dict[str, np.ndarray], config: SawyerSwitchConfig) -
         starts=grid(config),
         max_residual=learner.hindsight_max_residual,
         success_radius=config.success_radius if bool(episode["success"]) else None,
+        bounds=(np.array(config.workspace.low), np.array(config.workspace.high)),
     )
     return labels, time.perf_counter() - started
 

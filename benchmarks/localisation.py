@@ -167,6 +167,7 @@ def hindsight_targets(dataset: Dataset, seed: int, pose_noise: float, near: floa
             starts=guesses,
             max_residual=learner.hindsight_max_residual,
             success_radius=env.config.success_radius if success else None,
+            bounds=(low, high),
         )[0]
         if np.isfinite(fitted).all():
             targets[index] = np.array([*fitted, CUBE_CENTER_Z]) - tips[0]

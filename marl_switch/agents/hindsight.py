@@ -159,6 +159,7 @@ def label_episode(
     max_residual: float,
     success_radius: float | None = None,
     velocity_prior: float = 1.0,
+    bounds: tuple[FloatArray, FloatArray] | None = None,
 ) -> FloatArray:
     """Hindsight labels of one finished episode: the fitted cube (x, y) at each of its steps.
 
@@ -169,6 +170,10 @@ def label_episode(
     rather than one per step keeps the cost a few fits per episode. A block whose fit leaves a
     root-mean-square residual above ``max_residual`` (m) is not trusted: its points get NaN, no
     label. ``success_radius``: the episode ended in success, which the last block's fit uses.
+    ``bounds``: the (low, high) corners of the area the cube stays in (the task's workspace);
+    a block whose track leaves it gets no label either. A tip path that moves along a line
+    leaves a cube far away along it almost as consistent with the rewards as the right one,
+    and such fits land metres off the table with a small residual.
 
     Returns (T + 1, 2), NaN where no label.
     """
@@ -180,10 +185,10 @@ def label_episode(
     if not (isinstance(window, int) and window >= 3):
         raise ValueError(f"label_episode needs a window of at least 3 points, got {window!r}")
     labels = np.full((points, 2), np.nan)
-    bounds = [*range(0, points, window), points]
-    if len(bounds) > 2 and bounds[-1] - bounds[-2] < max(3, window // 2):
-        del bounds[-2]
-    for first, end in itertools.pairwise(bounds):
+    cuts = [*range(0, points, window), points]
+    if len(cuts) > 2 and cuts[-1] - cuts[-2] < max(3, window // 2):
+        del cuts[-2]
+    for first, end in itertools.pairwise(cuts):
         if end - first < 3:  # a whole episode of fewer than 3 points: nothing to fit
             continue
         returns = np.concatenate([[0.0], np.cumsum(rewards[first : end - 1])])
@@ -195,6 +200,8 @@ def label_episode(
             velocity_prior=velocity_prior,
             success_radius=success_radius if end == points else None,
         )
-        if fit.residual <= max_residual:
-            labels[first:end] = fit.positions(end - first)
+        track = fit.positions(end - first)
+        inside = bounds is None or bool(np.all((track >= bounds[0]) & (track <= bounds[1])))
+        if fit.residual <= max_residual and inside:
+            labels[first:end] = track
     return labels

@@ -102,6 +102,7 @@ class EpisodeRecord:
             starts=setup.starts,
             max_residual=setup.max_residual,
             success_radius=setup.success_radius if success else None,
+            bounds=(setup.low.astype(np.float64), setup.high.astype(np.float64)),
         )
         labels = setup.scaled(positions[:-1])  # x_T starts no transition
         labelled = 0

@@ -113,3 +113,16 @@ def test_bad_episode_shapes_and_windows_are_refused():
         label_episode(np.zeros((5, 3)), np.zeros(5), window=10, plane_z=0.0, starts=GRID, max_residual=0.01)
     with pytest.raises(ValueError, match="window of at least 3 points, got 2"):
         label_episode(np.zeros((5, 3)), np.zeros(4), window=2, plane_z=0.0, starts=GRID, max_residual=0.01)
+
+
+def test_a_block_whose_track_leaves_the_workspace_gets_no_label():
+    """The cube's area is known to the task: a fit outside it is wrong whatever its residual. With
+    bounds that cut the second block's track (y beyond 0.02), that block is NaN, the first kept."""
+    tips, rewards, cubes = changing_track(np.random.default_rng(5), 20, turn=10)
+    bounds = (np.array([0.0, -1.0]), np.array([2.0, 0.02]))
+    labels = label_episode(
+        tips, rewards, window=10, plane_z=PLANE_Z, starts=GRID, max_residual=0.01, velocity_prior=0.01, bounds=bounds
+    )
+    assert cubes[:10, 1].max() < 0.02 < cubes[10:, 1].max()
+    np.testing.assert_allclose(labels[:10], cubes[:10], atol=1e-3)
+    assert np.isnan(labels[10:]).all()

@@ -98,6 +98,7 @@ def test_a_finished_episode_is_labelled_from_its_rewards_and_tip_path_alone(monk
         plane_z=CUBE_CENTER_Z,
         starts=setup.starts,
         max_residual=config.learner.hindsight_max_residual,
+        bounds=(np.asarray(config.env.workspace.low), np.asarray(config.env.workspace.high)),
     )[:-1]
     low, high = np.asarray(config.env.workspace.low), np.asarray(config.env.workspace.high)
     stored = policy.learner.buffers["head"].state_dict()["arrays"]["privileged"]
