@@ -11,10 +11,12 @@ from typing import Any
 from marl_switch.envs.config import SawyerSwitchConfig
 from marl_switch.envs.presets import TASK_PRESETS, TASK_SUMMARIES
 from marl_switch.experiments import power, verdicts
+from marl_switch.experiments.diagnose import is_camera_controller
 from marl_switch.experiments.stats import Comparison, welch
 from marl_switch.results import ResultsDir, TransferDir
 from marl_switch.train import config_io
 from marl_switch.train.config import TrainConfig
+from marl_switch.train.variants import is_single_camera
 
 PAPER_EPISODES = 18000
 """The paper's training episodes per run in simulation (section 4), of K = 50 steps."""
@@ -107,11 +109,26 @@ def _task_sentence(tasks: set[str | None]) -> str:
 
 
 def headroom_of(reference: dict[str, list[dict[str, float]]]) -> float | None:
-    """The switching headroom the reference rows show (None without them)."""
-    if not all(name in reference for name in ("oracle", "head", "hand")):
+    """The switching headroom the reference rows show (None without the oracle and two cameras'
+    perception controllers)."""
+    cameras = [name for name in reference if is_camera_controller(name)]
+    if "oracle" not in reference or len(cameras) < 2:
         return None
-    means = {name: statistics.fmean(row["reward"] for row in reference[name]) for name in ("oracle", "head", "hand")}
-    return power.switching_headroom(means)
+    means = {name: statistics.fmean(row["reward"] for row in reference[name]) for name in ("oracle", *cameras)}
+    return power.switching_headroom(means, cameras)
+
+
+def single_camera_arms(groups: dict[str, Any]) -> list[str]:
+    """The single-camera variants the verdict tests switching against: head-only and hand-only
+    (the paper's baselines, named even without runs), then every other camera that has runs."""
+    others = [name for name in groups if is_single_camera(name) and name not in ("head", "hand")]
+    return ["head", "hand", *others]
+
+
+def arm_list(names: Sequence[str]) -> str:
+    """'head-only and hand-only', 'head-only, hand-only and front-only'."""
+    labels = [f"{name}-only" for name in names]
+    return labels[0] if len(labels) == 1 else ", ".join(labels[:-1]) + " and " + labels[-1]
 
 
 def power_section(groups: dict[str, Any], reference: dict[str, list[dict[str, float]]], target: int | None) -> str:
@@ -144,14 +161,15 @@ def verdict_section(groups: dict[str, Any], transfer: dict[str, Any], sources: S
         f"Rule: {verdicts.RULE}; delta = {margin:.3f} m. All on the greedy evaluation reward.",
         "",
     ]
-    camera_variants = [name for name in ("switching", "head", "hand", "both") if name in groups]
+    singles_named = single_camera_arms(groups)
+    camera_variants = [name for name in ("switching", *singles_named, "both") if name in groups]
     parts = [(name, test(name, "blind")) for name in camera_variants]
     q1 = verdicts.answer(dict(parts).get("switching"), margin)
     lines.append(f"1. **Do learned variants use their images (beat blind)?** State switching: **{q1}**.")
     lines += [f"   - {verdicts.answer(c, margin)}: {_evidence(c, name, 'blind')}" for name, c in parts]
-    singles = [(name, test("switching", name)) for name in ("head", "hand")]
+    singles = [(name, test("switching", name)) for name in singles_named]
     q2 = verdicts.all_of([verdicts.answer(c, margin) for _, c in singles])
-    lines.append(f"2. **Does learned switching beat head-only and hand-only?** **{q2}**")
+    lines.append(f"2. **Does learned switching beat {arm_list(singles_named)}?** **{q2}**")
     lines += [f"   - {verdicts.answer(c, margin)}: {_evidence(c, 'switching', name)}" for name, c in singles]
     controls = [(name, test("switching", name)) for name in ("random-switch", "extrinsic-switch")]
     q3 = verdicts.all_of([verdicts.answer(c, margin) for _, c in controls])

@@ -110,11 +110,11 @@ def normal_approximation(
     return z**2 * (sd_a**2 + sd_b**2) / difference**2
 
 
-def switching_headroom(reference_rewards: Mapping[str, float]) -> float:
+def switching_headroom(reference_rewards: Mapping[str, float], cameras: Sequence[str] = ("head", "hand")) -> float:
     """Reward (m) between the best single-camera reference controller and the oracle: what a
-    switch between the cameras could at most add to the better camera. Keys are the reference
-    controllers' names (``oracle``, ``head``, ``hand``)."""
-    return reference_rewards["oracle"] - max(reference_rewards["head"], reference_rewards["hand"])
+    switch between the cameras could at most add to the best camera. Keys are the reference
+    controllers' names (``oracle`` and each of ``cameras``, the perception controllers)."""
+    return reference_rewards["oracle"] - max(reference_rewards[name] for name in cameras)
 
 
 def difference_to_detect(headroom: float | None) -> float:

@@ -183,6 +183,9 @@ def test_a_comparison_on_three_cameras_tests_switching_against_the_front_camera(
     assert "state switching" in summary
     assert "front camera only" in summary and "| switching - front |" in summary
     assert "| reference: front-perception |" in summary and "(over " in summary  # the headroom over the best camera
+    # the verdict tests switching against every camera alone, front included, and front against blind
+    assert "**Does learned switching beat head-only, hand-only and front-only?**" in summary
+    assert ": switching - front:" in summary and ": front - blind:" in summary
     assert report.written
 
 
