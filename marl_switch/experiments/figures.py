@@ -166,6 +166,8 @@ def curve_bands(runs: Sequence[Run], column: str, window: int) -> tuple[np.ndarr
 
 REFERENCE_STYLES: dict[str, Any] = {"oracle": "-", "blind": ":", "head": "--", "hand": "-.", "switching": (0, (1, 3))}
 """Line style of each reference controller's horizontal line (black, so they read as bounds)."""
+OTHER_CAMERA_STYLE: Any = (0, (3, 1, 1, 1, 1, 1))
+"""A perception controller of a camera beyond head and hand (dash-dot-dot: none of the above)."""
 
 
 def plot_curves(
@@ -207,7 +209,7 @@ def plot_curves(
     if reference is not None:
         axis.axhline(reference, color="k", linestyle="--", linewidth=1, label="before transfer (default domain)")
     for name, value in (controllers or {}).items():
-        axis.axhline(value, color="k", linestyle=REFERENCE_STYLES.get(name, "--"), linewidth=1,
+        axis.axhline(value, color="k", linestyle=REFERENCE_STYLES.get(name, OTHER_CAMERA_STYLE), linewidth=1,
                      label=f"{reference_label(name)} (reference, greedy)")  # fmt: skip
         rows.append((-1, f"reference:{name}", value, value, value, 0))
     axis.set_xlabel("episode")
