@@ -32,7 +32,7 @@ from tqdm import tqdm
 
 from benchmarks.runner import machine_line
 from marl_switch.agents.config import LearnerConfig
-from marl_switch.agents.hindsight import fit_cube_track, label_episode
+from marl_switch.agents.hindsight import fit_cube_track
 from marl_switch.control.controllers import make_controller, prior_mean
 from marl_switch.control.interface import Controller
 from marl_switch.control.reaching import ArmModel
@@ -40,17 +40,12 @@ from marl_switch.envs import sawyer_switch_v0
 from marl_switch.envs.config import SawyerSwitchConfig
 from marl_switch.envs.sawyer_switch import SawyerSwitchEnv
 from marl_switch.sim.scene import CUBE_CENTER_Z
+from marl_switch.train.hindsight_labels import HindsightSetup
 
 WINDOWS = (None, 25, 10)
 """None: the whole episode; W: the W steps centred on the labelled step."""
 SPEEDS = (0.0, 0.05, 0.10)
 RANDOM_ACTION_SHARE = 0.3
-
-
-def grid(config: SawyerSwitchConfig) -> np.ndarray:
-    """Starting guesses: a 3 x 3 grid over the workspace."""
-    low, high = config.workspace.low, config.workspace.high
-    return np.array([[x, y] for x in np.linspace(low[0], high[0], 3) for y in np.linspace(low[1], high[1], 3)])
 
 
 def play(config: SawyerSwitchConfig, behaviour: str, seeds: Sequence[int]) -> list[dict[str, np.ndarray]]:
@@ -104,7 +99,7 @@ def label_errors(episode: dict[str, np.ndarray], config: SawyerSwitchConfig, win
     """|fitted - true| cube (x, y) per step (m), each step labelled by the fit of its stretch."""
     tips, rewards, cubes = episode["tips"], episode["rewards"], episode["cubes"]
     steps = len(tips)
-    starts = grid(config)
+    starts = HindsightSetup.for_task(LearnerConfig(), config).starts  # the learner's 3 x 3 grid
     errors = np.empty(steps)
 
     def fitted(first: int, last: int) -> np.ndarray:
@@ -134,18 +129,9 @@ def label_errors(episode: dict[str, np.ndarray], config: SawyerSwitchConfig, win
 
 def learner_labels(episode: dict[str, np.ndarray], config: SawyerSwitchConfig) -> tuple[np.ndarray, float]:
     """The learner's labels of ``episode`` (NaN where unlabelled) and the seconds they took."""
-    learner = LearnerConfig()
+    setup = HindsightSetup.for_task(LearnerConfig(), config)
     started = time.perf_counter()
-    labels = label_episode(
-        episode["tips"],
-        episode["rewards"],
-        window=learner.hindsight_window,
-        plane_z=CUBE_CENTER_Z,
-        starts=grid(config),
-        max_residual=learner.hindsight_max_residual,
-        success_radius=config.success_radius if bool(episode["success"]) else None,
-        bounds=(np.array(config.workspace.low), np.array(config.workspace.high)),
-    )
+    labels = setup.fit(episode["tips"], episode["rewards"], success=bool(episode["success"]))
     return labels, time.perf_counter() - started
 
 

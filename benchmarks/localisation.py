@@ -18,8 +18,8 @@ the ms per update measured in the same run:
         [--labels hindsight] [--out results/localisation]
 
 ``--labels hindsight`` trains on the labels a learner without position labels has (issue 42):
-each training sample's cube is the hindsight fit (``agents.hindsight.label_episode``, the
-learner's window and residual guard) of a labelling episode of random actions played from the
+each training sample's cube is the hindsight fit (``HindsightSetup.fit``, the learner's own:
+its window, residual guard and workspace bound) of a labelling episode of random actions played from the
 same reset (same pose and cube, no images needed), its first point's label; samples whose fit
 is not trusted are left out of training, as the learner's loss leaves them out. The held-out
 error is always against the true cube.
@@ -45,13 +45,12 @@ from numpy.typing import NDArray
 from tqdm import tqdm
 
 from marl_switch.agents.config import LearnerConfig, NetworkConfig
-from marl_switch.agents.hindsight import label_episode
 from marl_switch.agents.networks import HeadLayout, QNetwork
 from marl_switch.envs import sawyer_switch_v0
 from marl_switch.envs.sawyer_switch import SawyerSwitchEnv
 from marl_switch.results import atomic_write_text, records_csv
 from marl_switch.sim.cameras import CAMERA_NAMES
-from marl_switch.sim.scene import CUBE_CENTER_Z
+from marl_switch.train.hindsight_labels import HindsightSetup
 
 CACHE = Path("out/localisation")
 COLUMNS = ("input", "updates", "error_cm", "ms_per_update")
@@ -140,9 +139,7 @@ def hindsight_targets(dataset: Dataset, seed: int, pose_noise: float, near: floa
     learner fits (``LearnerConfig``'s window and residual guard); NaN where no trusted label."""
     learner = LearnerConfig()
     env = sawyer_switch_v0.parallel_env(cameras="head", image_size=(8, 8), start_joint_noise=0.0)
-    workspace = env.config.workspace
-    low, high = np.array(workspace.low), np.array(workspace.high)
-    guesses = np.array([[x, y] for x in np.linspace(low[0], high[0], 3) for y in np.linspace(low[1], high[1], 3)])
+    setup = HindsightSetup.for_task(learner, env.config)
     rng = np.random.default_rng(seed + 7_919)
     targets = np.full((len(dataset.vectors), 3), np.nan, np.float32)
     agent = env.possible_agents[0]
@@ -159,18 +156,9 @@ def hindsight_targets(dataset: Dataset, seed: int, pose_noise: float, near: floa
             success = bool(terminations[agent])
         if len(tips) < 3:
             continue
-        fitted = label_episode(
-            np.array(tips),
-            np.array(rewards, dtype=np.float64),
-            window=learner.hindsight_window,
-            plane_z=CUBE_CENTER_Z,
-            starts=guesses,
-            max_residual=learner.hindsight_max_residual,
-            success_radius=env.config.success_radius if success else None,
-            bounds=(low, high),
-        )[0]
+        fitted = setup.fit(np.array(tips), np.array(rewards, dtype=np.float64), success=success)[0]
         if np.isfinite(fitted).all():
-            targets[index] = np.array([*fitted, CUBE_CENTER_Z]) - tips[0]
+            targets[index] = np.array([*fitted, setup.plane_z]) - tips[0]
     env.close()
     return targets
 

@@ -40,9 +40,10 @@ class HindsightSetup:
     starts: NDArray[np.float64]
     """(n, 2) starting guesses over the workspace."""
     success_radius: float
-    low: NDArray[np.float32]
-    """The workspace's (x, y) bounds, which scale a label to [-1, 1] as the privileged one is."""
-    high: NDArray[np.float32]
+    low: NDArray[np.float64]
+    """The workspace's (x, y) bounds: the cube stays within them (a fit outside gets no label),
+    and they scale a label to [-1, 1] as the privileged one is."""
+    high: NDArray[np.float64]
 
     @classmethod
     def for_task(cls, learner: LearnerConfig, env: SawyerSwitchConfig) -> HindsightSetup:
@@ -56,8 +57,8 @@ class HindsightSetup:
             plane_z=CUBE_CENTER_Z,
             starts=starts,
             success_radius=env.success_radius,
-            low=low.astype(np.float32),
-            high=high.astype(np.float32),
+            low=low,
+            high=high,
         )
 
     @property
@@ -65,9 +66,25 @@ class HindsightSetup:
         """A transition's target until its episode's fit labels it."""
         return np.full(len(self.low), np.nan, np.float32)
 
+    def fit(self, tips: NDArray[np.float64], rewards: NDArray[np.float64], *, success: bool) -> NDArray[np.float64]:
+        """The fitted cube (x, y) at each of an episode's points (``label_episode`` with these
+        settings), NaN where no label: what the learner stores, and what the benchmarks score."""
+        return label_episode(
+            tips,
+            rewards,
+            window=self.window,
+            plane_z=self.plane_z,
+            starts=self.starts,
+            max_residual=self.max_residual,
+            success_radius=self.success_radius if success else None,
+            bounds=(self.low, self.high),
+        )
+
     def scaled(self, positions: NDArray[np.float64]) -> NDArray[np.float32]:
-        """Fitted (x, y) rows scaled to [-1, 1] by the workspace (NaN rows stay NaN)."""
-        middle, half = (self.high + self.low) / 2, (self.high - self.low) / 2
+        """Fitted (x, y) rows scaled to [-1, 1] by the workspace (NaN rows stay NaN), in float32
+        as ``LearnedPolicy.privileged`` scales the true cube."""
+        low, high = self.low.astype(np.float32), self.high.astype(np.float32)
+        middle, half = (high + low) / 2, (high - low) / 2
         return ((positions.astype(np.float32) - middle) / half).astype(np.float32)
 
 
@@ -94,16 +111,7 @@ class EpisodeRecord:
                 f"an episode record of {len(self.tips)} tips, {len(self.rewards)} rewards and {len(self.stored)} "
                 "stored transitions: expected T + 1, T and T"
             )
-        positions = label_episode(
-            np.array(self.tips),
-            np.array(self.rewards),
-            window=setup.window,
-            plane_z=setup.plane_z,
-            starts=setup.starts,
-            max_residual=setup.max_residual,
-            success_radius=setup.success_radius if success else None,
-            bounds=(setup.low.astype(np.float64), setup.high.astype(np.float64)),
-        )
+        positions = setup.fit(np.array(self.tips), np.array(self.rewards), success=success)
         labels = setup.scaled(positions[:-1])  # x_T starts no transition
         labelled = 0
         for mode in dict.fromkeys(mode for mode, _ in self.stored):
