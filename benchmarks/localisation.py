@@ -246,7 +246,7 @@ def fit(
         for _ in range(checkpoint - done):
             rows = usable[rng.integers(0, len(usable), 32)]
             images = torch.from_numpy(np.ascontiguousarray(train.images[rows][:, :, :, channel]))
-            q, _, reconstructed = model.forward_for_training(images, torch.from_numpy(train.joints[rows]))
+            q, _, reconstructed, _, _ = model.forward_for_training(images, torch.from_numpy(train.joints[rows]))
             loss = torch.nn.functional.mse_loss(q[:, 0], targets[rows])
             if reconstructed is not None and model.decoder is not None:
                 pixels = model.decoder.target(images)

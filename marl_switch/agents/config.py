@@ -70,10 +70,11 @@ class NetworkConfig:
     training of deep visuomotor policies"). The keypoints are read at the resolution the earlier
     blocks' poolings leave (``pool`` 1: the full image's). Not in the paper (False: its trunk)."""
     auxiliary_hidden: tuple[int, ...] = (128,)
-    """Dense layers (ReLU) of the auxiliary head, which regresses the cube's position from the
-    trunk's features and the joint angles; it exists only when
+    """Dense layers (ReLU) of each auxiliary head: the one that regresses the cube's position from
+    the trunk's features and the joint angles, which exists only when
     ``LearnerConfig.privileged_auxiliary_weight`` or ``hindsight_auxiliary_weight`` > 0 (the
-    widths of the probe in shared/reference/learner-probes.md)."""
+    widths of the probe in shared/reference/learner-probes.md), and the reward and distance-to-go
+    heads of ``reward_prediction_weight`` and ``distance_to_go_weight``."""
     switcher_output: SwitcherOutput = "sigmoid"
     """The paper gives the switcher head sigmoid outputs. A Q-value of discounted intrinsic
     rewards in [0, 1] lies in [0, 1 / (1 - switcher_gamma)], so ``sigmoid`` scales the sigmoid
@@ -115,6 +116,8 @@ class LearnerConfig:
         "hindsight_auxiliary_weight": 0.0,
         "hindsight_window": 10,
         "hindsight_max_residual": 0.01,
+        "reward_prediction_weight": 0.0,
+        "distance_to_go_weight": 0.0,
     }
     """Fields added since 0.1 (field -> the value runs had before): older ``config.json`` files load as they ran."""
 
@@ -183,6 +186,23 @@ class LearnerConfig:
     hindsight_max_residual: float = 0.01
     """A block's fit whose root-mean-square residual (m, of the distance differences) exceeds
     this labels nothing: the constant-velocity model did not explain the rewards."""
+    reward_prediction_weight: float = 0.0
+    """Reward prediction (UNREAL, Jaderberg et al., 2016; issue 42): weight of an auxiliary
+    squared-error loss, added to every update's TD loss, of a head that predicts the transition's
+    stored reward (r_ext; its n-step sum with ``n_step`` > 1) from the trunk's features, the joint
+    angles and the actions taken (one-hot, every head's). r_ext is the tip's displacement along
+    the direction to the cube, so predicting it from an action asks the trunk where the cube lies
+    relative to the tip. Needs no privileged data. The target is standardised by the mean and
+    standard deviation of the rewards the mode's buffer holds. 0: no reward head. Needs a variant
+    that reads images."""
+    distance_to_go_weight: float = 0.0
+    """Distance-to-go (issue 42): weight of an auxiliary squared-error loss, added to every
+    update's TD loss, of a head that regresses d_k - d_T, the sum of the episode's rewards from
+    step k on (the tip-to-cube distance still to be closed, less what remains at the end), from
+    the trunk's features and the joint angles. It needs only the episode's rewards: a transition
+    is stored unlabelled and labelled when its episode ends, and the loss skips the unlabelled
+    ones, as with hindsight labels. The target is standardised by the mean and standard deviation
+    of the labels the mode's buffer holds. 0: no head. Needs a variant that reads images."""
     reconstruction_weight: float = 0.0
     """Image reconstruction (SAC-AE, Yarats et al., 2021): weight of an auxiliary squared-error loss,
     added to every update's TD loss, of a decoder (the trunk's blocks in reverse) that rebuilds the
@@ -261,6 +281,11 @@ class LearnerConfig:
         """The auxiliary head's weight, whichever label source trains it (0: no head)."""
         return self.privileged_auxiliary_weight or self.hindsight_auxiliary_weight
 
+    @property
+    def auxiliary_heads(self) -> bool:
+        """Whether any dense auxiliary head exists (position, reward or distance-to-go)."""
+        return self.position_auxiliary_weight > 0 or self.reward_prediction_weight > 0 or self.distance_to_go_weight > 0
+
     def __post_init__(self) -> None:
         checks = (
             ("gamma", 0 <= self.gamma < 1, "[0, 1)"),
@@ -270,6 +295,8 @@ class LearnerConfig:
             ("reconstruction_weight", self.reconstruction_weight >= 0, "[0, inf)"),
             ("hindsight_auxiliary_weight", self.hindsight_auxiliary_weight >= 0, "[0, inf)"),
             ("hindsight_max_residual", self.hindsight_max_residual > 0, "> 0"),
+            ("reward_prediction_weight", self.reward_prediction_weight >= 0, "[0, inf)"),
+            ("distance_to_go_weight", self.distance_to_go_weight >= 0, "[0, inf)"),
             ("learning_rate", 0 < self.learning_rate < 1, "(0, 1)"),
             ("rms_rho", 0 < self.rms_rho < 1, "(0, 1)"),
             ("rms_eps", 0 < self.rms_eps < 1, "(0, 1)"),

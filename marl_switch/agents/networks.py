@@ -18,6 +18,7 @@ import copy
 import itertools
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import torch
@@ -146,6 +147,22 @@ class SpatialSoftmax(nn.Module):
         return torch.cat([columns, rows], dim=1)
 
 
+class TrainingOutputs(NamedTuple):
+    """What one trunk pass gives an update (``QNetwork.forward_for_training``); None where the
+    network has no such head."""
+
+    q: Tensor
+    """(B, n_heads, max_actions) Q-values."""
+    position: Tensor | None
+    """(B, privileged_size): the auxiliary head's cube position."""
+    reconstruction: Tensor | None
+    """(B, C, H, W): the decoder's image, in [0, 1] units."""
+    reward: Tensor | None
+    """(B,): the reward head's prediction for the actions taken."""
+    to_go: Tensor | None
+    """(B,): the distance-to-go head's prediction."""
+
+
 class QNetwork(nn.Module):
     """Q-values of every agent's actions: (B, n_heads, max_actions), -inf where a head has fewer."""
 
@@ -162,12 +179,23 @@ class QNetwork(nn.Module):
         *,
         trunk_autocast: torch.dtype | None = None,
         decoder: bool = False,
+        reward_head: bool = False,
+        to_go_head: bool = False,
     ) -> None:
         """``trunk_autocast``: run the trunk under ``torch.autocast`` in this dtype (its features
         return as float32 to the heads, whose weights and outputs stay float32); None: float32.
         ``decoder``: add ``ImageDecoder``, which reconstructs the image from the trunk's features
-        (``LearnerConfig.reconstruction_weight``); it needs the trunk (``layout.image_input``)."""
+        (``LearnerConfig.reconstruction_weight``); it needs the trunk (``layout.image_input``).
+        ``reward_head``: add a head that predicts the reward from the features, the joint angles and
+        the one-hot actions taken (``LearnerConfig.reward_prediction_weight``); ``to_go_head``: one
+        that predicts the distance to go from the features and joint angles
+        (``LearnerConfig.distance_to_go_weight``). Both need the trunk."""
         super().__init__()
+        if (reward_head or to_go_head) and not layout.image_input:
+            raise ValueError(
+                "QNetwork(reward_head=True or to_go_head=True) needs layout.image_input: the heads train the image "
+                "trunk, and a network without one has nothing for them to train"
+            )
         if decoder and not layout.image_input:
             raise ValueError(
                 "QNetwork(decoder=True) needs layout.image_input: the decoder reconstructs the image from the trunk's "
@@ -188,7 +216,13 @@ class QNetwork(nn.Module):
         self.output = HeadStack(layout.n_heads, widths[-1], layout.max_actions)
         self.auxiliary = self._auxiliary(widths[0], config.auxiliary_hidden, layout.privileged_size)
         self.decoder = ImageDecoder(layout, config) if decoder else None
-        """Built after every other layer, so that a network without it draws the same initial weights."""
+        """Built after the Q heads and the position head, so that a network without it draws the
+        same initial weights."""
+        action_inputs = sum(layout.head_actions)
+        self.reward_head = self._auxiliary(widths[0] + action_inputs, config.auxiliary_hidden, 1 if reward_head else 0)
+        self.to_go_head = self._auxiliary(widths[0], config.auxiliary_hidden, 1 if to_go_head else 0)
+        """Built last, so that a network without them draws the same initial weights as before them."""
+        self._action_offsets = [sum(layout.head_actions[:head]) for head in range(layout.n_heads)]
         low = torch.tensor(layout.joint_low, dtype=torch.float32)
         high = torch.tensor(layout.joint_high, dtype=torch.float32)
         self.register_buffer("joint_mid", (high + low) / 2)
@@ -235,10 +269,11 @@ class QNetwork(nn.Module):
     def value_copy(self) -> QNetwork:
         """A frozen copy of the layers that give Q-values (trunk and heads), for a target network.
 
-        A target network only bootstraps Q-values, so it carries neither the auxiliary head nor
+        A target network only bootstraps Q-values, so it carries neither the auxiliary heads nor
         the image decoder: their weights would be copied, soft-updated and checkpointed for
         nothing. ``soft_update`` and checkpoints match parameters by name."""
-        left_out = {id(layer): None for layer in (self.auxiliary, self.decoder) if layer is not None}
+        heads = (self.auxiliary, self.decoder, self.reward_head, self.to_go_head)
+        left_out = {id(layer): None for layer in heads if layer is not None}
         clone: QNetwork = copy.deepcopy(self, memo=left_out)  # the memo copies those layers as None
         return clone.requires_grad_(False)
 
@@ -246,16 +281,28 @@ class QNetwork(nn.Module):
         """``images``: uint8 (B, H, W, C), not read without ``image_input``; ``joints``: (B, n_joints) in rad."""
         return self._heads(self._inputs(images, joints))
 
-    def forward_for_training(self, images: Tensor, joints: Tensor) -> tuple[Tensor, Tensor | None, Tensor | None]:
-        """Q-values, the auxiliary head's prediction (or None without one) and the decoder's
-        reconstruction of the image (B, C, H, W) in [0, 1] units (or None), from one trunk pass."""
+    def forward_for_training(self, images: Tensor, joints: Tensor, actions: Tensor | None = None) -> TrainingOutputs:
+        """Q-values and every auxiliary output the network has, from one trunk pass. ``actions``
+        (B, n_heads), the actions taken, are read by the reward head only (it needs them)."""
         x = self._inputs(images, joints)
         predicted = None if self.auxiliary is None else self.auxiliary(x)
         reconstructed = None
         if self.decoder is not None:
             features = x[:, : self.decoder.features]  # the trunk's, before the joint angles
             reconstructed = self.decoder(features)
-        return self._heads(x), predicted, reconstructed
+        reward = None
+        if self.reward_head is not None:
+            if actions is None:
+                raise ValueError("QNetwork.forward_for_training needs the actions taken: this network predicts rewards")
+            reward = self.reward_head(torch.cat([x, self.one_hot(actions)], dim=1)).squeeze(1)
+        to_go = None if self.to_go_head is None else self.to_go_head(x).squeeze(1)
+        return TrainingOutputs(self._heads(x), predicted, reconstructed, reward, to_go)
+
+    def one_hot(self, actions: Tensor) -> Tensor:
+        """(B, n_heads) actions as (B, sum(head_actions)): each head's one-hot, side by side."""
+        codes = torch.zeros((actions.shape[0], sum(self.layout.head_actions)), device=actions.device)
+        offsets = torch.tensor(self._action_offsets, device=actions.device)
+        return codes.scatter_(1, actions + offsets, 1.0)
 
     def _inputs(self, images: Tensor, joints: Tensor) -> Tensor:
         """What every head reads: the trunk's features beside the scaled joint angles (B, features)."""

@@ -40,6 +40,9 @@ class Transition:
     privileged: NDArray[np.float32] = field(default_factory=lambda: np.zeros(0, np.float32))
     """The privileged-training target of x_k (``LearnerConfig.privileged_auxiliary_weight``: the
     cube's scaled x, y), read during training only; empty without an auxiliary head."""
+    to_go: float = float("nan")
+    """The distance-to-go target of x_k (``LearnerConfig.distance_to_go_weight``: d_k - d_T, the
+    sum of the episode's rewards from step k on), NaN until its episode has ended and labelled it."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -57,10 +60,13 @@ class Batch:
     next_mode: NDArray[np.int64]
     steps: NDArray[np.int64]
     privileged: NDArray[np.float32]
+    to_go: NDArray[np.float32]
 
 
 FIELDS: tuple[str, ...] = tuple(field.name for field in fields(Transition))
 """The stored fields, named once by ``Transition`` (``Batch`` has the same ones, stacked)."""
+LABELLED: tuple[str, ...] = ("privileged", "to_go")
+"""The fields ``ReplayBuffer.label`` may set after a transition was stored."""
 
 
 def _stored_dtype(name: str) -> np.dtype[Any]:
@@ -115,22 +121,36 @@ class ReplayBuffer:
         self.added += 1
         return self.added - 1
 
-    def label(self, serials: Sequence[int], privileged: NDArray[np.floating]) -> int:
-        """Set the auxiliary target of the transitions ``serials`` (``add``'s returns) to the rows
-        of ``privileged``, skipping those overwritten since (hindsight labels come when an episode
-        ends, after its transitions were stored). Returns how many were still held.
+    def label(self, serials: Sequence[int], values: NDArray[np.floating], *, target: str = "privileged") -> int:
+        """Set the auxiliary ``target`` (``privileged`` or ``to_go``) of the transitions ``serials``
+        (``add``'s returns) to the rows of ``values``, skipping those overwritten since (hindsight
+        and distance-to-go labels come when an episode ends, after its transitions were stored).
+        Returns how many were still held.
 
         Serial s sits ``added - s`` slots behind the cursor, in the ring."""
-        values = np.asarray(privileged, dtype=np.float32)
-        if values.shape != (len(serials), *self._arrays["privileged"].shape[1:]):
+        if target not in LABELLED:
+            raise ValueError(f"label sets one of the targets {list(LABELLED)}, got {target!r}")
+        stored = self._arrays[target]
+        values = np.asarray(values, dtype=np.float32)
+        if values.shape != (len(serials), *stored.shape[1:]):
             raise ValueError(
-                f"label needs one target of shape {self._arrays['privileged'].shape[1:]} per serial "
-                f"({len(serials)}), got {values.shape}"
+                f"label needs one target of shape {stored.shape[1:]} per serial ({len(serials)}), got {values.shape}"
             )
         held = [row for row, serial in enumerate(serials) if self.added - self.size <= serial < self.added]
         slots = [(self._cursor - (self.added - serials[row])) % self.capacity for row in held]
-        self._arrays["privileged"][slots] = values[held]
+        stored[slots] = values[held]
         return len(held)
+
+    def standardiser(self, name: str) -> tuple[float, float]:
+        """Mean and standard deviation of field ``name`` over the transitions held whose value is
+        finite (an auxiliary target's scale, from the data: rewards are a few mm, distances to go
+        tens of cm); (0, 1) when none is, and a standard deviation of 0 reads as 1."""
+        values = self._arrays[name][: self.size].astype(np.float64)
+        values = values[np.isfinite(values)]
+        if values.size == 0:
+            return 0.0, 1.0
+        scale = float(values.std())
+        return float(values.mean()), scale if scale > 0 else 1.0
 
     def sample(self, batch_size: int) -> Batch:
         """A uniform minibatch (with replacement across calls, without within one)."""
@@ -154,9 +174,10 @@ class ReplayBuffer:
         size = int(state["size"])
         if size > self.capacity:
             raise ValueError(f"saved buffer holds {size} transitions, more than this buffer's capacity {self.capacity}")
-        arrays = {  # saved before n-step returns: 1-step; before privileged targets: none
+        arrays = {  # saved before n-step returns: 1-step; before privileged targets: none; before to_go: NaN
             "steps": np.ones(size, np.int64),
             "privileged": np.zeros((size, 0), np.float32),
+            "to_go": np.full(size, np.nan, np.float32),
             **state["arrays"],
         }
         for name in FIELDS:

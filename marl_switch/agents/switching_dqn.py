@@ -22,7 +22,7 @@ import copy
 import threading
 import warnings
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import torch
@@ -125,6 +125,24 @@ def labelled_mse(predicted: Tensor, labels: Tensor) -> Tensor:
     return functional.mse_loss(predicted[rows], labels[rows])
 
 
+class AuxiliaryLosses(NamedTuple):
+    """The mean squared error of each auxiliary output of one update (None: the network has none)."""
+
+    position: Tensor | None = None
+    reconstruction: Tensor | None = None
+    reward: Tensor | None = None
+    to_go: Tensor | None = None
+
+
+AUXILIARY_WEIGHTS = {
+    "position": "LearnerConfig.privileged_auxiliary_weight and hindsight_auxiliary_weight are 0",
+    "reconstruction": "LearnerConfig.reconstruction_weight is 0",
+    "reward": "LearnerConfig.reward_prediction_weight is 0",
+    "to_go": "LearnerConfig.distance_to_go_weight is 0",
+}
+"""Why a learner lacks each auxiliary output: its weight in ``LearnerConfig`` is 0."""
+
+
 class SwitchingDQN:
     """Per-mode networks, targets, optimisers and buffers, with Algorithm 1's update rule.
 
@@ -162,10 +180,13 @@ class SwitchingDQN:
         with torch.random.fork_rng(devices=[]):  # seeded init without touching the caller's torch RNG
             torch.manual_seed(seed)
             autocast = torch.bfloat16 if learner.precision == "bfloat16" else None
-            decoder = learner.reconstruction_weight > 0
+            heads = {
+                "decoder": learner.reconstruction_weight > 0,
+                "reward_head": learner.reward_prediction_weight > 0,
+                "to_go_head": learner.distance_to_go_weight > 0,
+            }
             self.online = {
-                mode: QNetwork(layout, network, trunk_autocast=autocast, decoder=decoder).to(self.device)
-                for mode in self.modes
+                mode: QNetwork(layout, network, trunk_autocast=autocast, **heads).to(self.device) for mode in self.modes
             }
         self.target = {mode: net.value_copy() for mode, net in self.online.items()}
         self.averaged = (
@@ -316,15 +337,19 @@ class SwitchingDQN:
         """One gradient step of ``mode``'s network on ``batch``, then its soft target update.
 
         Returns the TD loss (the weighted mean of ``errors``), the same quantity with or without
-        the auxiliary losses (privileged, reconstruction), which are added to what the step
-        minimises only."""
-        errors, auxiliary, reconstruction = self._losses(mode, batch)
+        the auxiliary losses (position, reconstruction, reward, distance to go), which are added to
+        what the step minimises only."""
+        errors, auxiliary = self._losses(mode, batch)
         loss = (errors * self._loss_weights).mean()
         total = loss
-        if auxiliary is not None:
-            total = total + self.config.position_auxiliary_weight * auxiliary
-        if reconstruction is not None:
-            total = total + self.config.reconstruction_weight * reconstruction
+        for weight, term in (
+            (self.config.position_auxiliary_weight, auxiliary.position),
+            (self.config.reconstruction_weight, auxiliary.reconstruction),
+            (self.config.reward_prediction_weight, auxiliary.reward),
+            (self.config.distance_to_go_weight, auxiliary.to_go),
+        ):
+            if term is not None:
+                total = total + weight * term
         optimizer = self.optimizers[mode]
         optimizer.zero_grad()
         total.backward()  # type: ignore[no-untyped-call]
@@ -340,54 +365,80 @@ class SwitchingDQN:
         sample and head (B, heads), unweighted: the update's loss is their weighted mean."""
         return self._losses(mode, batch, auxiliary=False)[0]
 
-    def auxiliary_error(self, mode: str, batch: Batch) -> float:
-        """Mean squared error of ``mode``'s auxiliary head on ``batch`` (scaled units; with hindsight
-        labels, over the labelled rows)."""
+    def auxiliary_error(self, mode: str, batch: Batch, term: str = "position") -> float:
+        """Mean squared error of one of ``mode``'s auxiliary outputs on ``batch``: ``position``
+        (scaled units; with hindsight labels, over the labelled rows), ``reconstruction`` (pixels in
+        [0, 1]), ``reward`` or ``to_go`` (standardised units; to_go over the labelled rows)."""
+        if term not in AuxiliaryLosses._fields:
+            raise ValueError(f"auxiliary_error measures one of {list(AuxiliaryLosses._fields)}, got {term!r}")
+        config = self.config
+        present = {
+            "position": self.layout.privileged_size > 0,
+            "reconstruction": config.reconstruction_weight > 0,
+            "reward": config.reward_prediction_weight > 0,
+            "to_go": config.distance_to_go_weight > 0,
+        }
+        if not present[term]:
+            raise ValueError(f"this learner has no {term} output ({AUXILIARY_WEIGHTS[term]})")
         with torch.no_grad():
-            auxiliary = self._losses(mode, batch)[1]
-        if auxiliary is None:
-            raise ValueError(
-                "this learner has no auxiliary head "
-                "(LearnerConfig.privileged_auxiliary_weight and hindsight_auxiliary_weight are 0)"
-            )
-        return float(auxiliary.item())
+            value = getattr(self._losses(mode, batch)[1], term)
+        assert value is not None
+        return float(value.item())
 
     def reconstruction_error(self, mode: str, batch: Batch) -> float:
         """Mean squared error of ``mode``'s image decoder on ``batch``'s images x_k (pixels in [0, 1])."""
         if self.config.reconstruction_weight == 0:
             raise ValueError("this learner has no image decoder (LearnerConfig.reconstruction_weight is 0)")
-        with torch.no_grad():
-            reconstruction = self._losses(mode, batch)[2]
-        assert reconstruction is not None
-        return float(reconstruction.item())
+        return self.auxiliary_error(mode, batch, "reconstruction")
 
-    def _losses(
-        self, mode: str, batch: Batch, *, auxiliary: bool = True
-    ) -> tuple[Tensor, Tensor | None, Tensor | None]:
-        """``errors`` and, with an auxiliary head and a decoder, their mean squared errors, from one
+    def standardised(self, mode: str, name: str, values: NDArray[np.float32]) -> Tensor:
+        """``values`` of field ``name`` (reward or to_go) standardised by what ``mode``'s buffer holds
+        (``ReplayBuffer.standardiser``), as the reward and distance-to-go heads regress them."""
+        mean, scale = self.buffers[mode].standardiser(name)
+        return torch.from_numpy(((values.astype(np.float64) - mean) / scale).astype(np.float32)).to(self.device)
+
+    def _losses(self, mode: str, batch: Batch, *, auxiliary: bool = True) -> tuple[Tensor, AuxiliaryLosses]:
+        """``errors`` and the mean squared error of each auxiliary output the network has, from one
         forward pass (``auxiliary=False``: the Q-values' pass alone)."""
         device = self.device
         images = torch.from_numpy(batch.image).to(device)
         joints = torch.from_numpy(batch.joints).to(device)
         actions = torch.from_numpy(batch.actions).to(device)
         network = self.online[mode]
-        predicted = reconstructed = None
-        if auxiliary and (self.layout.privileged_size or self.config.reconstruction_weight > 0):
-            q, predicted, reconstructed = network.forward_for_training(images, joints)
+        outputs = None
+        if auxiliary and self._auxiliary_outputs:
+            outputs = network.forward_for_training(images, joints, actions)
+            q = outputs.q
         else:
             q = network(images, joints)
         q_taken = q.gather(2, actions.unsqueeze(2)).squeeze(2)
         errors = functional.huber_loss(q_taken, self.targets(batch), delta=self.config.huber_delta, reduction="none")
-        auxiliary_loss = reconstruction_loss = None
-        if predicted is not None:
+        if outputs is None:
+            return errors, AuxiliaryLosses()
+        position = reconstruction = reward = to_go = None
+        if outputs.position is not None:
             labels = torch.from_numpy(batch.privileged).to(device)
             if self.config.hindsight_auxiliary_weight > 0:  # transitions not (yet) labelled hold NaN
-                auxiliary_loss = labelled_mse(predicted, labels)
+                position = labelled_mse(outputs.position, labels)
             else:
-                auxiliary_loss = functional.mse_loss(predicted, labels)
-        if reconstructed is not None and network.decoder is not None:
-            reconstruction_loss = functional.mse_loss(reconstructed, network.decoder.target(images))
-        return errors, auxiliary_loss, reconstruction_loss
+                position = functional.mse_loss(outputs.position, labels)
+        if outputs.reconstruction is not None and network.decoder is not None:
+            reconstruction = functional.mse_loss(outputs.reconstruction, network.decoder.target(images))
+        if outputs.reward is not None:
+            reward = functional.mse_loss(outputs.reward, self.standardised(mode, "reward", batch.reward))
+        if outputs.to_go is not None:  # unlabelled rows hold NaN, and stay NaN standardised
+            labels = self.standardised(mode, "to_go", batch.to_go).unsqueeze(1)
+            to_go = labelled_mse(outputs.to_go.unsqueeze(1), labels)
+        return errors, AuxiliaryLosses(position, reconstruction, reward, to_go)
+
+    @property
+    def _auxiliary_outputs(self) -> bool:
+        """Whether an update needs ``forward_for_training`` (some auxiliary output has a weight)."""
+        config = self.config
+        return bool(self.layout.privileged_size) or any(
+            weight > 0
+            for weight in (config.reconstruction_weight, config.reward_prediction_weight, config.distance_to_go_weight)
+        )
 
     @torch.no_grad()
     def targets(self, batch: Batch) -> Tensor:

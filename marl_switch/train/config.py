@@ -158,11 +158,11 @@ class TrainConfig:
                 "spatial softmax leaves only keypoint positions"
             )
         unused_auxiliary = self.network.auxiliary_hidden != NetworkConfig().auxiliary_hidden
-        if self.learner.position_auxiliary_weight == 0 and unused_auxiliary:
+        if not self.learner.auxiliary_heads and unused_auxiliary:
             raise ValueError(
-                f"TrainConfig.network.auxiliary_hidden={self.network.auxiliary_hidden} shapes the auxiliary head, "
-                "which exists only with learner.privileged_auxiliary_weight or learner.hindsight_auxiliary_weight > 0 "
-                "(both are 0)"
+                f"TrainConfig.network.auxiliary_hidden={self.network.auxiliary_hidden} shapes the auxiliary heads, "
+                "which exist only with learner.privileged_auxiliary_weight, hindsight_auxiliary_weight, "
+                "reward_prediction_weight or distance_to_go_weight > 0 (all are 0)"
             )
         try:  # the learner that runs takes the variant's switcher reward: it must be valid too
             _ = self.run_learner
@@ -192,6 +192,8 @@ class TrainConfig:
             switcher_reward=spec.switcher_reward,
             privileged_auxiliary_weight=self.learner.privileged_auxiliary_weight if trains_a_trunk else 0.0,
             hindsight_auxiliary_weight=self.learner.hindsight_auxiliary_weight if trains_a_trunk else 0.0,
+            reward_prediction_weight=self.learner.reward_prediction_weight if trains_a_trunk else 0.0,
+            distance_to_go_weight=self.learner.distance_to_go_weight if trains_a_trunk else 0.0,
         )
 
     def record(self) -> dict[str, Any]:

@@ -1,5 +1,6 @@
 """Hindsight labels in the training loop: each finished episode's transitions get the cube positions
-fitted to its rewards and tip path (``LearnerConfig.hindsight_auxiliary_weight``, issue 42).
+fitted to its rewards and tip path (``LearnerConfig.hindsight_auxiliary_weight``, issue 42), or
+their distance to go, the sum of the rewards still to come (``distance_to_go_weight``).
 
 The learned policy stores a transition as soon as its n-step return is complete, before the
 episode has ended, so the label cannot travel with it: it is stored unlabelled (NaN, which the
@@ -106,11 +107,7 @@ class EpisodeRecord:
         (still held by their buffers, and in a block whose fit was trusted)."""
         if not self.stored:
             return 0
-        if len(self.stored) != len(self.rewards) or len(self.tips) != len(self.rewards) + 1:
-            raise ValueError(
-                f"an episode record of {len(self.tips)} tips, {len(self.rewards)} rewards and {len(self.stored)} "
-                "stored transitions: expected T + 1, T and T"
-            )
+        self._check()
         positions = setup.fit(np.array(self.tips), np.array(self.rewards), success=success)
         labels = setup.scaled(positions[:-1])  # x_T starts no transition
         labelled = 0
@@ -121,3 +118,25 @@ class EpisodeRecord:
             if rows:
                 labelled += buffers[mode].label([self.stored[k][1] for k in rows], labels[rows])
         return labelled
+
+    def label_to_go(self, buffers: Mapping[str, ReplayBuffer]) -> int:
+        """Label the finished episode's stored transitions with their distance to go, d_k - d_T =
+        r_k + ... + r_(T-1) (``LearnerConfig.distance_to_go_weight``); how many were still held."""
+        if not self.stored:
+            return 0
+        self._check()
+        rewards = np.asarray(self.rewards, dtype=np.float32).astype(np.float64)  # as the buffer keeps them
+        to_go = np.cumsum(rewards[::-1])[::-1]
+        labelled = 0
+        for mode in dict.fromkeys(mode for mode, _ in self.stored):
+            rows = [k for k, (row_mode, _) in enumerate(self.stored) if row_mode == mode]
+            serials = [self.stored[k][1] for k in rows]
+            labelled += buffers[mode].label(serials, to_go[rows], target="to_go")
+        return labelled
+
+    def _check(self) -> None:
+        if len(self.stored) != len(self.rewards) or len(self.tips) != len(self.rewards) + 1:
+            raise ValueError(
+                f"an episode record of {len(self.tips)} tips, {len(self.rewards)} rewards and {len(self.stored)} "
+                "stored transitions: expected T + 1, T and T"
+            )

@@ -127,6 +127,10 @@ class LearnedPolicy:
         self.hindsight = hindsight
         """Hindsight labels (``LearnerConfig.hindsight_auxiliary_weight``): each transition is stored
         unlabelled and labelled when its episode ends (``train.hindsight_labels``); None: none."""
+        self.distance_to_go = learner.config.distance_to_go_weight > 0
+        """Distance-to-go labels (``LearnerConfig.distance_to_go_weight``): each transition is stored
+        unlabelled and labelled with the sum of its episode's rewards from its step on, when the
+        episode ends."""
         self.timer = timer or LoopTimer()
         self._streams: dict[int, _Stream] = {}
         self._due: list[int] = []
@@ -188,7 +192,7 @@ class LearnedPolicy:
             assert stream.q is not None
             stream.observation = observations[env]
             stream.privileged = self.privileged(infos[env])
-            if self.hindsight is not None:
+            if self.hindsight is not None or self.distance_to_go:
                 stream.record = stream.record or EpisodeRecord()
                 stream.record.see(infos[env])
             # stored as executed: a wrapper changing an entry (RandomCameras) changes it here
@@ -232,9 +236,12 @@ class LearnedPolicy:
                     self._due += [env] * (learner.updates_due - due)
                     if record is not None:  # the serial add() gave it: the buffer's last
                         record.stored.append((mode, learner.buffers[mode].added - 1))
-                if ended and record is not None and self.hindsight is not None:
+                if ended and record is not None:
                     record.see(step.info)
-                    record.label(self.hindsight, learner.buffers, success=step.terminated)
+                    if self.hindsight is not None:
+                        record.label(self.hindsight, learner.buffers, success=step.terminated)
+                    if self.distance_to_go:
+                        record.label_to_go(learner.buffers)
             if ended:
                 stream.record = None
             stream.mode, stream.q, stream.features = next_modes[env], None if ended else next_q[env], next_features[env]

@@ -60,8 +60,8 @@ def test_the_reconstruction_has_the_images_shape_less_what_the_poolings_drop(hei
     the part they kept (80 // 8 * 8 = 80 rows of 81, 72 columns of 78)."""
     network = QNetwork(layout(image=(height, width, 1)), NetworkConfig(), decoder=True)
     images = torch.zeros((2, height, width, 1), dtype=torch.uint8)
-    q, predicted, reconstructed = network.forward_for_training(images, torch.zeros((2, 7)))
-    assert predicted is None and q.shape == (2, 8, 3)
+    q, predicted, reconstructed, reward, to_go = network.forward_for_training(images, torch.zeros((2, 7)))
+    assert predicted is None and reward is None and to_go is None and q.shape == (2, 8, 3)
     assert reconstructed is not None and reconstructed.shape == (2, 1, height // 8 * 8, width // 8 * 8)
     assert network.decoder is not None and network.decoder.output_shape == reconstructed.shape[1:]
     assert network.decoder.target(images).shape == reconstructed.shape

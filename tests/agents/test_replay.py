@@ -91,4 +91,5 @@ def test_batch_stacks_exactly_the_transition_fields_and_storage_follows_their_ty
         "next_mode": ("int64", ()),
         "steps": ("int64", ()),
         "privileged": ("float32", (2,)),
+        "to_go": ("float32", ()),
     }
