@@ -304,6 +304,11 @@ class QNetwork(nn.Module):
         offsets = torch.tensor(self._action_offsets, device=actions.device)
         return codes.scatter_(1, actions + offsets, 1.0)
 
+    def head_inputs(self, images: Tensor, joints: Tensor) -> Tensor:
+        """What every head reads: the trunk's features beside the scaled joint angles (B, features);
+        a probe of what the trunk has learned reads them too (``benchmarks/reward_targets.py``)."""
+        return self._inputs(images, joints)
+
     def _inputs(self, images: Tensor, joints: Tensor) -> Tensor:
         """What every head reads: the trunk's features beside the scaled joint angles (B, features)."""
         scaled_joints = (joints - self.joint_mid) / self.joint_half
