@@ -20,14 +20,11 @@ from marl_switch.agents.hindsight import label_episode
 from marl_switch.agents.presets import learner_preset
 from marl_switch.agents.replay import ReplayBuffer
 from marl_switch.agents.switching_dqn import labelled_mse
-from marl_switch.envs.system import SystemView
 from marl_switch.sim.scene import CUBE_CENTER_Z
 from marl_switch.train.config import TrainConfig
-from marl_switch.train.episode import run_episode
-from marl_switch.train.policy import LearnedPolicy
-from marl_switch.train.trainer import build_env, build_policy, train
+from marl_switch.train.trainer import train
 from tests.agents.helpers import transition
-from tests.train.helpers import FAST, fast
+from tests.train.helpers import FAST, fast, one_learning_episode
 
 HINDSIGHT = dataclasses.replace(FAST.learner, hindsight_auxiliary_weight=0.1)
 
@@ -64,30 +61,11 @@ def test_a_finished_episode_is_labelled_from_its_rewards_and_tip_path_alone(monk
     workspace; the labels lie near the true cube (the fit works on the env's own rewards), and they
     are not the true cube (which the policy never reads)."""
     config = fast(variant="head", learner=HINDSIGHT)
-    env = build_env(config)
-    policy = build_policy(config, SystemView(env), np.random.default_rng(0))
-    assert isinstance(policy, LearnedPolicy) and policy.hindsight is not None and policy.privileged_bounds is None
-    agent = env.possible_agents[0]
-    tips, cubes, rewards = [], [], []
-    real_reset, real_step = env.reset, env.step
-
-    def recording_reset(**kwargs):
-        observations, infos = real_reset(**kwargs)
-        tips.append(np.array(infos[agent]["end_effector"]))
-        cubes.append(np.array(infos[agent]["cube"][:2]))
-        return observations, infos
-
-    def recording_step(actions):
-        result = real_step(actions)
-        tips.append(np.array(result[4][agent]["end_effector"]))
-        cubes.append(np.array(result[4][agent]["cube"][:2]))
-        rewards.append(np.float32(result[1][agent]))  # as the buffer keeps a reward
-        return result
-
-    monkeypatch.setattr(env, "reset", recording_reset)
-    monkeypatch.setattr(env, "step", recording_step)
-    run_episode(SystemView(env), policy, episode=0, env_seed=2, epsilon=1.0, learn=True, total_steps=0)
-    env.close()
+    policy, recorded = one_learning_episode(config, monkeypatch)
+    assert policy.hindsight is not None and policy.privileged_bounds is None
+    tips = [np.array(info["end_effector"]) for info in recorded.infos]
+    cubes = [np.array(info["cube"][:2]) for info in recorded.infos]
+    rewards = recorded.rewards
     steps = FAST.env.max_cycles
     assert len(rewards) == steps  # the episode ran to the time limit (no success)
     setup = policy.hindsight

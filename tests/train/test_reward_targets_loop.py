@@ -11,11 +11,9 @@ import dataclasses
 
 import numpy as np
 
-from marl_switch.envs.system import SystemView
-from marl_switch.train.episode import run_episode
 from marl_switch.train.policy import LearnedPolicy
-from marl_switch.train.trainer import build_env, build_policy, train
-from tests.train.helpers import FAST, fast
+from marl_switch.train.trainer import train
+from tests.train.helpers import FAST, fast, one_learning_episode
 
 TO_GO = dataclasses.replace(FAST.learner, distance_to_go_weight=0.1)
 
@@ -24,33 +22,16 @@ def test_a_finished_episode_labels_each_step_with_the_sum_of_its_rewards_from_th
     """d_k - d_T from the env's own tip and cube distances, recomputed here, equals the stored label
     of x_k (up to float32 rounding of the rewards); the labels arrive when the episode ends."""
     config = fast(variant="head", learner=TO_GO)
-    env = build_env(config)
-    policy = build_policy(config, SystemView(env), np.random.default_rng(0))
-    assert isinstance(policy, LearnedPolicy) and policy.distance_to_go and policy.hindsight is None
-    agent = env.possible_agents[0]
-    distances: list[float] = []
     unlabelled_before_the_end: list[bool] = []
-    real_reset, real_step = env.reset, env.step
+
+    def look(policy: LearnedPolicy) -> None:
+        stored = policy.learner.buffers["head"].state_dict()["arrays"]["to_go"]
+        unlabelled_before_the_end.append(bool(np.isnan(stored).all()))
+
+    policy, recorded = one_learning_episode(config, monkeypatch, before_step=look)
+    assert policy.distance_to_go and policy.hindsight is None
+    distances = [float(np.linalg.norm(np.asarray(i["cube"]) - np.asarray(i["end_effector"]))) for i in recorded.infos]
     buffer = policy.learner.buffers["head"]
-
-    def distance(info) -> float:
-        return float(np.linalg.norm(np.asarray(info["cube"]) - np.asarray(info["end_effector"])))
-
-    def recording_reset(**kwargs):
-        observations, infos = real_reset(**kwargs)
-        distances.append(distance(infos[agent]))
-        return observations, infos
-
-    def recording_step(actions):
-        unlabelled_before_the_end.append(bool(np.isnan(buffer.state_dict()["arrays"]["to_go"]).all()))
-        result = real_step(actions)
-        distances.append(distance(result[4][agent]))
-        return result
-
-    monkeypatch.setattr(env, "reset", recording_reset)
-    monkeypatch.setattr(env, "step", recording_step)
-    run_episode(SystemView(env), policy, episode=0, env_seed=2, epsilon=1.0, learn=True, total_steps=0)
-    env.close()
     steps = FAST.env.max_cycles
     assert len(distances) == steps + 1 and all(unlabelled_before_the_end)
     stored = buffer.state_dict()["arrays"]["to_go"]
