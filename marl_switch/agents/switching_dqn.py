@@ -125,6 +125,10 @@ def labelled_mse(predicted: Tensor, labels: Tensor) -> Tensor:
     return functional.mse_loss(predicted[rows], labels[rows])
 
 
+TargetScales = dict[str, tuple[float, float]]
+"""Auxiliary target name (``reward``, ``to_go``) -> the (mean, standard deviation) it is standardised by."""
+
+
 class AuxiliaryLosses(NamedTuple):
     """The mean squared error of each auxiliary output of one update (None: the network has none)."""
 
@@ -312,10 +316,14 @@ class SwitchingDQN:
             self._publish()
         if not due:
             return losses
-        # sampled here, in the loop's thread, so the replay RNG is drawn in a fixed order
-        batches = [(mode, self._sample(mode)) for mode in due]
+        # sampled here, in the loop's thread, so the replay RNG is drawn in a fixed order, and the
+        # targets' scales are read while no store changes the buffer
+        batches = []
+        for mode in due:
+            batch = self._sample(mode)
+            batches.append((mode, batch, self.target_scales(mode)))
         if wait:
-            losses += [self.update(mode, batch) for mode, batch in batches]
+            losses += [self.update(mode, batch, scales) for mode, batch, scales in batches]
             self._publish()
         else:
             self._background = _BackgroundUpdates(self, batches)
@@ -333,13 +341,17 @@ class SwitchingDQN:
                 for acting, online in zip(self.acting[mode].parameters(), self.online[mode].parameters(), strict=True):
                     acting.copy_(online)
 
-    def update(self, mode: str, batch: Batch) -> float:
+    def update(self, mode: str, batch: Batch, scales: TargetScales | None = None) -> float:
         """One gradient step of ``mode``'s network on ``batch``, then its soft target update.
+
+        ``scales``: the reward and distance-to-go targets' standardisers (``target_scales``, read
+        when the batch was drawn: a background update must not read a buffer the loop is filling);
+        None reads them now.
 
         Returns the TD loss (the weighted mean of ``errors``), the same quantity with or without
         the auxiliary losses (position, reconstruction, reward, distance to go), which are added to
         what the step minimises only."""
-        errors, auxiliary = self._losses(mode, batch)
+        errors, auxiliary = self._losses(mode, batch, scales=scales)
         loss = (errors * self._loss_weights).mean()
         total = loss
         for weight, term in (
@@ -391,15 +403,24 @@ class SwitchingDQN:
             raise ValueError("this learner has no image decoder (LearnerConfig.reconstruction_weight is 0)")
         return self.auxiliary_error(mode, batch, "reconstruction")
 
-    def standardised(self, mode: str, name: str, values: NDArray[np.float32]) -> Tensor:
-        """``values`` of field ``name`` (reward or to_go) standardised by what ``mode``'s buffer holds
-        (``ReplayBuffer.standardiser``), as the reward and distance-to-go heads regress them."""
-        mean, scale = self.buffers[mode].standardiser(name)
+    def target_scales(self, mode: str) -> TargetScales:
+        """The (mean, standard deviation) of each standardised auxiliary target the learner has
+        (``reward``, ``to_go``) over what ``mode``'s buffer holds now (``ReplayBuffer.standardiser``);
+        empty without reward prediction and distance-to-go."""
+        wanted = {"reward": self.config.reward_prediction_weight, "to_go": self.config.distance_to_go_weight}
+        return {name: self.buffers[mode].standardiser(name) for name, weight in wanted.items() if weight > 0}
+
+    def standardised(self, scales: TargetScales, name: str, values: NDArray[np.float32]) -> Tensor:
+        """``values`` of field ``name`` (reward or to_go) standardised by ``scales[name]``, as the
+        reward and distance-to-go heads regress them."""
+        mean, scale = scales[name]
         return torch.from_numpy(((values.astype(np.float64) - mean) / scale).astype(np.float32)).to(self.device)
 
-    def _losses(self, mode: str, batch: Batch, *, auxiliary: bool = True) -> tuple[Tensor, AuxiliaryLosses]:
+    def _losses(
+        self, mode: str, batch: Batch, *, auxiliary: bool = True, scales: TargetScales | None = None
+    ) -> tuple[Tensor, AuxiliaryLosses]:
         """``errors`` and the mean squared error of each auxiliary output the network has, from one
-        forward pass (``auxiliary=False``: the Q-values' pass alone)."""
+        forward pass (``auxiliary=False``: the Q-values' pass alone); ``scales`` as ``update``'s."""
         device = self.device
         images = torch.from_numpy(batch.image).to(device)
         joints = torch.from_numpy(batch.joints).to(device)
@@ -415,6 +436,7 @@ class SwitchingDQN:
         errors = functional.huber_loss(q_taken, self.targets(batch), delta=self.config.huber_delta, reduction="none")
         if outputs is None:
             return errors, AuxiliaryLosses()
+        scales = self.target_scales(mode) if scales is None else scales
         position = reconstruction = reward = to_go = None
         if outputs.position is not None:
             labels = torch.from_numpy(batch.privileged).to(device)
@@ -425,9 +447,9 @@ class SwitchingDQN:
         if outputs.reconstruction is not None and network.decoder is not None:
             reconstruction = functional.mse_loss(outputs.reconstruction, network.decoder.target(images))
         if outputs.reward is not None:
-            reward = functional.mse_loss(outputs.reward, self.standardised(mode, "reward", batch.reward))
+            reward = functional.mse_loss(outputs.reward, self.standardised(scales, "reward", batch.reward))
         if outputs.to_go is not None:  # unlabelled rows hold NaN, and stay NaN standardised
-            labels = self.standardised(mode, "to_go", batch.to_go).unsqueeze(1)
+            labels = self.standardised(scales, "to_go", batch.to_go).unsqueeze(1)
             to_go = labelled_mse(outputs.to_go.unsqueeze(1), labels)
         return errors, AuxiliaryLosses(position, reconstruction, reward, to_go)
 
@@ -537,19 +559,19 @@ class _BackgroundUpdates:
 
     Torch releases the GIL in its kernels, so the thread's forward and backward passes run
     while the loop's thread acts on the acting networks, which the thread never touches. The
-    batches were drawn before it started; ``join`` waits for it and returns its losses (or
-    raises its error)."""
+    batches (and their targets' scales) were drawn before it started; ``join`` waits for it and
+    returns its losses (or raises its error)."""
 
-    def __init__(self, learner: SwitchingDQN, batches: list[tuple[str, Batch]]) -> None:
+    def __init__(self, learner: SwitchingDQN, batches: list[tuple[str, Batch, TargetScales]]) -> None:
         self._losses: list[float] = []
         self._error: BaseException | None = None
         self._thread = threading.Thread(target=self._run, args=(learner, batches), name="marl-switch-update")
         self._thread.start()
 
-    def _run(self, learner: SwitchingDQN, batches: list[tuple[str, Batch]]) -> None:
+    def _run(self, learner: SwitchingDQN, batches: list[tuple[str, Batch, TargetScales]]) -> None:
         try:
-            for mode, batch in batches:
-                self._losses.append(learner.update(mode, batch))
+            for mode, batch, scales in batches:
+                self._losses.append(learner.update(mode, batch, scales))
         except BaseException as error:  # raised in the loop's thread by join()
             self._error = error
 

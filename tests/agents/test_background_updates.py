@@ -51,7 +51,7 @@ def test_a_failing_background_update_is_raised_in_the_loop(monkeypatch):
     dqn = learner(batch_size=2, background_updates=True)
     _store(dqn, np.random.default_rng(1), 2)
 
-    def broken(mode, batch):
+    def broken(mode, batch, scales=None):
         raise RuntimeError("the update broke")
 
     monkeypatch.setattr(dqn, "update", broken)

@@ -177,7 +177,14 @@ class TableQ(nn.Module):
     valid: Tensor
 
     def __init__(
-        self, layout: HeadLayout, config: object, *, trunk_autocast: object = None, decoder: bool = False
+        self,
+        layout: HeadLayout,
+        config: object,
+        *,
+        trunk_autocast: object = None,
+        decoder: bool = False,
+        reward_head: bool = False,
+        to_go_head: bool = False,
     ) -> None:
         super().__init__()
         self.theta = nn.Parameter(0.1 * torch.arange(layout.max_actions, dtype=torch.float32).repeat(layout.n_heads, 1))

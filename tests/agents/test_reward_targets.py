@@ -190,3 +190,26 @@ def test_bad_settings_are_refused_by_name_and_useless_ones_dropped():
         assert run.reward_prediction_weight == 0 and run.distance_to_go_weight == 0
     with pytest.raises(ValueError, match="this learner has no reward output"):
         reward_learner().auxiliary_error("head", None, "reward")  # type: ignore[arg-type]
+
+
+def test_an_update_standardises_by_the_scales_read_when_its_batch_was_drawn():
+    """A background update runs while the loop stores more transitions: it must use the scales
+    read with its batch (``learn_due`` passes them), not the buffer's when it runs. Two learners
+    with the same weights and batch, one whose buffer has grown since, move the same way."""
+    rng = np.random.default_rng(5)
+    kept, grown = reward_learner(reward=0.1, batch_size=8), reward_learner(reward=0.1, batch_size=8)
+    for k in range(16):
+        item = dataclasses.replace(transition(rng), reward=0.01 * k)
+        kept.buffers["head"].add(item)
+        grown.buffers["head"].add(item)
+    batch = kept.buffers["head"].sample(8)
+    scales = kept.target_scales("head")
+    assert set(scales) == {"reward"}
+    for _ in range(16):  # stored after the batch was drawn: other statistics
+        grown.buffers["head"].add(dataclasses.replace(transition(rng), reward=1.0))
+    assert grown.target_scales("head") != scales
+    kept.update("head", batch, scales)
+    grown.update("head", batch, scales)
+    for name, value in kept.online["head"].state_dict().items():
+        assert torch.equal(value, grown.online["head"].state_dict()[name]), name
+    assert reward_learner().target_scales("head") == {}  # nothing to standardise without the heads
