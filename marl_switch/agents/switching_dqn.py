@@ -383,14 +383,7 @@ class SwitchingDQN:
         [0, 1]), ``reward`` or ``to_go`` (standardised units; to_go over the labelled rows)."""
         if term not in AuxiliaryLosses._fields:
             raise ValueError(f"auxiliary_error measures one of {list(AuxiliaryLosses._fields)}, got {term!r}")
-        config = self.config
-        present = {
-            "position": self.layout.privileged_size > 0,
-            "reconstruction": config.reconstruction_weight > 0,
-            "reward": config.reward_prediction_weight > 0,
-            "to_go": config.distance_to_go_weight > 0,
-        }
-        if not present[term]:
+        if not self._outputs()[term]:
             raise ValueError(f"this learner has no {term} output ({AUXILIARY_WEIGHTS[term]})")
         with torch.no_grad():
             value = getattr(self._losses(mode, batch)[1], term)
@@ -453,14 +446,20 @@ class SwitchingDQN:
             to_go = labelled_mse(outputs.to_go.unsqueeze(1), labels)
         return errors, AuxiliaryLosses(position, reconstruction, reward, to_go)
 
+    def _outputs(self) -> dict[str, bool]:
+        """Which auxiliary outputs (``AuxiliaryLosses``' fields) the networks have."""
+        config = self.config
+        return {
+            "position": self.layout.privileged_size > 0,
+            "reconstruction": config.reconstruction_weight > 0,
+            "reward": config.reward_prediction_weight > 0,
+            "to_go": config.distance_to_go_weight > 0,
+        }
+
     @property
     def _auxiliary_outputs(self) -> bool:
-        """Whether an update needs ``forward_for_training`` (some auxiliary output has a weight)."""
-        config = self.config
-        return bool(self.layout.privileged_size) or any(
-            weight > 0
-            for weight in (config.reconstruction_weight, config.reward_prediction_weight, config.distance_to_go_weight)
-        )
+        """Whether an update needs ``forward_for_training`` (the networks have an auxiliary output)."""
+        return any(self._outputs().values())
 
     @torch.no_grad()
     def targets(self, batch: Batch) -> Tensor:
