@@ -33,6 +33,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
+from marl_switch.agents.presets import describe
 from marl_switch.envs.config import SawyerSwitchConfig
 from marl_switch.experiments.diagnose import LABELS as REFERENCE_LABELS
 from marl_switch.experiments.fault_use import faulty_flags
@@ -92,6 +93,13 @@ class Task:
         """The task's env, as its first run recorded it."""
         run = next(run for runs in self.arms.values() for run in runs)
         return config_io.load_json(TrainConfig, run.path.config).env
+
+    @cached_property
+    def learners(self) -> list[str]:
+        """Each learner config its runs recorded, as ``agents.presets.describe`` names it (one, in a
+        study whose arms differ only in the sensors)."""
+        runs = (run for runs in self.arms.values() for run in runs)
+        return sorted({describe(config_io.load_json(TrainConfig, run.path.config).learner) for run in runs})
 
     @cached_property
     def title(self) -> str:
@@ -450,7 +458,8 @@ def study_page(root: Path) -> list[Path]:
         final, final_rows = final_section(task)
         speed, speed_rows = speed_section(task)
         camera, camera_rows = camera_section(task)
-        lines += [f"## Task `{task.title}` ({task.name}/)", "", "### Final performance", "",
+        lines += [f"## Task `{task.title}` ({task.name}/)", "", f"Learner: {'; '.join(task.learners)}.", "",
+                  "### Final performance", "",
                   *final, "", "### Learning speed", "", *speed, "", "### Camera use", "", *camera, ""]  # fmt: skip
         lines += ["### Verdict", "", *verdict_lines(task), ""]
         sizing = power_section(task)

@@ -91,6 +91,10 @@ def test_plot_on_a_folder_of_task_folders_writes_the_study_page(tmp_path, capsys
     row = next(line for line in page.splitlines() if line.startswith("| state switching (privileged training), final"))
     assert row.endswith(" | " + ", ".join(f"{value:.3f}" for value in online) + " |")
     assert "| head camera only | 2 |" in page  # faults-check's replay learner: not labelled
+    # each task names its learner, from its runs' config.json (privileged-avx512: replay's 8 updates
+    # per trigger, the position head and policy averaging; faults-check: replay's alone)
+    assert page.count("\nLearner: learner preset 'privileged-averaged'.\n") == 1
+    assert page.count("\nLearner: learner preset 'replay'.\n") == 1
     for line in (line for line in page.splitlines() if line.startswith("- switching against hand, reward")):
         assert "**decided, switching higher**" in line or "**not decided**" in line  # a verdict, either way
     assert page.count("- switching against head, reward (m): **") == 2  # one verdict per task
