@@ -231,26 +231,47 @@ VISIBILITY = (("neither", 0, 0), ("head only", 1, 0), ("hand only", 0, 1), ("bot
 """Which cameras see the cube at a step: label, head visible, hand visible."""
 
 
+VISIBLE_SUFFIX = "_visible"
+"""A step row's line-of-sight column for camera NAME is ``NAME_visible`` (1: the camera sees the cube)."""
+DISTANCE_BINS = 6
+"""The camera-use figures bin steps by tip-to-cube distance into this many quantiles of all their steps."""
+
+
+def visible_cameras(step: dict[str, str]) -> tuple[str, ...]:
+    """The cameras a step row records line of sight for (its ``NAME_visible`` columns), in column order."""
+    return tuple(key.removesuffix(VISIBLE_SUFFIX) for key in step if key.endswith(VISIBLE_SUFFIX))
+
+
+def _distance_bins(step_groups: dict[str, list[dict[str, str]]]) -> tuple[np.ndarray, list[str]]:
+    everything = np.array([float(step["distance"]) for steps in step_groups.values() for step in steps])
+    edges = np.quantile(everything, np.linspace(0, 1, DISTANCE_BINS + 1))
+    return edges, [f"{edges[index]:.2f}-{edges[index + 1]:.2f}" for index in range(len(edges) - 1)]
+
+
+def _bin_of(edges: np.ndarray, steps: Sequence[dict[str, str]]) -> np.ndarray:
+    distances = np.array([float(step["distance"]) for step in steps])
+    return np.clip(np.searchsorted(edges, distances, side="right") - 1, 0, len(edges) - 2)
+
+
 def plot_camera_usage(step_groups: dict[str, list[dict[str, str]]], path: Path) -> Path | None:
     """How often each camera-choosing variant (and the switching-perception controller) looks through
     the hand camera, against the tip-to-cube distance (sextiles of all their steps) and against
-    which cameras see the cube. A task without the head and hand cameras has no such figure (None)."""
+    which cameras see the cube. A task with other cameras than the head and the hand gets
+    ``plot_camera_shares`` instead; steps without line-of-sight columns, no figure (None)."""
     step_groups = {name: steps for name, steps in step_groups.items() if steps}
-    if not step_groups or any(
-        "hand_visible" not in steps[0] or "head_visible" not in steps[0] for steps in step_groups.values()
-    ):
+    cameras = {visible_cameras(steps[0]) for steps in step_groups.values()}
+    if not step_groups or len(cameras) != 1 or not next(iter(cameras)):
         return None
-    everything = np.array([float(step["distance"]) for steps in step_groups.values() for step in steps])
-    edges = np.quantile(everything, np.linspace(0, 1, 7))
+    if next(iter(cameras)) != CAMERA_NAMES:
+        return plot_camera_shares(step_groups, next(iter(cameras)), path)
+    edges, bin_names = _distance_bins(step_groups)
     figure = Figure(figsize=(11, 4.2))
     left, right = figure.subplots(1, 2)
     width = 0.8 / len(step_groups)
-    bin_names = [f"{edges[index]:.2f}-{edges[index + 1]:.2f}" for index in range(len(edges) - 1)]
     rows = []
     for offset, (name, steps) in enumerate(step_groups.items()):
-        distances = np.array([float(step["distance"]) for step in steps])
         hand = np.array([step["camera"] == "hand" for step in steps])
-        bins = np.clip(np.searchsorted(edges, distances, side="right") - 1, 0, len(edges) - 2)
+        bins = _bin_of(edges, steps)
         shift = (offset - (len(step_groups) - 1) / 2) * width  # this group's bar beside the others
         shares = []
         for index, bin_name in enumerate(bin_names):
@@ -280,6 +301,49 @@ def plot_camera_usage(step_groups: dict[str, list[dict[str, str]]], path: Path) 
     figure.tight_layout()
     save_png(figure, path)
     atomic_write_text(path.with_suffix(".csv"), csv_text(("variant", "by", "group", "hand_share", "steps"), rows))
+    return path
+
+
+def plot_camera_shares(step_groups: dict[str, list[dict[str, str]]], cameras: Sequence[str], path: Path) -> Path:
+    """Camera use with any set of cameras: the share of steps each camera-choosing variant (and
+    the switching-perception controller) spends on each camera, and, against the tip-to-cube
+    distance (sextiles of all their steps), the share of steps on a camera that sees the cube,
+    counted over the steps on which at least one camera does (``NAME_visible``)."""
+    edges, bin_names = _distance_bins(step_groups)
+    figure = Figure(figsize=(11, 4.2))
+    left, right = figure.subplots(1, 2)
+    width = 0.8 / len(step_groups)
+    rows = []
+    for offset, (name, steps) in enumerate(step_groups.items()):
+        chosen = np.array([step["camera"] for step in steps])
+        seen = np.array([[int(step[camera + VISIBLE_SUFFIX]) for camera in cameras] for step in steps], dtype=bool)
+        sees = seen[np.arange(len(steps)), [cameras.index(camera) for camera in chosen]]
+        shift = (offset - (len(step_groups) - 1) / 2) * width  # this group's bar beside the others
+        label = f"{label_of(name)} ({len(steps)} steps)"
+        shares = [float(np.mean(chosen == camera)) for camera in cameras]
+        rows += [(name, "camera", camera, share, len(steps)) for camera, share in zip(cameras, shares, strict=True)]
+        left.bar(np.arange(len(cameras)) + shift, shares, width=width, color=color_of(name), label=label)
+        bins = _bin_of(edges, steps)
+        values = []
+        for index, bin_name in enumerate(bin_names):
+            counted = (bins == index) & seen.any(axis=1)
+            values.append(float(sees[counted].mean()) if counted.any() else math.nan)
+            rows.append((name, "distance, chosen camera sees the cube", bin_name, values[-1], int(counted.sum())))
+        right.bar(np.arange(len(bin_names)) + shift, values, width=width, color=color_of(name), label=label)
+    left.set_xticks(range(len(cameras)), list(cameras), fontsize=8)
+    right.set_xticks(range(len(bin_names)), bin_names, rotation=30, fontsize=8)
+    left.set_xlabel("camera")
+    left.set_ylabel("share of steps on the camera")
+    right.set_xlabel("tip-to-cube distance (m)")
+    right.set_ylabel("share on a camera that sees the cube\n(steps on which one does)")
+    for axis in (left, right):
+        axis.set_ylim(0, 1)
+        axis.grid(alpha=0.3, axis="y")
+    right.legend(fontsize=7)
+    figure.suptitle("Camera chosen (greedy evaluation episodes)")
+    figure.tight_layout()
+    save_png(figure, path)
+    atomic_write_text(path.with_suffix(".csv"), csv_text(("variant", "by", "group", "share", "steps"), rows))
     return path
 
 
