@@ -253,6 +253,20 @@ def _bin_of(edges: np.ndarray, steps: Sequence[dict[str, str]]) -> np.ndarray:
     return np.clip(np.searchsorted(edges, distances, side="right") - 1, 0, len(edges) - 2)
 
 
+def _save_camera_figure(figure: Figure, path: Path, header: Sequence[str], rows: Sequence[Sequence[object]]) -> Path:
+    """Both camera-use figures' share axes (0 to 1), legend and title, then the figure and its CSV."""
+    left, right = figure.axes
+    for axis in (left, right):
+        axis.set_ylim(0, 1)
+        axis.grid(alpha=0.3, axis="y")
+    right.legend(fontsize=7)
+    figure.suptitle("Camera chosen (greedy evaluation episodes)")
+    figure.tight_layout()
+    save_png(figure, path)
+    atomic_write_text(path.with_suffix(".csv"), csv_text(header, rows))
+    return path
+
+
 def plot_camera_usage(step_groups: dict[str, list[dict[str, str]]], path: Path) -> Path | None:
     """How often each camera-choosing variant (and the switching-perception controller) looks through
     the hand camera, against the tip-to-cube distance (sextiles of all their steps) and against
@@ -293,15 +307,7 @@ def plot_camera_usage(step_groups: dict[str, list[dict[str, str]]], path: Path) 
     left.set_xlabel("tip-to-cube distance (m)")
     left.set_ylabel("share of steps on the hand camera")
     right.set_xlabel("cameras that see the cube")
-    for axis in (left, right):
-        axis.set_ylim(0, 1)
-        axis.grid(alpha=0.3, axis="y")
-    right.legend(fontsize=7)
-    figure.suptitle("Camera chosen (greedy evaluation episodes)")
-    figure.tight_layout()
-    save_png(figure, path)
-    atomic_write_text(path.with_suffix(".csv"), csv_text(("variant", "by", "group", "hand_share", "steps"), rows))
-    return path
+    return _save_camera_figure(figure, path, ("variant", "by", "group", "hand_share", "steps"), rows)
 
 
 def plot_camera_shares(step_groups: dict[str, list[dict[str, str]]], cameras: Sequence[str], path: Path) -> Path:
@@ -336,15 +342,7 @@ def plot_camera_shares(step_groups: dict[str, list[dict[str, str]]], cameras: Se
     left.set_ylabel("share of steps on the camera")
     right.set_xlabel("tip-to-cube distance (m)")
     right.set_ylabel("share on a camera that sees the cube\n(steps on which one does)")
-    for axis in (left, right):
-        axis.set_ylim(0, 1)
-        axis.grid(alpha=0.3, axis="y")
-    right.legend(fontsize=7)
-    figure.suptitle("Camera chosen (greedy evaluation episodes)")
-    figure.tight_layout()
-    save_png(figure, path)
-    atomic_write_text(path.with_suffix(".csv"), csv_text(("variant", "by", "group", "share", "steps"), rows))
-    return path
+    return _save_camera_figure(figure, path, ("variant", "by", "group", "share", "steps"), rows)
 
 
 CLOSED_LOOP_PANELS = (
