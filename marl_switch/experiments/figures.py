@@ -16,6 +16,7 @@ import math
 import statistics
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -74,11 +75,7 @@ never stand in for a learner without position labels."""
 
 def trained_with_privileged(runs: Sequence[Run]) -> bool:
     """Whether any of ``runs`` ran privileged training, by its ``config.json`` (the learner that ran)."""
-    return any(
-        config_io.load_json(TrainConfig, run.path.config).run_learner.privileged_auxiliary_weight > 0
-        for run in runs
-        if run.path.config.is_file()
-    )
+    return any(run.config is not None and run.config.run_learner.privileged_auxiliary_weight > 0 for run in runs)
 
 
 def group_label(name: str, runs: Sequence[Run]) -> str:
@@ -101,6 +98,11 @@ class Run:
     metrics: list[dict[str, float]]
     evaluation: list[dict[str, float]]
     steps: list[dict[str, str]]
+
+    @cached_property
+    def config(self) -> TrainConfig | None:
+        """The config the run recorded (``config.json``, read once), None where it has none."""
+        return config_io.load_json(TrainConfig, self.path.config) if self.path.config.is_file() else None
 
 
 def in_episode_order(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -273,11 +275,11 @@ def plot_camera_usage(step_groups: dict[str, list[dict[str, str]]], path: Path) 
     which cameras see the cube. A task with other cameras than the head and the hand gets
     ``plot_camera_shares`` instead; steps without line-of-sight columns, no figure (None)."""
     step_groups = {name: steps for name, steps in step_groups.items() if steps}
-    cameras = {visible_cameras(steps[0]) for steps in step_groups.values()}
-    if not step_groups or len(cameras) != 1 or not next(iter(cameras)):
-        return None
-    if next(iter(cameras)) != CAMERA_NAMES:
-        return plot_camera_shares(step_groups, next(iter(cameras)), path)
+    camera_sets = {visible_cameras(steps[0]) for steps in step_groups.values()}
+    if len(camera_sets) != 1 or not (cameras := camera_sets.pop()):
+        return None  # no groups, groups that disagree, or no line-of-sight columns
+    if cameras != CAMERA_NAMES:
+        return plot_camera_shares(step_groups, cameras, path)
     edges, bin_names = _distance_bins(step_groups)
     figure = Figure(figsize=(11, 4.2))
     left, right = figure.subplots(1, 2)

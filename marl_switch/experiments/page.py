@@ -14,8 +14,6 @@ from marl_switch.experiments import power, verdicts
 from marl_switch.experiments.diagnose import is_camera_controller
 from marl_switch.experiments.stats import Comparison, welch
 from marl_switch.results import ResultsDir, TransferDir
-from marl_switch.train import config_io
-from marl_switch.train.config import TrainConfig
 from marl_switch.train.variants import is_single_camera
 
 PAPER_EPISODES = 18000
@@ -54,7 +52,7 @@ def task_section(folder: ResultsDir, groups: dict[str, Any]) -> str:
     lines.append("|---|---|---|---|---|---|---|---|")
     tasks = set()
     for name, runs in groups.items():
-        config = config_io.load_json(TrainConfig, runs[0].path.config) if runs[0].path.config.is_file() else None
+        config = runs[0].config
         if config is None:
             continue
         tasks.add(task_of(config.env))

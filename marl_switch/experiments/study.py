@@ -58,7 +58,6 @@ from marl_switch.results import (
     read_numeric_rows,
     read_text_rows,
 )
-from marl_switch.train import config_io
 from marl_switch.train.closed_loop import summarize
 from marl_switch.train.config import TrainConfig
 from marl_switch.train.plots import moving_average
@@ -91,15 +90,18 @@ class Task:
     @cached_property
     def env(self) -> SawyerSwitchConfig:
         """The task's env, as its first run recorded it."""
-        run = next(run for runs in self.arms.values() for run in runs)
-        return config_io.load_json(TrainConfig, run.path.config).env
+        return self.configs[0].env
 
     @cached_property
     def learners(self) -> list[str]:
         """Each learner config its runs recorded, as ``agents.presets.describe`` names it (one, in a
         study whose arms differ only in the sensors)."""
-        runs = (run for runs in self.arms.values() for run in runs)
-        return sorted({describe(config_io.load_json(TrainConfig, run.path.config).learner) for run in runs})
+        return sorted({describe(config.learner) for config in self.configs})
+
+    @property
+    def configs(self) -> list[TrainConfig]:
+        """The configs its runs recorded (the runs without a ``config.json`` left out)."""
+        return [run.config for runs in self.arms.values() for run in runs if run.config is not None]
 
     @cached_property
     def title(self) -> str:
