@@ -48,8 +48,9 @@ DEFAULT_PRESET = "privileged-averaged"
 sections 7 and 11). It trains with the cube's position, which the reward is computed from wherever
 this learner trains (the paper's sections 3.1-3.2), and acts from images and joint angles alone;
 its results are labelled "privileged training". The best one without position labels is
-``--learner.preset hindsight`` (docs/learning.md section 12: closed-loop on 3 of 3 seeds, short
-of issue 42's p < 0.01 test, so not the default yet); the paper's is ``--learner.preset paper``."""
+``--learner.preset hindsight`` (docs/learning.md section 12: at 2000 episodes it meets issue 42's
+targets and earns at least what this one does; making it the default is issue 42's next step);
+the paper's is ``--learner.preset paper``."""
 
 
 def learner_preset(name: str) -> LearnerConfig:
