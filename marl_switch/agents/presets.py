@@ -43,14 +43,15 @@ privileged training."""
 
 PRESETS: tuple[str, ...] = tuple(PRESET_CHANGES)
 
-DEFAULT_PRESET = "privileged-averaged"
-"""The learner ``marl-switch train`` runs without flags: the best learner measured (docs/learning.md
-sections 7 and 11). It trains with the cube's position, which the reward is computed from wherever
-this learner trains (the paper's sections 3.1-3.2), and acts from images and joint angles alone;
-its results are labelled "privileged training". The best one without position labels is
-``--learner.preset hindsight`` (docs/learning.md section 12: at 2000 episodes it meets issue 42's
-targets and earns at least what this one does; making it the default is issue 42's next step);
-the paper's is ``--learner.preset paper``."""
+DEFAULT_PRESET = "hindsight"
+"""The learner ``marl-switch train`` runs without flags: the best learner measured that needs
+nothing but the reward and the arm's own kinematics (docs/learning.md section 12: at 2000
+episodes, 3 seeds, head-only and switching closed-loop on every seed and above the blind reach
+at p < 0.01, at least level with privileged training). Issue 42's rule made it the default: a
+learner that needs only the reward is the one that goes to a real robot. Its results are not
+privileged training. ``--learner.preset privileged-averaged`` is the learner that trains with the
+cube's position (``results/decisive`` ran it, labelled "privileged training"); the paper's is
+``--learner.preset paper``."""
 
 
 def learner_preset(name: str) -> LearnerConfig:

@@ -102,9 +102,10 @@ class TrainConfig:
     """Shape of each mode's Q-network."""
     learner: LearnerConfig = field(default_factory=lambda: learner_preset(DEFAULT_PRESET))
     """Constants of Algorithm 1 (its switcher reward follows ``variant``: ``run_learner``). By default
-    the ``privileged-averaged`` preset (``agents.presets``: 8 updates per trigger, privileged
-    training, policy averaging), the one that learned best; ``--learner.preset replay`` is the best
-    without position labels, ``--learner.preset paper`` the paper's."""
+    the ``hindsight`` preset (``agents.presets``: 8 updates per trigger, an auxiliary head trained on
+    cube positions fitted to each episode's rewards and tip path, policy averaging), the best
+    learner without position labels; ``--learner.preset privileged-averaged`` trains with the
+    cube's position, ``--learner.preset paper`` is the paper's."""
     checkpoint_every: int = 25
     """Episodes between checkpoints (one is always written at the end)."""
     tensorboard: bool = True
@@ -181,10 +182,10 @@ class TrainConfig:
 
     @property
     def run_learner(self) -> LearnerConfig:
-        """The learner that runs: its switcher reward is the variant's, and privileged training only
-        where the variant has an image trunk that learns. The auxiliary loss teaches that trunk
-        where the cube is; ``blind``, ``state`` and ``random`` have none, so the default learner
-        (which trains with it) runs them without it, and ``config.json``'s ``run`` says so."""
+        """The learner that runs: its switcher reward is the variant's, and its auxiliary losses only
+        where the variant has an image trunk that learns. They teach that trunk where the cube is;
+        ``blind``, ``state`` and ``random`` have none, so the default learner (which trains with
+        hindsight labels) runs them without, and ``config.json``'s ``run`` says so."""
         spec = self.variant_spec
         trains_a_trunk = spec.image_input and spec.learns
         return dataclasses.replace(

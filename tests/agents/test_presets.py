@@ -51,13 +51,13 @@ def test_the_default_learner_is_the_default_preset_and_train_says_so(tmp_path, c
     from marl_switch.train.config import TrainConfig
 
     assert TrainConfig().learner == learner_preset(DEFAULT_PRESET) != LearnerConfig()
-    assert DEFAULT_PRESET == "privileged-averaged"
+    assert DEFAULT_PRESET == "hindsight"  # issue 42: the best learner that needs only the reward
     assert learner_preset("replay").updates_per_trigger == 8
     argv = ["train", "--run-dir", str(tmp_path), "--episodes", "1", "--envs", "1", "--inline-env", "--no-progress",
             "--tensorboard", "false", "--env.max-cycles", "3", "--env.image-size", "16,16", "--network.conv-channels",
             "2,2", "--network.kernel-sizes", "3,3", "--network.head-hidden", "8,4"]  # fmt: skip
     assert cli.main(argv) == 0
-    assert capsys.readouterr().out.startswith("switching: learner preset 'privileged-averaged'\n")
+    assert capsys.readouterr().out.startswith("switching: learner preset 'hindsight'\n")
     assert cli.main([*argv[:2], str(tmp_path / "paper"), *argv[3:], "--learner.preset", "paper"]) == 0
     assert "switching: learner preset 'paper'" in capsys.readouterr().out
 
@@ -73,6 +73,9 @@ def test_the_privileged_presets_are_replay_with_the_auxiliary_loss_and_averaging
     assert describe(privileged) == "learner preset 'privileged'"
     assert describe(averaged) == "learner preset 'privileged-averaged'"
     assert TrainConfig(variant="switching", learner=privileged).run_learner.privileged_auxiliary_weight == 0.1
+    hindsight = learner_preset("hindsight")  # the same head and loss, trained on fitted labels instead
+    assert hindsight == dataclasses.replace(averaged, privileged_auxiliary_weight=0.0, hindsight_auxiliary_weight=0.1)
+    assert TrainConfig(variant="switching", learner=hindsight).run_learner.hindsight_auxiliary_weight == 0.1
 
 
 @pytest.mark.parametrize("variant", ["blind", "state", "random"])
@@ -84,15 +87,17 @@ def test_a_variant_without_an_image_trunk_runs_the_default_learner_without_the_a
     from marl_switch.train.config import TrainConfig
 
     config = TrainConfig(variant=variant)
-    assert config.learner.privileged_auxiliary_weight == 0.1  # what the user chose is stored
+    assert config.learner.hindsight_auxiliary_weight == 0.1  # what the user chose is stored
     assert config.run_learner == dataclasses.replace(
-        config.learner, privileged_auxiliary_weight=0.0, switcher_reward=config.run_learner.switcher_reward
+        config.learner, hindsight_auxiliary_weight=0.0, switcher_reward=config.run_learner.switcher_reward
     )
-    assert config.record()["run"]["learner"]["privileged_auxiliary_weight"] == 0.0
+    assert config.record()["run"]["learner"]["hindsight_auxiliary_weight"] == 0.0
+    privileged = TrainConfig(variant=variant, learner=learner_preset("privileged-averaged"))
+    assert privileged.record()["run"]["learner"]["privileged_auxiliary_weight"] == 0.0
     argv = ["train", "--variant", variant, "--run-dir", str(tmp_path), "--episodes", "1", "--envs", "1",
             "--inline-env", "--no-progress", "--tensorboard", "false", "--env.max-cycles", "3", "--env.image-size",
             "16,16", "--network.conv-channels", "2,2", "--network.kernel-sizes", "3,3", "--network.head-hidden",
             "8,4"]  # fmt: skip
     assert cli.main(argv) == 0
     first_line = capsys.readouterr().out.splitlines()[0]
-    assert first_line.startswith(f"{variant}: learner preset 'privileged-averaged' (this variant has no image trunk")
+    assert first_line.startswith(f"{variant}: learner preset 'hindsight' (this variant has no image trunk")
