@@ -30,7 +30,7 @@ REFUSED_ALONE: dict[str, Any] = {
     "learner.device": "cuda:7",  # no such GPU here
     "env.faults.head.noise_level": 30.0,  # a noise level needs kind 'noise'
     "env.faults.hand.noise_level": 30.0,
-    "learner.hindsight_auxiliary_weight": 0.1,  # the default learner's privileged labels train the head already
+    "learner.privileged_auxiliary_weight": 0.1,  # the default learner's hindsight labels train the head already
 }
 """Flags whose non-default values need another flag too (or a machine this is not): refused, by name."""
 EXPLICIT: dict[str, Any] = {
@@ -52,7 +52,7 @@ EXPLICIT: dict[str, Any] = {
     "learner.epsilon_start": 0.2,
     "learner.epsilon_min": 0.02,
     "learner.buffer_capacity": 4000,
-    "network.auxiliary_hidden": (64,),  # the default learner has the privileged head it shapes
+    "network.auxiliary_hidden": (64,),  # the default learner has the position head it shapes
 }
 
 
