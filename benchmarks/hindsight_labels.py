@@ -8,8 +8,9 @@ baseline is the prior, the centre of the cube's start distribution, which any le
 The episodes come from two behaviours a learner shows: ``random`` (every agent uniform, as at
 epsilon 1, the start of training) and ``reaching`` (the oracle reference controller with each
 joint's action replaced at random with probability 0.3, as a learner that has begun to reach).
-The axes: the cube's speed (``cube.max_speed``: still, the default 5 cm/s, twice that) and the
-stretch each fit sees (the whole episode, or a window of W steps centred on the labelled step).
+The axes: the cube's speed (``cube.max_speed``: still, the task's own, twice that; the default
+task's is 5 cm/s, the faults task's 15) and the stretch each fit sees (the whole episode, or a
+window of W steps centred on the labelled step).
 The last columns are the labels the learner trains on (``LearnerConfig.hindsight_*``:
 ``label_episode``, one fit per block of ``hindsight_window`` steps, blocks whose residual
 exceeds ``hindsight_max_residual`` unlabelled): their error over the labelled steps, the share
@@ -17,6 +18,7 @@ of steps labelled, and the fit's time per episode beside the time the episode to
 Rewards are rounded to float32, as the replay buffer stores them.
 
     python -m benchmarks.hindsight_labels --episodes 40
+    python -m benchmarks.hindsight_labels --episodes 20 --task faults   # another task preset
 """
 
 from __future__ import annotations
@@ -38,13 +40,15 @@ from marl_switch.control.interface import Controller
 from marl_switch.control.reaching import ArmModel
 from marl_switch.envs import sawyer_switch_v0
 from marl_switch.envs.config import SawyerSwitchConfig
+from marl_switch.envs.presets import TASK_PRESETS, task_preset
 from marl_switch.envs.sawyer_switch import SawyerSwitchEnv
 from marl_switch.sim.scene import CUBE_CENTER_Z
 from marl_switch.train.hindsight_labels import HindsightSetup
 
 WINDOWS = (None, 25, 10)
 """None: the whole episode; W: the W steps centred on the labelled step."""
-SPEEDS = (0.0, 0.05, 0.10)
+SPEED_FACTORS = (0.0, 1.0, 2.0)
+"""The cube speeds of the axis, as multiples of the task's own ``cube.max_speed``."""
 RANDOM_ACTION_SHARE = 0.3
 
 
@@ -144,11 +148,13 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--episodes", type=int, default=40)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--task", choices=sorted(TASK_PRESETS), default="default", help="the task preset played")
     args = parser.parse_args()
+    base = task_preset(args.task)
+    speeds = [factor * base.cube.max_speed for factor in SPEED_FACTORS]
     rows: list[dict[str, Any]] = []
-    settings = [(behaviour, speed) for behaviour in ("random", "reaching") for speed in SPEEDS]
+    settings = [(behaviour, speed) for behaviour in ("random", "reaching") for speed in speeds]
     for behaviour, speed in tqdm(settings, desc="settings", unit="setting"):
-        base = SawyerSwitchConfig()
         cube = dataclasses.replace(base.cube, max_speed=speed, model="static" if speed == 0 else base.cube.model)
         config = base.replace(cube=cube)
         episodes = play(config, behaviour, range(args.seed, args.seed + args.episodes))
@@ -173,7 +179,8 @@ def main() -> None:
         row["fit / episode (ms)"] = f"{fit_ms:.0f} / {play_ms:.0f}"
         rows.append(row)
     print(machine_line())
-    print(f"{args.episodes} episodes per setting (seeds {args.seed}..); label error per step, cm: median / 90th pct")
+    print(f"task {args.task!r}, {args.episodes} episodes per setting (seeds {args.seed}..)")
+    print("label error per step, cm: median / 90th pct")
     print()
     columns = [
         "behaviour",
