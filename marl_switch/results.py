@@ -7,14 +7,15 @@ A training run lives in one folder (``RunDir``)::
     RUN/evaluation.csv           greedy held-out episodes (experiments)
     RUN/evaluation_steps.csv     per-step camera, distance, visibility of those episodes
     RUN/timing.json              measured training seconds (experiments)
+    RUN/provenance.json          the code and numerics each training session ran on (train.provenance)
     RUN/tensorboard/             the metrics as TensorBoard scalars
     RUN/checkpoints/last.pt      everything needed to continue exactly
     RUN/training.png             the training curves
 
 and an experiment in a results folder (``ResultsDir``) whose ``runs/`` holds one
 ``VARIANT-seedS`` run folder per (variant, seed), with ``figures/``, ``summary.md``,
-``summary.csv``, ``experiment.json``, ``timing.md`` beside it and the transfer experiment
-in ``transfer/`` (``finetune/``, ``scratch/``, ``source/runs/``, ``transfer_summary.md``).
+``summary.csv``, ``verdicts.csv``, ``protocol.json``, ``experiment.json``, ``timing.md`` beside it and the
+transfer experiment in ``transfer/`` (``finetune/``, ``scratch/``, ``source/runs/``, ``transfer_summary.md``).
 
 Every module reads and writes these through this one, so a name is stated once. CSV
 files hold numbers as ``repr`` (the shortest text that reads back to the same float) and
@@ -157,6 +158,11 @@ class RunDir:
         return self.path / "timing.json"
 
     @property
+    def provenance(self) -> Path:
+        """One segment per training session: the code and numerics it ran on (``train.provenance``)."""
+        return self.path / "provenance.json"
+
+    @property
     def tensorboard(self) -> Path:
         return self.path / "tensorboard"
 
@@ -214,6 +220,16 @@ class ResultsDir:
     @property
     def summary_table(self) -> Path:
         return self.path / "summary.csv"
+
+    @property
+    def verdicts(self) -> Path:
+        """Every verdict of the folder's family with the numbers it rests on (``experiments.page``)."""
+        return self.path / "verdicts.csv"
+
+    @property
+    def protocol(self) -> Path:
+        """The verdict rule declared before the runs (``experiments.protocol``)."""
+        return self.path / "protocol.json"
 
     @property
     def manifest(self) -> Path:

@@ -2,7 +2,7 @@
 
 A run lives in one folder (``results.RunDir``): its config as it ran, one metrics row per
 episode (see EpisodeMetrics), TensorBoard scalars, the checkpoint that continues it
-exactly, and the training curves.
+exactly, the training curves, and the code and numerics each session ran on (``provenance``).
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ from marl_switch.envs.config import MAX_EXTRINSIC_REWARD, SawyerSwitchConfig
 from marl_switch.envs.sawyer_switch import SawyerSwitchEnv
 from marl_switch.envs.system import System, SystemView
 from marl_switch.results import CHECKPOINT, RunDir, atomic_write_text
-from marl_switch.train import config_io
+from marl_switch.train import config_io, provenance
 from marl_switch.train.checkpoint import CheckpointError, CheckpointWriter, load_checkpoint
 from marl_switch.train.closed_loop import ClosedLoopFigures, EpisodeTrace, pair_figures, summarize, twin_options
 from marl_switch.train.config import TWIN_SEED, TrainConfig
@@ -273,6 +273,8 @@ def _train(
             raise ConfigError(f"--init-from needs a learning variant, not {config.variant!r}")
         policy.load_weights(load_checkpoint(init_from)["policy"])
     atomic_write_text(files.config, json.dumps(config.record(), indent=2, sort_keys=True) + "\n")
+    if start < config.episodes:  # what this session trains on (after the learner set torch's threads)
+        provenance.record(run_dir, provenance.current(start))
 
     log = MetricsLog(
         files.metrics,
