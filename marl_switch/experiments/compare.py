@@ -12,8 +12,10 @@ from pathlib import Path
 from typing import Any
 
 import marl_switch
-from marl_switch.experiments.figures import Report, plot_all
+from marl_switch.experiments import protocol
+from marl_switch.experiments.figures import Report, comparison_pairs, plot_all
 from marl_switch.experiments.profiles import PROFILES, Profile
+from marl_switch.experiments.protocol import default_family
 from marl_switch.experiments.reference import run_reference
 from marl_switch.experiments.runs import RunSpec, default_workers, env_worker_per_run, run_all
 from marl_switch.results import ResultsDir, atomic_write_text, run_name
@@ -81,6 +83,19 @@ def write_manifest(results: Path, kind: str, profile: Profile, **fields: Any) ->
     atomic_write_text(path, json.dumps(manifest, indent=2) + "\n")
 
 
+def declare_protocol(results: Path, family: tuple[protocol.Comparison, ...], earlier: int) -> protocol.Protocol:
+    """The folder's verdict rule, written before its first run when it has none (``experiments.protocol``);
+    an existing one is kept as it is, and the comparisons it does not declare are named on stderr.
+    ``earlier``: the runs already in the folder (a protocol written after them says so)."""
+    command = " ".join(["marl-switch", *sys.argv[1:]]) if sys.argv else "run_comparison"
+    when = "before the first run" if earlier == 0 else f"after {earlier} runs already in the folder"
+    declared = f"protocol.json, declared {when}, by `{command}` at commit {git_commit()[:7]}"
+    rule, warnings = protocol.ensure(results, family, declared)
+    for warning in warnings:
+        print(f"warning: {warning}", file=sys.stderr)
+    return rule
+
+
 def comparison_specs(
     results: Path, profile: Profile, variants: Sequence[str], seeds: Sequence[int], base: TrainConfig, env_worker: bool
 ) -> list[RunSpec]:
@@ -140,6 +155,8 @@ def run_comparison(
     specs = comparison_specs(results, profile, variants, seeds, base or TrainConfig(), env_worker)
     results.mkdir(parents=True, exist_ok=True)
     write_manifest(results, "compare", profile, variants=list(variants), seeds=seeds, workers=workers)
+    family = default_family(variants, comparison_pairs(variants), transfer=False)
+    declare_protocol(results, family, earlier=sum(1 for _ in ResultsDir(results).runs()))
     run_all(specs, workers=workers, progress=progress, submit=submit)
     run_reference(results, (base or TrainConfig()).env, profile.evaluation_episodes, progress=progress)
     report = plot_all(results)

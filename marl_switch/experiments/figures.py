@@ -16,31 +16,30 @@ import math
 import statistics
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from functools import cached_property
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
 
+from marl_switch.experiments import aggregate
+from marl_switch.experiments.decision import Decision, load_protocol
 from marl_switch.experiments.diagnose import LABELS as REFERENCE_LABELS
 from marl_switch.experiments.diagnose import is_camera_controller
 from marl_switch.experiments.diagnose import label as reference_label
-from marl_switch.experiments.page import results_page
-from marl_switch.experiments.stats import ALPHA, Interval, mean_ci, welch
+from marl_switch.experiments.loading import Run, load_reference, load_runs, reference_means
+from marl_switch.experiments.page import decision_section, results_page, transfer_arms
+from marl_switch.experiments.protocol import METRICS, default_family
+from marl_switch.experiments.stats import Interval, mean_ci
 from marl_switch.results import (
     ResultsDir,
-    RunDir,
     atomic_write_bytes,
     atomic_write_text,
     csv_text,
-    read_numeric_rows,
     read_text_rows,
 )
 from marl_switch.sim.cameras import CAMERA_NAMES
-from marl_switch.train import config_io
 from marl_switch.train.closed_loop import summarize
-from marl_switch.train.config import TrainConfig
 from marl_switch.train.plots import moving_average
 from marl_switch.train.variants import VARIANT_SPECS, VARIANTS, is_single_camera, variant_color, variant_label
 
@@ -88,63 +87,6 @@ def color_of(name: str) -> str:
     if name == REFERENCE_STEPS:
         return "k"
     return TRANSFER_GROUPS[name][1] if name in TRANSFER_GROUPS else variant_color(name)
-
-
-@dataclass(frozen=True, kw_only=True)
-class Run:
-    variant: str
-    seed: int
-    path: RunDir
-    metrics: list[dict[str, float]]
-    evaluation: list[dict[str, float]]
-    steps: list[dict[str, str]]
-
-    @cached_property
-    def config(self) -> TrainConfig | None:
-        """The config the run recorded (``config.json``, read once), None where it has none."""
-        return config_io.load_json(TrainConfig, self.path.config) if self.path.config.is_file() else None
-
-
-def in_episode_order(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """Metrics rows by episode number: a run with several envs writes them in the order episodes ended."""
-    return sorted(rows, key=lambda row: row["episode"])
-
-
-def load_runs(folder: ResultsDir) -> dict[str, list[Run]]:
-    """Runs under ``folder`` grouped by variant, seeds in order."""
-    runs: dict[str, list[Run]] = {}
-    for variant, seed, run in folder.runs():
-        runs.setdefault(variant, []).append(
-            Run(
-                variant=variant,
-                seed=seed,
-                path=run,
-                metrics=in_episode_order(read_numeric_rows(run.metrics)),
-                evaluation=read_numeric_rows(run.evaluation) if run.evaluation.is_file() else [],
-                steps=read_text_rows(run.evaluation_steps) if run.evaluation_steps.is_file() else [],
-            )
-        )
-    for group in runs.values():
-        group.sort(key=lambda run: run.seed)
-    return runs
-
-
-def load_reference(folder: ResultsDir) -> dict[str, list[dict[str, float]]]:
-    """The reference controllers' evaluation episodes, by controller (empty when there are none)."""
-    path = folder.reference.episodes
-    if not path.is_file():
-        return {}
-    by_controller: dict[str, list[dict[str, float]]] = {}
-    for row in read_text_rows(path):
-        by_controller.setdefault(row["controller"], []).append(
-            {key: float(value) for key, value in row.items() if key != "controller"}
-        )
-    return by_controller
-
-
-def reference_means(reference: dict[str, list[dict[str, float]]], column: str) -> dict[str, float]:
-    """Each controller's mean of one column over the evaluation episodes."""
-    return {name: statistics.fmean(row[column] for row in rows) for name, rows in reference.items()}
 
 
 def _ordered(groups: dict[str, list[Run]]) -> list[str]:
@@ -438,11 +380,9 @@ def comparison_pairs(groups: Iterable[str] = ()) -> list[tuple[str, str]]:
 def summary(
     groups: dict[str, list[Run]], reference: dict[str, list[dict[str, float]]] | None = None
 ) -> tuple[str, str]:
-    """The summary table as Markdown and CSV: greedy held-out scores, 95 % CIs over seeds, the
-    reference controllers on the same episodes (intervals over episodes), and Welch tests of
-    switching against each single-camera variant and each switching control, and of every
-    camera-using variant against the blind baseline. One table, one function (over 60 lines):
-    the rows and their CSV twins are built side by side."""
+    """The summary table as Markdown and CSV: greedy held-out scores, 95 % CIs over seeds, and the
+    reference controllers on the same episodes (intervals over episodes); the rows and their CSV
+    twins are built side by side. The tests are the decision's (``decision.py``, ``page.py``)."""
     metrics = (("return_ext", "reward (m)", 3), ("tracking_error", "tracking error", 4), ("success", "success rate", 2))
     lines = [
         "| variant | seeds | episodes | " + " | ".join(label for _, label, _ in metrics) + " |",
@@ -475,30 +415,10 @@ def summary(
         headroom = switching_headroom_line(reference)
         if headroom:
             lines.append(f"\n{headroom}")
-    tests = []
-    for first, other in comparison_pairs(groups):
-        if first not in groups or other not in groups:
-            continue
-        for column, label, digits in metrics:
-            a, b = _seed_scores(groups[first], column), _seed_scores(groups[other], column)
-            if len(a) < 2 or len(b) < 2:
-                continue
-            result = welch(a, b)
-            verdict = "yes" if result.clear() else "no"
-            tests.append(
-                f"| {first} - {other} | {label} | {result.text(f'+.{digits}f')} | {result.p_value:.3f} | {verdict} |"
-            )
-            rows.append((f"{first}-{other}", column, result.difference, result.low, result.high, result.p_value))
     text = "\n".join(lines)
     closed_loop = closed_loop_table(groups)
     if closed_loop:
         text += "\n\n" + closed_loop
-    if tests:
-        text += (
-            "\n\nWelch's t-test over seeds (each seed's mean over its evaluation episodes), "
-            f"difference with its 95 % interval; 'clear' means p < {ALPHA:g}.\n\n"
-            "| comparison | metric | difference | p | clear |\n|---|---|---|---|---|\n" + "\n".join(tests)
-        )
     return text + "\n", csv_text(("group", "metric", "value", "low", "high", "n_or_p"), rows)
 
 
@@ -581,12 +501,75 @@ def plot_all(results: Path) -> Report:
             if path is not None:
                 written.append(path)
         markdown, table = summary(groups, reference)
-        markdown += "\n" + results_page(folder, groups, reference, load_runs)
+        decision = folder_decision(folder, groups, reference)
+        profile = plot_performance_profiles([("", decision)], folder.figure("performance_profile"))
+        if profile is not None:
+            written.append(profile)
+            markdown += "\n![performance profile](figures/performance_profile.png)\n"
+        page, verdict_table = results_page(folder, groups, reference, decision, transfer_decision(folder, groups))
+        markdown += "\n" + page
         atomic_write_text(folder.summary, markdown)
         atomic_write_text(folder.summary_table, table)
-        written += [folder.summary, folder.summary_table]
+        atomic_write_text(folder.verdicts, verdict_table)
+        written += [folder.summary, folder.summary_table, folder.verdicts]
     transfer = plot_transfer(results) if folder.transfer.path.is_dir() else Report(written=[])
     return Report(written=written + transfer.written, summary=markdown, transfer_summary=transfer.transfer_summary)
+
+
+def folder_decision(
+    folder: ResultsDir, groups: dict[str, list[Run]], reference: dict[str, list[dict[str, float]]]
+) -> Decision:
+    """The folder's decision: its variants under its protocol, or under the default rule with every
+    comparison this page makes as the family when it declares none."""
+    page_family = default_family(groups, comparison_pairs(groups), transfer=False)
+    rule = load_protocol(folder, page_family)
+    return Decision(protocol=rule, arms=groups, reference=reference, extra=page_family)
+
+
+def transfer_decision(folder: ResultsDir, groups: dict[str, list[Run]]) -> Decision | None:
+    """The transfer's decision (its own family, ``transfer/protocol.json``), None without a transfer."""
+    arms = transfer_arms(folder, groups, load_runs)
+    if not arms:
+        return None
+    family = default_family((), (), transfer=True)
+    return Decision(protocol=load_protocol(folder.transfer, family), arms=arms, reference={}, extra=family)
+
+
+def plot_performance_profiles(panels: Sequence[tuple[str, Decision]], path: Path) -> Path | None:
+    """rliable's performance profiles, one panel per task: per arm, the share of its seeds whose
+    primary metric exceeds each threshold, with the stratified-bootstrap 95 % band; the figure's data
+    beside it (None when no arm has two evaluated seeds)."""
+    panels = [(title, decision) for title, decision in panels if decision.profile_scores()]
+    if not panels:
+        return None
+    figure = Figure(figsize=(6.0 * len(panels), 4.2))
+    axes = figure.subplots(1, len(panels), squeeze=False)[0]
+    rows = []
+    for axis, (title, decision) in zip(axes, panels, strict=True):
+        scores = decision.profile_scores()
+        taus = aggregate.thresholds(scores)
+        rule = decision.protocol
+        profiles, bands = aggregate.performance_profiles(
+            scores, taus, reps=rule.bootstrap_reps, seed=rule.bootstrap_seed
+        )
+        for arm, profile in profiles.items():
+            runs = decision.arms[arm]
+            axis.plot(taus, profile, color=color_of(arm), linewidth=1.8,
+                      label=f"{group_label(arm, runs)} ({len(scores[arm])} seeds)")  # fmt: skip
+            axis.fill_between(taus, bands[arm][0], bands[arm][1], color=color_of(arm), alpha=0.15, linewidth=0)
+            rows += [(title, arm, float(t), float(v), float(lo), float(hi))
+                     for t, v, lo, hi in zip(taus, profile, bands[arm][0], bands[arm][1], strict=True)]  # fmt: skip
+        metric = METRICS[rule.primary]
+        axis.set_xlabel(f"{metric.label} ({metric.unit}), threshold tau" if metric.unit else f"{metric.label}, tau")
+        axis.set_ylabel("share of seeds scoring above tau")
+        axis.set_ylim(-0.02, 1.02)
+        axis.set_title(f"performance profile{': ' + title if title else ''} (rliable)")
+        axis.grid(alpha=0.3)
+        axis.legend(fontsize=7, loc="lower left")
+    figure.tight_layout()
+    save_png(figure, path)
+    atomic_write_text(path.with_suffix(".csv"), csv_text(("task", "arm", "tau", "share", "low", "high"), rows))
+    return path
 
 
 def plot_transfer(results: Path) -> Report:
@@ -619,6 +602,12 @@ def plot_transfer(results: Path) -> Report:
         ),
     ]
     text = transfer_summary(groups, sources)
+    decision = transfer_decision(ResultsDir(results), load_runs(ResultsDir(results)))
+    if decision is not None:
+        decided, table = decision_section(decision)
+        text += "\n## Decision\n\n" + "\n".join(decided)
+        atomic_write_text(transfer.verdicts, table)
+        written.append(transfer.verdicts)
     atomic_write_text(transfer.summary, text)
     return Report(written=[*written, transfer.summary], transfer_summary=text)
 

@@ -1,5 +1,6 @@
 """The results page's sections beyond the tables: budget and wall time, the power calculation,
-and the verdict on the experiment's four questions, each computed from the CSVs (``verdicts.py``)."""
+the decision under the folder's protocol (``decision.py``) and the experiment's four questions
+answered from it, each computed from the CSVs."""
 
 from __future__ import annotations
 
@@ -11,9 +12,11 @@ from typing import Any
 from marl_switch.envs.config import SawyerSwitchConfig
 from marl_switch.envs.presets import TASK_PRESETS, TASK_SUMMARIES
 from marl_switch.experiments import power, verdicts
+from marl_switch.experiments.decision import Decision
 from marl_switch.experiments.diagnose import is_camera_controller
-from marl_switch.experiments.stats import Comparison, welch
-from marl_switch.results import ResultsDir, TransferDir
+from marl_switch.experiments.protocol import METRICS
+from marl_switch.experiments.stats import ALPHA, bracketed
+from marl_switch.results import ResultsDir, TransferDir, csv_text
 from marl_switch.train.variants import is_single_camera
 
 PAPER_EPISODES = 18000
@@ -23,24 +26,6 @@ POWER_VARIANTS = ("switching", "head", "hand")
 """Whose seed-level spread sizes the experiment: the variants of the paper's comparison."""
 METRIC = "return_ext"
 """Every verdict is on the greedy evaluation reward (m), one score per seed."""
-
-
-def seed_scores(groups: dict[str, Any], name: str) -> list[float]:
-    """One score per seed of a variant or group: its mean greedy evaluation reward."""
-    return [statistics.fmean(row[METRIC] for row in run.evaluation) for run in groups.get(name, []) if run.evaluation]
-
-
-def _test(a: Sequence[float], b: Sequence[float]) -> Comparison | None:
-    return welch(a, b) if len(a) >= 2 and len(b) >= 2 else None
-
-
-def _evidence(comparison: Comparison | None, first: str, second: str) -> str:
-    if comparison is None:
-        return f"{first} - {second}: fewer than 2 seeds on a side, no test"
-    return (
-        f"{first} - {second}: {comparison.difference:+.3f} m [{comparison.low:+.3f}, {comparison.high:+.3f}], "
-        f"p = {comparison.p_value:.3g}"
-    )
 
 
 def task_section(folder: ResultsDir, groups: dict[str, Any]) -> str:
@@ -132,7 +117,7 @@ def arm_list(names: Sequence[str]) -> str:
 def power_section(groups: dict[str, Any], reference: dict[str, list[dict[str, float]]], target: int | None) -> str:
     headroom = headroom_of(reference)
     scores = {name: seed_scores(groups, name) for name in POWER_VARIANTS}
-    lines = ["## Power analysis", ""]
+    lines = ["## Power analysis", "", f"(Planning at alpha = {ALPHA:g} per test, before any correction.)", ""]
     if target is not None:
         lines += [
             f"The profile's target: {target} seeds per variant (planned from the committed quick runs).",
@@ -146,44 +131,138 @@ def power_section(groups: dict[str, Any], reference: dict[str, list[dict[str, fl
     return "\n".join(lines) + "\n" + plan.markdown()
 
 
-def verdict_section(groups: dict[str, Any], transfer: dict[str, Any], sources: Sequence[float], margin: float) -> str:
+def verdict_section(decision: Decision, transfer: Decision | None, singles_named: Sequence[str]) -> str:
     """The four questions (learned vs blind, switching vs single cameras, switching vs its controls,
-    transfer), each answered by ``verdicts`` from the Welch tests."""
+    transfer), each answered from the primary metric's verdicts (``verdicts``), then every verdict."""
+    primary = decision.protocol.primary
+    label = METRICS[primary].label
 
-    def test(first: str, second: str) -> Comparison | None:
-        return _test(seed_scores(groups, first), seed_scores(groups, second))
+    def beats(first: str, second: str) -> tuple[verdicts.Answer, str]:
+        verdict = decision.verdict(first, second, primary)
+        if verdict is None:
+            return "not decided", f"{first} - {second}: no such comparison in the family, or no runs on a side"
+        return verdict.beats(), f"{first} - {second}: {verdict.phrase()}; {verdict.evidence()}"
 
-    lines = [
-        "## Verdict",
+    arms = decision.arms
+    lines = ["## Verdict", "", f"All four questions are answered on the primary metric, {label}.", ""]
+    camera_variants = [name for name in ("switching", *singles_named, "both") if name in arms]
+    parts = [(name, *beats(name, "blind")) for name in camera_variants]
+    q1 = next((answer for name, answer, _ in parts if name == "switching"), "not decided")
+    lines.append(f"1. **Do learned variants use their images (beat blind)?** State switching: **{q1}**.")
+    lines += [f"   - {answer}: {evidence}" for _, answer, evidence in parts]
+    singles = [beats("switching", name) for name in singles_named]
+    q2 = verdicts.all_of([answer for answer, _ in singles])
+    lines.append(f"2. **Does learned switching beat {arm_list(singles_named)}?** **{q2}**")
+    lines += [f"   - {answer}: {evidence}" for answer, evidence in singles]
+    controls = [beats("switching", name) for name in ("random-switch", "extrinsic-switch")]
+    q3 = verdicts.all_of([answer for answer, _ in controls])
+    lines.append(f"3. **Does it beat random switching and extrinsic switching (is r_int what helps)?** **{q3}**")
+    lines += [f"   - {answer}: {evidence}" for answer, evidence in controls]
+    helps = transfer.verdict("finetune", "scratch", primary) if transfer else None
+    recovers = transfer.verdict("finetune", "source", primary) if transfer else None
+    lines.append(
+        f"4. **Does transfer help?** **{helps.beats() if helps else 'not decided'}**; "
+        "**does it recover** (fine-tuned in the shifted domain back to the source's default-domain level)? "
+        f"**{recovers.reaches() if recovers else 'not decided'}**"
+    )
+    for verdict, what in (
+        (helps, "fine-tuned - from scratch (shifted domain)"),
+        (recovers, "fine-tuned (shifted) - source (default domain)"),
+    ):
+        lines.append(f"   - {what}: " + (f"{verdict.phrase()}; {verdict.evidence()}" if verdict else "no runs"))
+    return "\n".join(lines) + "\n"
+
+
+VERDICT_COLUMNS = (
+    "comparison", "metric", "seeds_first", "seeds_second", "difference", "low", "high", "p", "p_holm", "exact_p",
+    "exact_floor", "tost_margin", "tost_p", "tost_p_holm", "verdict", "detectable", "improvement", "improvement_low",
+    "improvement_high", "conditions",
+)  # fmt: skip
+"""The columns of a folder's ``verdicts.csv``: every number a verdict line rests on."""
+
+
+def decision_section(decision: Decision) -> tuple[list[str], str]:
+    """The rule, the conditions, the verdict table and rliable's aggregates, as Markdown lines, and
+    the verdicts as CSV (``VERDICT_COLUMNS``)."""
+    protocol = decision.protocol
+    lines = [*protocol.markdown(), "", decision.conditions_line(), ""]
+    lines += [
+        "| comparison | metric | seeds | difference [95 % CI] | Welch p (Holm) | exact p | "
+        "TOST p (Holm) | verdict | P(first > second) [95 % CI] |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    rows: list[tuple[object, ...]] = []
+    for verdict in decision.verdicts:
+        test, spec = verdict.test, METRICS[verdict.metric]
+        name = test.comparison.name
+        improvement = decision.improvement.get(name) if verdict.metric == protocol.primary else None
+        chance = improvement.text(".2f") if improvement is not None else "-"
+        word = verdict.word + (
+            " (Welch only)" if verdict.word in ("higher", "lower") and verdict.exact_out_of_reach else ""
+        )
+        word += " (conditions differ)" if verdict.conditions else ""
+        w = test.welch
+        if w is None:
+            untested = f"{verdict.word}: {test.untested}"
+            lines.append(
+                f"| {name} | {spec.label} | {len(test.a)} and {len(test.b)} | - | - | - | - | {untested} | - |"
+            )
+        else:
+            exact = f"{test.exact.p_value:.2g}" if test.exact is not None else "-"
+            lines.append(
+                f"| {name} | {spec.label} | {len(test.x)} and {len(test.y)} | "
+                f"{bracketed(w.difference, w.low, w.high, f'+.{spec.digits}f')} | "
+                f"{verdict.p:.2g} ({verdict.p_holm:.2g}) | "
+                f"{exact} | {verdict.equivalence_p:.2g} ({verdict.equivalence_holm:.2g}) | {word} | {chance} |"
+            )
+        rows.append(
+            (
+                name, verdict.metric, len(test.a), len(test.b),
+                *((w.difference, w.low, w.high) if w is not None else ("", "", "")),
+                verdict.p, verdict.p_holm,
+                *((test.exact.p_value, test.exact.floor) if test.exact is not None else ("", "")),
+                verdict.margin, verdict.equivalence_p, verdict.equivalence_holm, verdict.word,
+                "" if verdict.detectable is None else verdict.detectable,
+                *((improvement.point, improvement.low, improvement.high) if improvement is not None else ("", "", "")),
+                verdict.conditions,
+            )
+        )  # fmt: skip
+    m = len(protocol.tests())
+    lines += [
         "",
-        f"Rule: {verdicts.RULE}; delta = {margin:.3f} m. All on the greedy evaluation reward.",
+        f"Welch p is two-sided; Holm's adjustment runs over the family's {m} tests (a test whose arms this page lacks "
+        "counts as p = 1). The exact p enumerates every split of the pooled seeds; '(Welch only)' marks a decision "
+        "no exact test at those seed counts could reach. P(first > second) is rliable's probability of improvement "
+        f"on {METRICS[protocol.primary].label}, with its stratified-bootstrap interval ({protocol.bootstrap_reps} "
+        f"resamples, seed {protocol.bootstrap_seed}).",
+        "",
+        "Verdicts, each with the smallest difference its seeds would detect with 80 % power at the family's strictest "
+        f"Holm level ({protocol.alpha:g} / {m}):",
+        "",
+        *(verdict.line() for verdict in decision.verdicts),
         "",
     ]
-    singles_named = single_camera_arms(groups)
-    camera_variants = [name for name in ("switching", *singles_named, "both") if name in groups]
-    parts = [(name, test(name, "blind")) for name in camera_variants]
-    q1 = verdicts.answer(dict(parts).get("switching"), margin)
-    lines.append(f"1. **Do learned variants use their images (beat blind)?** State switching: **{q1}**.")
-    lines += [f"   - {verdicts.answer(c, margin)}: {_evidence(c, name, 'blind')}" for name, c in parts]
-    singles = [(name, test("switching", name)) for name in singles_named]
-    q2 = verdicts.all_of([verdicts.answer(c, margin) for _, c in singles])
-    lines.append(f"2. **Does learned switching beat {arm_list(singles_named)}?** **{q2}**")
-    lines += [f"   - {verdicts.answer(c, margin)}: {_evidence(c, 'switching', name)}" for name, c in singles]
-    controls = [(name, test("switching", name)) for name in ("random-switch", "extrinsic-switch")]
-    q3 = verdicts.all_of([verdicts.answer(c, margin) for _, c in controls])
-    lines.append(f"3. **Does it beat random switching and extrinsic switching (is r_int what helps)?** **{q3}**")
-    lines += [f"   - {verdicts.answer(c, margin)}: {_evidence(c, 'switching', name)}" for name, c in controls]
-    finetune, scratch = seed_scores(transfer, "finetune"), seed_scores(transfer, "scratch")
-    helps = _test(finetune, scratch)
-    recovers = _test(finetune, list(sources))
-    lines.append(
-        f"4. **Does transfer help?** **{verdicts.answer(helps, margin)}**; "
-        f"**does it recover** (fine-tuned in the shifted domain back to the source's default-domain level)? "
-        f"**{verdicts.reaches(recovers, margin)}**"
-    )
-    lines.append(f"   - {_evidence(helps, 'fine-tuned', 'from scratch')} (shifted domain)")
-    lines.append(f"   - {_evidence(recovers, 'fine-tuned (shifted)', 'source (default domain)')}")
-    return "\n".join(lines) + "\n"
+    if decision.aggregates:
+        lines += [
+            "Interquartile mean over seeds (rliable; a plain mean below four seeds) with its stratified-bootstrap 95 % "
+            "interval:",
+            "",
+            "| arm | seeds | held-out reward (m), IQM | success, IQM |",
+            "|---|---|---|---|",
+        ]
+        for arm, estimates in decision.aggregates.items():
+            seeds = len(decision.values(arm, "reward") or [])
+            cells = [
+                estimates[m].text(f".{METRICS[m].digits}f") if m in estimates else "-" for m in ("reward", "success")
+            ]
+            lines.append(f"| {arm} | {seeds} | " + " | ".join(cells) + " |")
+        lines.append("")
+    return lines, csv_text(VERDICT_COLUMNS, rows)
+
+
+def seed_scores(groups: dict[str, Any], name: str) -> list[float]:
+    """One score per seed of a variant or group: its mean greedy evaluation reward."""
+    return [statistics.fmean(row[METRIC] for row in run.evaluation) for run in groups.get(name, []) if run.evaluation]
 
 
 def transfer_groups(folder: TransferDir, load: Any) -> dict[str, Any]:
@@ -193,21 +272,29 @@ def transfer_groups(folder: TransferDir, load: Any) -> dict[str, Any]:
     return {name: load(folder.group(name)).get("switching", []) for name in folder.GROUPS}
 
 
-def results_page(
-    folder: ResultsDir, groups: dict[str, Any], reference: dict[str, list[dict[str, float]]], load: Any
-) -> str:
-    """Budget, power and verdict sections of ``summary.md``; ``load`` reads a folder's runs by variant."""
+def transfer_arms(folder: ResultsDir, groups: dict[str, Any], load: Any) -> dict[str, Any]:
+    """The transfer's arms, where one was run: ``finetune`` and ``scratch`` and their ``source`` (the
+    transfer's own source runs, else the comparison's switching runs); empty without a transfer."""
+    arms = {name: runs for name, runs in transfer_groups(folder.transfer, load).items() if runs}
+    if not arms:
+        return {}
+    source_runs = load(folder.transfer.source).get("switching", []) if folder.transfer.path.is_dir() else []
+    return {**arms, "source": source_runs or groups.get("switching", [])}
+
+
+def results_page(folder: ResultsDir, groups: dict[str, Any], reference: dict[str, list[dict[str, float]]],
+                 decision: Decision, transfer: Decision | None) -> tuple[str, str]:  # fmt: skip
+    """Budget, power, decision and verdict sections of ``summary.md``, and the verdicts as CSV."""
     target = None
     if folder.manifest.is_file():
         target = json.loads(folder.manifest.read_text()).get("profile", {}).get("target_seeds")
-    transfer = transfer_groups(folder.transfer, load)
-    source_runs = load(folder.transfer.source).get("switching", []) if folder.transfer.path.is_dir() else []
-    sources = seed_scores({"switching": source_runs or groups.get("switching", [])}, "switching")
-    margin = power.difference_to_detect(headroom_of(reference))
-    return "\n".join(
+    decided, table = decision_section(decision)
+    text = "\n".join(
         [
             task_section(folder, groups),
             power_section(groups, reference, target),
-            verdict_section(groups, transfer, sources, margin),
+            "## Decision\n\n" + "\n".join(decided),
+            verdict_section(decision, transfer, single_camera_arms(groups)),
         ]
     )
+    return text, table

@@ -33,23 +33,28 @@ MAX_SEEDS = 10_000
 """Search limit of ``seeds_needed`` (a larger answer means: not feasible by seeds)."""
 
 
-def welch_df(sd_a: float, sd_b: float, n: int) -> float:
-    """Welch-Satterthwaite degrees of freedom of two samples of n with these standard deviations."""
-    va, vb = sd_a**2 / n, sd_b**2 / n
+def welch_df(sd_a: float, sd_b: float, n: int, n_b: int | None = None) -> float:
+    """Welch-Satterthwaite degrees of freedom of samples of n (and ``n_b``, default n) with these
+    standard deviations."""
+    n_b = n if n_b is None else n_b
+    va, vb = sd_a**2 / n, sd_b**2 / n_b
     if va + vb == 0:
-        return 2.0 * (n - 1)
-    return (va + vb) ** 2 / (va**2 / (n - 1) + vb**2 / (n - 1))
+        return float(n + n_b - 2)
+    return (va + vb) ** 2 / (va**2 / (n - 1) + vb**2 / (n_b - 1))
 
 
-def welch_power(difference: float, sd_a: float, sd_b: float, n: int, alpha: float = ALPHA) -> float:
-    """Probability that a two-sided Welch test at ``alpha`` with n seeds per variant rejects when the
-    true difference of means is ``difference``."""
-    if n < 2:
-        raise ValueError(f"n must be >= 2 seeds per variant, got {n}")
-    scale = math.sqrt((sd_a**2 + sd_b**2) / n)
+def welch_power(
+    difference: float, sd_a: float, sd_b: float, n: int, alpha: float = ALPHA, *, n_b: int | None = None
+) -> float:
+    """Probability that a two-sided Welch test at ``alpha`` with n seeds of a and ``n_b`` of b
+    (default: n of each) rejects when the true difference of means is ``difference``."""
+    n_b = n if n_b is None else n_b
+    if n < 2 or n_b < 2:
+        raise ValueError(f"n must be >= 2 seeds per variant, got {n} and {n_b}")
+    scale = math.sqrt(sd_a**2 / n + sd_b**2 / n_b)
     if scale == 0:
         return 1.0 if difference != 0 else alpha
-    df = welch_df(sd_a, sd_b, n)
+    df = welch_df(sd_a, sd_b, n, n_b)
     critical = float(scipy_stats.t.ppf(1 - alpha / 2, df))
     shift = abs(difference) / scale
     upper = float(scipy_stats.nct.sf(critical, df, shift))
@@ -80,21 +85,29 @@ def seeds_needed(difference: float, sd_a: float, sd_b: float, *, alpha: float = 
 
 
 def detectable_difference(
-    n: int, sd_a: float, sd_b: float, *, alpha: float = ALPHA, power: float = POWER, tolerance: float = 1e-6
+    n: int,
+    sd_a: float,
+    sd_b: float,
+    *,
+    n_b: int | None = None,
+    alpha: float = ALPHA,
+    power: float = POWER,
+    tolerance: float = 1e-6,
 ) -> float:
-    """Smallest true difference of means that ``n`` seeds per variant detect with probability
-    ``power`` (two-sided Welch at ``alpha``): what a "no difference" at these seeds rules out.
-    ``welch_power`` grows with the difference, so it is found by bisection."""
-    if n < 2:
-        raise ValueError(f"n must be >= 2 seeds per variant, got {n}")
+    """Smallest true difference of means that ``n`` seeds of a and ``n_b`` of b (default: n of each)
+    detect with probability ``power`` (two-sided Welch at ``alpha``): what a "no difference" at these
+    seeds rules out. ``welch_power`` grows with the difference, so it is found by bisection."""
+    n_b = n if n_b is None else n_b
+    if n < 2 or n_b < 2:
+        raise ValueError(f"n must be >= 2 seeds per variant, got {n} and {n_b}")
     if sd_a < 0 or sd_b < 0 or sd_a + sd_b == 0:
         raise ValueError(f"standard deviations must be >= 0 and not both 0, got {sd_a!r}, {sd_b!r}")
     low, high = 0.0, math.sqrt(sd_a**2 + sd_b**2)
-    while welch_power(high, sd_a, sd_b, n, alpha) < power:
+    while welch_power(high, sd_a, sd_b, n, alpha, n_b=n_b) < power:
         low, high = high, 2 * high
     while high - low > tolerance * high:
         middle = (low + high) / 2
-        if welch_power(middle, sd_a, sd_b, n, alpha) >= power:
+        if welch_power(middle, sd_a, sd_b, n, alpha, n_b=n_b) >= power:
             high = middle
         else:
             low = middle

@@ -101,3 +101,77 @@ def welch(a: Sequence[float], b: Sequence[float], confidence: float = 0.95) -> C
         low=float(interval.low),
         high=float(interval.high),
     )
+
+
+def tost(a: Sequence[float], b: Sequence[float], margin: float) -> float:
+    """The p of an equivalence test of mean(a) - mean(b) within (-margin, +margin): two one-sided
+    Welch tests (Schuirmann's TOST), H0 d <= -margin and H0 d >= +margin, each at the same level;
+    the larger of their p. Small p: the difference is shown to lie inside the margin. Needs two
+    values per group, as ``welch``."""
+    if not margin > 0:
+        raise ValueError(f"the equivalence margin must be > 0, got {margin!r}")
+    x, y = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+    if x.size < 2 or y.size < 2:
+        raise ValueError(f"the equivalence test needs at least 2 values per group, got {x.size} and {y.size}")
+    var_x, var_y = x.var(ddof=1) / x.size, y.var(ddof=1) / y.size
+    difference = float(x.mean() - y.mean())
+    standard_error = math.sqrt(var_x + var_y)
+    if standard_error == 0:
+        return 0.0 if abs(difference) < margin else 1.0
+    from scipy import stats
+
+    dof = (var_x + var_y) ** 2 / (var_x**2 / (x.size - 1) + var_y**2 / (y.size - 1))
+    above_lower = float(stats.t.sf((difference + margin) / standard_error, dof))
+    below_upper = float(stats.t.cdf((difference - margin) / standard_error, dof))
+    return max(above_lower, below_upper)
+
+
+EXACT_LIMIT = 250_000
+"""Most splits an exact permutation test enumerates (10 seeds against 10 are 184 756)."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class Permutation:
+    """An exact two-sided permutation test of mean(a) - mean(b) over every split of the pooled values."""
+
+    p_value: float
+    floor: float
+    """The smallest p any data could give at these group sizes: 1 / C(n_a + n_b, n_a), twice that when
+    n_a = n_b (each split has a mirror with the same |difference|). A level below it cannot be reached."""
+    splits: int
+
+
+def permutation_test(a: Sequence[float], b: Sequence[float]) -> Permutation | None:
+    """The exact permutation p: the share of the C(n_a + n_b, n_a) ways to split the pooled values
+    into groups of n_a and n_b whose |difference of means| is at least the observed one (the observed
+    split counts). None when there are more than ``EXACT_LIMIT`` splits or a group is empty."""
+    x, y = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+    if x.size == 0 or y.size == 0:
+        return None
+    splits = math.comb(x.size + y.size, x.size)
+    if splits > EXACT_LIMIT:
+        return None
+    from itertools import combinations
+
+    pooled = np.concatenate([x, y])
+    members = np.array(list(combinations(range(pooled.size), x.size)), dtype=np.intp)
+    sums = pooled[members].sum(axis=1)
+    differences = sums / x.size - (pooled.sum() - sums) / y.size
+    observed = abs(float(x.mean() - y.mean()))
+    at_least = int(np.count_nonzero(np.abs(differences) >= observed - 1e-12 * max(1.0, observed)))
+    floor = (2 if x.size == y.size else 1) / splits
+    return Permutation(p_value=at_least / splits, floor=floor, splits=splits)
+
+
+def holm(p_values: Sequence[float]) -> list[float]:
+    """Holm-Bonferroni adjusted p, in the order given: sort ascending, multiply the i-th smallest
+    (from 0) by m - i, carry the running maximum, cap at 1. Rejecting where the adjusted p < alpha
+    keeps the chance of any false rejection in the family at or below alpha."""
+    m = len(p_values)
+    order = sorted(range(m), key=lambda i: p_values[i])
+    adjusted = [1.0] * m
+    running = 0.0
+    for rank, index in enumerate(order):
+        running = max(running, min(1.0, (m - rank) * p_values[index]))
+        adjusted[index] = running
+    return adjusted

@@ -23,7 +23,6 @@ steps until halfway: a run's time is spent in env steps and the updates they tri
 
 from __future__ import annotations
 
-import json
 import statistics
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -35,22 +34,34 @@ from matplotlib.figure import Figure
 
 from marl_switch.agents.presets import describe
 from marl_switch.envs.config import SawyerSwitchConfig
+from marl_switch.experiments.decision import Decision
 from marl_switch.experiments.diagnose import LABELS as REFERENCE_LABELS
 from marl_switch.experiments.fault_use import faulty_flags
 from marl_switch.experiments.figures import (
+    PRIVILEGED_LABEL,
     REFERENCE_STYLES,
-    Run,
     color_of,
     curve_bands,
+    folder_decision,
     group_label,
-    load_reference,
-    load_runs,
+    plot_performance_profiles,
     save_png,
+    trained_with_privileged,
 )
-from marl_switch.experiments.page import task_of
-from marl_switch.experiments.power import POWER, detectable_difference, plan, switching_headroom
+from marl_switch.experiments.loading import Run, load_reference, load_runs
+from marl_switch.experiments.page import decision_section, task_of
+from marl_switch.experiments.power import plan, switching_headroom
+from marl_switch.experiments.protocol import METRICS, plural
 from marl_switch.experiments.reference import evaluation_seeds
-from marl_switch.experiments.stats import mean_ci, welch
+from marl_switch.experiments.scores import (
+    SPEED_WINDOW,
+    Speed,
+    evaluated,
+    final_scores,
+    learning_speed,
+)
+from marl_switch.experiments.stats import mean_ci
+from marl_switch.experiments.verdicts import Verdict
 from marl_switch.results import (
     ResultsDir,
     atomic_write_text,
@@ -58,15 +69,9 @@ from marl_switch.results import (
     read_numeric_rows,
     read_text_rows,
 )
-from marl_switch.train.closed_loop import summarize
 from marl_switch.train.config import TrainConfig
-from marl_switch.train.plots import moving_average
 from marl_switch.train.variants import VARIANTS
 
-SPEED_WINDOW = 50
-"""Episodes in the trailing mean whose first pass over halfway times the learning."""
-STUDY_ALPHA = 0.01
-"""The level the study's tests are read at (the issue's p < 0.01)."""
 ARM_ORDER: tuple[str, ...] = VARIANTS
 """Arms in the order of the variants' own list (switching first)."""
 
@@ -119,17 +124,6 @@ class Task:
         return {arm: [learning_speed(run, self.halfway) for run in runs] for arm, runs in self.arms.items()}
 
 
-@dataclass(frozen=True, kw_only=True)
-class Speed:
-    """One run's learning speed: when its training curve first passed halfway (None: never)."""
-
-    episodes: int | None
-    steps: int | None
-    minutes: float | None
-    area: float
-    """Mean training reward over all the run's episodes (m): the area under the curve per episode."""
-
-
 def task_folders(root: Path) -> list[Path]:
     """The compare folders directly under ``root`` (each holds ``runs/``), by name."""
     return sorted(path for path in root.iterdir() if path.is_dir() and (path / "runs").is_dir())
@@ -146,46 +140,6 @@ def load_task(path: Path) -> Task:
     )
 
 
-def seconds_per_step(run: Run) -> float | None:
-    """The run's measured seconds per env step: ``timing.json``'s seconds over the env steps of the
-    episodes it timed (the last ones: an extended run times its extension)."""
-    if not run.path.timing.is_file():
-        return None
-    timing = json.loads(run.path.timing.read_text())
-    timed = run.metrics[-int(timing["episodes"]) :]
-    steps = sum(row["steps"] for row in timed)
-    return float(timing["seconds"]) / steps if steps else None
-
-
-def learning_speed(run: Run, halfway: float, window: int = SPEED_WINDOW) -> Speed:
-    """When the trailing ``window``-episode mean of the run's training reward first reaches ``halfway``."""
-    rewards = [row["return_ext"] for row in run.metrics]
-    curve = moving_average(rewards, window)
-    passed = np.flatnonzero(curve >= halfway)
-    area = statistics.fmean(rewards)
-    if passed.size == 0:
-        return Speed(episodes=None, steps=None, minutes=None, area=area)
-    index = int(passed[0])
-    steps = int(sum(row["steps"] for row in run.metrics[: index + 1]))
-    rate = seconds_per_step(run)
-    return Speed(episodes=index + 1, steps=steps, minutes=None if rate is None else rate * steps / 60, area=area)
-
-
-def evaluated(runs: Sequence[Run]) -> list[Run]:
-    return [run for run in runs if run.evaluation]
-
-
-def final_scores(run: Run) -> dict[str, float]:
-    """A seed's held-out scores: the means over its evaluation episodes, and the follow gain."""
-    rows = run.evaluation
-    return {
-        "reward": statistics.fmean(row["return_ext"] for row in rows),
-        "success": statistics.fmean(row["success"] for row in rows),
-        "tracking_error": statistics.fmean(row["tracking_error"] for row in rows),
-        "follow_gain": summarize(rows).follow_gain,
-    }
-
-
 FINAL_METRICS = (("reward", "reward (m)", 3), ("success", "success", 2), ("tracking_error", "tracking error", 4),
                  ("follow_gain", "follow gain", 2))  # fmt: skip
 SPEED_METRICS = (("episodes", "episodes to halfway", 0), ("steps", "env steps to halfway", 0),
@@ -198,62 +152,10 @@ def _interval(values: Sequence[float], digits: int) -> str:
     return mean_ci(values).text(f".{digits}f")
 
 
-def _detectable(a: Sequence[float], b: Sequence[float]) -> float:
-    """The smallest difference seeds with these spreads detect at p < STUDY_ALPHA (nan without spread)."""
-    sds = (statistics.stdev(a), statistics.stdev(b))
-    return detectable_difference(min(len(a), len(b)), *sds, alpha=STUDY_ALPHA) if sum(sds) > 0 else float("nan")
-
-
-def _test_cells(a: Sequence[float], b: Sequence[float], digits: int) -> tuple[str, str, str]:
-    """Difference with its interval, p, and the difference these seeds detect at 80 % power."""
-    if len(a) < 2 or len(b) < 2:
-        return "-", "-", "-"
-    comparison = welch(a, b)
-    return comparison.text(f"+.{digits}f"), f"{comparison.p_value:.3g}", f"{_detectable(a, b):.{digits}f}"
-
-
-def verdict_lines(task: Task) -> list[str]:
-    """What the task's seeds decide about switching against each other arm, in held-out reward
-    and success and in the area under the training curve (learning speed, the paper's claim of
-    improved exploration): a difference at p < STUDY_ALPHA, or not decided, with the smallest difference those
-    seeds would have detected (what a "no difference" rules out)."""
-    if "switching" not in task.arms:
-        return []
-    scores = {}
-    for arm, runs in task.arms.items():  # each evaluated seed's scores with the area of its training curve
-        per_seed = iter(task.scores[arm])
-        speeds = zip(runs, task.speeds[arm], strict=True)
-        scores[arm] = [{**next(per_seed), "area": speed.area} for run, speed in speeds if run.evaluation]
-    lines = []
-    for other in (arm for arm in scores if arm != "switching"):
-        for key, label, digits in (*FINAL_METRICS[:2], ("area", "area under the training curve (m)", 3)):
-            a = [seed[key] for seed in scores["switching"]]
-            b = [seed[key] for seed in scores[other]]
-            if len(a) < 2 or len(b) < 2:
-                lines.append(f"- switching against {other}, {label}: not tested (fewer than 2 seeds)")
-                continue
-            comparison = welch(a, b)
-            difference = f"{comparison.difference:+.{digits}f} (p {comparison.p_value:.3g})"
-            if comparison.p_value < STUDY_ALPHA:
-                word = "higher" if comparison.difference > 0 else "lower"
-                lines.append(f"- switching against {other}, {label}: **decided, switching {word}**, {difference}")
-                continue
-            lines.append(
-                f"- switching against {other}, {label}: **not decided**, {difference}; with {len(a)} and {len(b)} "
-                f"seeds and this spread only a difference of {_detectable(a, b):.{digits}f} or more would be found "
-                f"(p < {STUDY_ALPHA:g}, {POWER * 100:.0f} % power)"
-            )
-    return lines
-
-
 ONLINE_WEIGHTS = "evaluation-online-weights.csv"
 """A run's held-out episodes at its final online weights, where they were played (``marl-switch
 evaluate RUN --online-weights --csv RUN/evaluation-online-weights.csv``): the same run as the
 learner without policy averaging would have handed out (training is the same bit for bit)."""
-TEST_HEADER = (
-    f"| comparison | metric | difference | p | detectable at p < {STUDY_ALPHA:g}, {POWER * 100:.0f} % power |",
-    "|---|---|---|---|---|",
-)
 
 
 def final_section(task: Task) -> tuple[list[str], list[tuple[object, ...]]]:
@@ -292,14 +194,6 @@ def final_section(task: Task) -> tuple[list[str], list[tuple[object, ...]]]:
         success = _interval([row["success"] for row in episodes], 2)
         tracking = _interval([row["tracking_error"] for row in episodes], 4)
         lines.append(f"| reference: {REFERENCE_LABELS[name]} | - | {reward} | {success} | {tracking} | - | - |")
-    lines += ["", *TEST_HEADER]
-    if "switching" in scores:
-        for other in (arm for arm in scores if arm != "switching"):
-            for key, label, digits in FINAL_METRICS[:2]:
-                a = [seed[key] for seed in scores["switching"]]
-                b = [seed[key] for seed in scores[other]]
-                difference, p, detectable = _test_cells(a, b, digits)
-                lines.append(f"| switching - {other} | {label} | {difference} | {p} | {detectable} |")
     return lines, rows
 
 
@@ -324,19 +218,6 @@ def speed_section(task: Task) -> tuple[list[str], list[tuple[object, ...]]]:
         reached = sum(speed.episodes is not None for speed in per_seed)
         label = group_label(arm, task.arms[arm])
         lines.append(f"| {label} | {len(per_seed)} | {reached} of {len(per_seed)} | " + " | ".join(cells) + " |")
-    lines += ["", *TEST_HEADER]
-    if "switching" in speeds:
-        for other in (arm for arm in speeds if arm != "switching"):
-            for key, label, digits in SPEED_METRICS:
-                a = [getattr(speed, key) for speed in speeds["switching"]]
-                b = [getattr(speed, key) for speed in speeds[other]]
-                if None in a or None in b:
-                    lines.append(
-                        f"| switching - {other} | {label} | not tested: a seed never reached halfway | - | - |"
-                    )
-                    continue
-                difference, p, detectable = _test_cells([float(v) for v in a], [float(v) for v in b], digits)
-                lines.append(f"| switching - {other} | {label} | {difference} | {p} | {detectable} |")
     return lines, rows
 
 
@@ -382,10 +263,10 @@ POWER_ARMS = ("switching", "head")
 """The arms whose seed spread sizes the study (the pilot's: issue 41)."""
 
 
-def power_section(task: Task) -> list[str]:
+def power_section(task: Task, decision: Decision) -> list[str]:
     """Seeds per arm for the effect switching-perception shows over the better single-camera
-    perception on this task's episodes, at p < STUDY_ALPHA and 80 % power, from the spread of
-    ``POWER_ARMS``' seeds."""
+    perception on this task's episodes, at the family's strictest Holm level (alpha / m) and 80 %
+    power, from the spread of ``POWER_ARMS``' seeds."""
     scores = {arm: [seed["reward"] for seed in task.scores.get(arm, [])] for arm in POWER_ARMS}
     if any(len(values) < 2 for values in scores.values()) or "switching" not in task.reference:
         return []
@@ -403,7 +284,7 @@ def power_section(task: Task) -> list[str]:
         source=f"this task's {' and '.join(POWER_ARMS)} seeds",
         difference=effect,
         difference_source=f"switching-perception - {REFERENCE_LABELS[single]} on these episodes",
-        alpha=STUDY_ALPHA,
+        alpha=decision.protocol.alpha / len(decision.protocol.tests()),
     )
     return calculation.markdown().splitlines()
 
@@ -439,32 +320,123 @@ def plot_training(tasks: Sequence[Task], path: Path) -> tuple[Path, str]:
     return path, csv_text(("task", "arm", "episode", "mean", "low", "high"), rows)
 
 
+def task_decision(task: Task) -> Decision:
+    """The task's decision, as its own compare page makes it (``figures.folder_decision``)."""
+    return folder_decision(task.folder, dict(task.arms), task.reference)
+
+
+def learner_words(task: Task) -> str:
+    """The learner the task's runs trained with, and 'privileged training' where they read the cube's position."""
+    names = " and ".join(name.replace("learner preset ", "").replace("'", "`") for name in task.learners)
+    runs = [run for runs in task.arms.values() for run in runs]
+    return f"{names}, **{PRIVILEGED_LABEL}**" if trained_with_privileged(runs) else names
+
+
+def answer_paragraph(task: Task, decision: Decision) -> str:
+    """The task's answer in words, built from its verdicts alone: every comparison on the primary
+    metric, then the secondary tests that decided something, then what ran under other conditions."""
+    rule = decision.protocol
+    primary = METRICS[rule.primary]
+    episodes = sorted({config.episodes for config in task.configs})
+    evaluated_seeds = {arm: len(evaluated(runs)) for arm, runs in task.arms.items()}
+    held_out = sorted({len(run.evaluation) for runs in task.arms.values() for run in evaluated(runs)})
+    seeds = ", ".join(f"{arm} {n}" for arm, n in evaluated_seeds.items())
+    head = (
+        f"**Task `{task.title}`** (learner {learner_words(task)}; {'/'.join(map(str, episodes))} episodes per run, "
+        f"{'/'.join(map(str, held_out))} held-out episodes; seeds: {seeds}; Holm over "
+        f"{plural(len(rule.tests()), 'test')} at alpha {rule.alpha:g})."
+    )
+
+    def said(verdict: Verdict, with_metric: bool) -> str:
+        w, spec = verdict.test.welch, METRICS[verdict.metric]
+        where = f"against {verdict.test.comparison.second}" + (f" in {spec.label}" if with_metric else "")
+        if w is None:
+            return f"{where}: **not tested**"
+        numbers = f"{spec.value(w.difference, sign=True)} [{w.low:+.{spec.digits}f}, {w.high:+.{spec.digits}f}]"
+        if verdict.word in ("higher", "lower"):
+            welch_only = ", Welch only" if verdict.exact_out_of_reach else ""
+            return f"{where}: **{verdict.word}** ({numbers}, Holm p {verdict.p_holm:.2g}{welch_only})"
+        if verdict.word == "equivalent":
+            margin = spec.value(verdict.margin)
+            return f"{where}: **equivalent** within ±{margin} (TOST Holm p {verdict.equivalence_holm:.2g})"
+        return f"{where}: **not decided** ({numbers}, Holm p {verdict.p_holm:.2g})"
+
+    in_family = [v for v in decision.verdicts if v.word != "outside the family"]
+    by_first: dict[str, list[Verdict]] = {}
+    for verdict in (v for v in in_family if v.metric == rule.primary):
+        by_first.setdefault(verdict.test.comparison.first, []).append(verdict)
+    sentences = [
+        f"In {primary.label}, the primary metric, {first} " + "; ".join(said(v, False) for v in verdicts) + "."
+        for first, verdicts in by_first.items()
+    ]
+    secondary = [v for v in in_family if v.metric != rule.primary]
+    decided = [v for v in secondary if v.word in ("higher", "lower", "equivalent")]
+    if decided:
+        grouped: dict[str, list[Verdict]] = {}
+        for verdict in decided:
+            grouped.setdefault(verdict.test.comparison.first, []).append(verdict)
+        parts = [f"{first} " + "; ".join(said(v, True) for v in verdicts) for first, verdicts in grouped.items()]
+        rest = len(secondary) - len(decided)
+        sentences.append(
+            "Secondary metrics: " + "; ".join(parts) + f"; the other {plural(rest, 'secondary test')} decide nothing."
+        )
+    elif secondary:
+        sentences.append(f"No secondary test decides anything ({plural(len(secondary), 'test')}).")
+    flagged = sorted({v.test.comparison.name for v in in_family if v.conditions})
+    if flagged:
+        sentences.append(
+            f"Arms that ran under different code or numerics (provenance.json): {', '.join(flagged)}; "
+            "their verdicts mix a difference of arms with a difference of conditions."
+        )
+    elif decision.conditions is None:
+        sentences.append("Whether the arms ran under matched code and numerics is not recorded.")
+    return " ".join([head, *sentences])
+
+
+ANSWER_FILE = "answer.md"
+"""The study's answer, generated: the README and docs/results.md carry it verbatim (a docs test checks)."""
+
+
+def answer_text(tasks: Sequence[Task], decisions: Sequence[Decision]) -> str:
+    paragraphs = [answer_paragraph(task, decision) for task, decision in zip(tasks, decisions, strict=True)]
+    return "\n\n".join(paragraphs) + "\n"
+
+
 def study_page(root: Path) -> list[Path]:
-    """Write ``root``'s study page, its numbers and its figure; the paths written."""
+    """Write ``root``'s study page, its numbers, its figures and its answer (``ANSWER_FILE``); the paths written."""
     tasks = [load_task(path) for path in task_folders(root)]
     tasks = [task for task in tasks if task.arms and task.reference]
     if not tasks:
         return []
+    decisions = [task_decision(task) for task in tasks]
     figures = root / "figures"
     figures.mkdir(exist_ok=True)
     figure, curve_csv = plot_training(tasks, figures / "training_reward.png")
     atomic_write_text(figures / "training_reward.csv", curve_csv)
+    profiles = plot_performance_profiles(
+        [(task.title, decision) for task, decision in zip(tasks, decisions, strict=True)],
+        figures / "performance_profile.png",
+    )
+    answer = answer_text(tasks, decisions)
     lines = ["# Switching against single cameras, task by task", "",
              "Made by `marl-switch plot` on this folder, from the task folders' CSVs "
-             f"({', '.join(task.name for task in tasks)}); each task's own page is its `summary.md`. "
-             f"Tests are Welch's over seeds, read at p < {STUDY_ALPHA:g}; 'detectable' is the smallest true "
-             f"difference these seeds would find at p < {STUDY_ALPHA:g} with {POWER * 100:.0f} % power given their "
-             "spread.", "", "![training curves](figures/training_reward.png)", ""]  # fmt: skip
+             f"({', '.join(task.name for task in tasks)}); each task's own page is its `summary.md`, and each "
+             "task is decided by its own protocol (its `protocol.json`), as its page decides it.", "",
+             "## The answer", "", f"Generated from the verdicts below (`{ANSWER_FILE}`):", "", answer,
+             "![training curves](figures/training_reward.png)", ""]  # fmt: skip
+    if profiles is not None:
+        lines += ["![performance profiles](figures/performance_profile.png)", ""]
     numbers: list[tuple[object, ...]] = []
-    for task in tasks:
+    for task, decision in zip(tasks, decisions, strict=True):
         final, final_rows = final_section(task)
         speed, speed_rows = speed_section(task)
         camera, camera_rows = camera_section(task)
-        lines += [f"## Task `{task.title}` ({task.name}/)", "", f"Learner: {'; '.join(task.learners)}.", "",
+        decided, _ = decision_section(decision)
+        lines += [f"## Task `{task.title}` ({task.name}/)", "", f"Learner: {learner_words(task)}.", "",
                   "### Final performance", "",
                   *final, "", "### Learning speed", "", *speed, "", "### Camera use", "", *camera, ""]  # fmt: skip
-        lines += ["### Verdict", "", *verdict_lines(task), ""]
-        sizing = power_section(task)
+        lines += ["### Decision", "", *decided]
+        sizing = power_section(task, decision)
         if sizing:
             lines += ["### Seeds this task needs", "", *sizing, ""]
         numbers += [("final", *row) for row in final_rows] + [("speed", *row) for row in speed_rows]
@@ -473,4 +445,6 @@ def study_page(root: Path) -> list[Path]:
     table = root / "summary.csv"
     atomic_write_text(page, "\n".join(lines))
     atomic_write_text(table, csv_text(("section", "task", "arm", "seed", "metric", "value"), numbers))
-    return [figure, figures / "training_reward.csv", page, table]
+    atomic_write_text(root / ANSWER_FILE, answer)
+    written = [figure, figures / "training_reward.csv", page, table, root / ANSWER_FILE]
+    return written + ([profiles, profiles.with_suffix(".csv")] if profiles is not None else [])

@@ -16,9 +16,10 @@ from pathlib import Path
 from typing import Any
 
 from marl_switch.envs.config import shifted_domain
-from marl_switch.experiments.compare import source_checkpoint, write_manifest
+from marl_switch.experiments.compare import declare_protocol, source_checkpoint, write_manifest
 from marl_switch.experiments.figures import Report, plot_all
 from marl_switch.experiments.profiles import Profile
+from marl_switch.experiments.protocol import default_family
 from marl_switch.experiments.runs import RunSpec, default_workers, env_worker_per_run, holds_whole_run, run_all
 from marl_switch.results import ResultsDir, TransferDir, run_name
 from marl_switch.train import config_io
@@ -97,6 +98,8 @@ def run_transfer(
     env_worker = env_worker_per_run(workers)
     source_specs, target_specs = transfer_specs(folder, profile, seeds, base, sources, env_worker)
     write_manifest(folder.path, "transfer", profile, seeds=seeds, sources=str(sources.path), workers=workers)
+    earlier = sum(1 for name in folder.GROUPS for _ in folder.group(name).runs())
+    declare_protocol(folder.path, default_family((), (), transfer=True), earlier=earlier)
     if source_specs:
         run_all(source_specs, workers=workers, progress=progress, submit=submit)
     run_all(target_specs, workers=workers, progress=progress, submit=submit)

@@ -77,12 +77,14 @@ def test_summary_has_every_variant_and_the_significance_tests(results):
     labels = ("state switching", "head camera only", "hand camera only", "both cameras", "blind (joint angles only)")
     for label in (*labels, "random policy"):
         assert f"| {label} | 2 | 4 |" in summary
-    assert "| switching - head | reward (m) |" in summary and "| switching - hand | tracking error |" in summary
+    assert "| switching - head | held-out reward | 2 and 2 |" in summary
+    assert "| switching - hand | success | 2 and 2 |" in summary
     for camera_agent in ("switching", "head", "hand", "both"):  # every camera must beat the blind baseline
-        assert f"| {camera_agent} - blind | reward (m) |" in summary
+        assert f"| {camera_agent} - blind | held-out reward |" in summary
     for control in ("random-switch", "extrinsic-switch"):
-        assert f"| switching - {control} | reward (m) |" in summary
-    for section in ("## Budget and task", "## Power analysis", "## Verdict", "Not today's default task"):
+        assert f"| switching - {control} | held-out reward |" in summary
+    assert "**The rule** (protocol.json, declared before the first run, by `" in summary  # compare wrote it first
+    for section in ("## Budget and task", "## Power analysis", "## Decision", "## Verdict", "Not today's default task"):
         assert section in summary
     assert re.search(
         r"2\. \*\*Does learned switching beat head-only and hand-only\?\*\* \*\*(yes|no|not decided)\*\*", summary
@@ -97,13 +99,15 @@ def test_plot_regenerates_every_table_and_figure_byte_for_byte_from_the_csvs(res
         path.relative_to(results)
         for path in results.rglob("*")
         if path.is_file()
-        and (path.parent.name == "figures" or path.name in ("summary.md", "summary.csv"))
+        and (path.parent.name == "figures" or path.name in ("summary.md", "summary.csv", "verdicts.csv"))
         and "transfer" not in path.parts
     )
     assert any(path.suffix == ".png" for path in outputs) and Path("summary.md") in outputs
     copy = tmp_path / "copy"
     shutil.copytree(
-        results, copy, ignore=shutil.ignore_patterns("checkpoints", "tensorboard", "*.png", "figures", "summary.*")
+        results,
+        copy,
+        ignore=shutil.ignore_patterns("checkpoints", "tensorboard", "*.png", "figures", "summary.*", "verdicts.csv"),
     )
     assert cli.main(["plot", str(copy)]) == 0
     for path in outputs:
@@ -165,7 +169,10 @@ def test_plot_reproduces_the_committed_tables_exactly(tmp_path, folder, least_ru
     tables = [
         "summary.md",
         "summary.csv",
+        "verdicts.csv",
+        "figures/performance_profile.csv",
         "transfer/transfer_summary.md",
+        "transfer/verdicts.csv",
         "figures/reward.csv",
         "figures/tracking_error.csv",
         "figures/camera_usage.csv",

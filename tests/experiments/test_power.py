@@ -1,17 +1,18 @@
-"""The power analysis and the verdict rule, against textbook values and hand-built tests."""
+"""The power analysis, against textbook values and hand-built tests (the verdict rule: test_verdicts.py)."""
 
 from __future__ import annotations
 
 import csv
+import math
 from pathlib import Path
 
 import pytest
+from scipy import stats as scipy_stats
 
-from marl_switch.experiments import power, verdicts
-from marl_switch.experiments.figures import load_runs
+from marl_switch.experiments import power
+from marl_switch.experiments.loading import load_runs
 from marl_switch.experiments.page import POWER_VARIANTS, seed_scores
 from marl_switch.experiments.profiles import PROFILES
-from marl_switch.experiments.stats import Comparison
 from marl_switch.results import ResultsDir
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -84,22 +85,24 @@ def test_the_medium_target_is_the_power_analysis_of_the_committed_quick_runs():
     assert "seeds needed per agent: " in plan.markdown()
 
 
-def comparison(difference: float, low: float, high: float, p: float) -> Comparison:
-    return Comparison(difference=difference, t=0.0, dof=4.0, p_value=p, low=low, high=high)
-
-
-def test_the_verdict_rule():
-    margin = 0.05
-    assert verdicts.answer(comparison(0.1, 0.02, 0.18, 0.01), margin) == "yes"
-    assert verdicts.answer(comparison(-0.1, -0.18, -0.02, 0.01), margin) == "no"  # significant the other way
-    assert verdicts.answer(comparison(0.01, -0.02, 0.04, 0.4), margin) == "no"  # equivalent within delta
-    assert verdicts.answer(comparison(0.03, -0.04, 0.10, 0.3), margin) == "not decided"
-    assert verdicts.answer(None, margin) == "not decided"
-    assert verdicts.reaches(comparison(0.01, -0.02, 0.04, 0.4), margin) == "yes"  # back at the level
-    assert verdicts.reaches(comparison(-0.1, -0.18, -0.02, 0.01), margin) == "no"
-    assert verdicts.all_of(["yes", "yes"]) == "yes"
-    assert verdicts.all_of(["yes", "not decided"]) == "not decided"
-    assert verdicts.all_of(["yes", "no"]) == "no"
+def test_the_detectable_difference_is_for_the_real_seed_counts():
+    """With equal spreads 5 seeds against 3 detect less than 5 against 5 and more than 3 against 3; at the
+    answer the power is the noncentral t's for se = sqrt(s_a^2 / 5 + s_b^2 / 3) and the Welch-Satterthwaite
+    df. With the wider spread on the 3-seed side, 5 against 3 detects *less* than 3 against 3 (fewer degrees
+    of freedom): the 3-vs-3 figure is no bound either way, so the real counts are used."""
+    equal = power.detectable_difference(5, 0.03, 0.03, n_b=3, alpha=0.01)
+    assert power.detectable_difference(5, 0.03, 0.03, alpha=0.01) < equal
+    assert equal < power.detectable_difference(3, 0.03, 0.03, alpha=0.01)
+    sd_a, sd_b = 0.02, 0.03
+    five_three = power.detectable_difference(5, sd_a, sd_b, n_b=3, alpha=0.01)
+    assert five_three > power.detectable_difference(3, sd_a, sd_b, alpha=0.01)
+    va, vb = sd_a**2 / 5, sd_b**2 / 3
+    df = (va + vb) ** 2 / (va**2 / 4 + vb**2 / 2)
+    critical = scipy_stats.t.ppf(1 - 0.01 / 2, df)
+    shift = five_three / math.sqrt(va + vb)
+    by_hand = scipy_stats.nct.sf(critical, df, shift) + scipy_stats.nct.cdf(-critical, df, shift)
+    assert by_hand == pytest.approx(power.POWER, abs=1e-4)
+    assert power.welch_power(0.05, sd_a, sd_b, 4) == power.welch_power(0.05, sd_a, sd_b, 4, n_b=4)
 
 
 def test_the_sd_interval_is_the_chi_square_one_from_the_tables():

@@ -14,8 +14,9 @@ import pytest
 
 from marl_switch import cli
 from marl_switch.envs.config import SawyerSwitchConfig
-from marl_switch.experiments.figures import Run
-from marl_switch.experiments.study import camera_shares, learning_speed
+from marl_switch.experiments.loading import Run
+from marl_switch.experiments.scores import learning_speed
+from marl_switch.experiments.study import camera_shares
 from marl_switch.results import RunDir
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -93,11 +94,18 @@ def test_plot_on_a_folder_of_task_folders_writes_the_study_page(tmp_path, capsys
     assert "| head camera only | 2 |" in page  # faults-check's replay learner: not labelled
     # each task names its learner, from its runs' config.json (privileged-avx512: replay's 8 updates
     # per trigger, the position head and policy averaging; faults-check: replay's alone)
-    assert page.count("\nLearner: learner preset 'privileged-averaged'.\n") == 1
-    assert page.count("\nLearner: learner preset 'replay'.\n") == 1
-    for line in (line for line in page.splitlines() if line.startswith("- switching against hand, reward")):
-        assert "**decided, switching higher**" in line or "**not decided**" in line  # a verdict, either way
-    assert page.count("- switching against head, reward (m): **") == 2  # one verdict per task
+    assert page.count("\nLearner: `privileged-averaged`, **privileged training**.\n") == 1
+    assert page.count("\nLearner: `replay`.\n") == 1
+    words = ("**higher**", "**lower**", "**not decided**", "**not tested**", "equivalent to")
+    for line in (line for line in page.splitlines() if line.startswith("- switching - ")):
+        assert any(word in line for word in words), line  # one of the rule's verdicts
+    assert page.count("- switching - head, held-out reward: **") == 2  # one verdict per task
+    for name in sources:  # each task's verdicts are its own page's, line for line
+        own = (study / name / "summary.md").read_text()
+        task_lines = [line for line in own.splitlines() if line.startswith("- switching - head, ")]
+        assert task_lines and all(line in page for line in task_lines)
+    answer = (study / "answer.md").read_text()
+    assert answer in page and answer.count("**Task `") == 2
     first = (study / "summary.md").read_bytes(), (study / "summary.csv").read_bytes()
     assert cli.main(["plot", str(study)]) == 0
     assert ((study / "summary.md").read_bytes(), (study / "summary.csv").read_bytes()) == first
@@ -111,9 +119,15 @@ def test_plot_regenerates_the_committed_study_byte_for_byte(tmp_path):
         pytest.skip("no committed study in this checkout")
     copy = tmp_path / "decisive"
     shutil.copytree(committed, copy, ignore=shutil.ignore_patterns("*.png"))
-    tables = ["summary.md", "summary.csv", "figures/training_reward.csv"]
+    tables = [
+        "summary.md",
+        "summary.csv",
+        "answer.md",
+        "figures/training_reward.csv",
+        "figures/performance_profile.csv",
+    ]
     for task in (path.name for path in committed.iterdir() if (path / "runs").is_dir()):
-        tables += [f"{task}/summary.md", f"{task}/summary.csv", f"{task}/figures/reward.csv"]
+        tables += [f"{task}/summary.md", f"{task}/summary.csv", f"{task}/verdicts.csv", f"{task}/figures/reward.csv"]
     for name in tables:
         (copy / name).unlink()
     assert cli.main(["plot", str(copy)]) == 0
