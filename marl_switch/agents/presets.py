@@ -47,7 +47,7 @@ DEFAULT_PRESET = "hindsight"
 """The learner ``marl-switch train`` runs without flags: the best learner measured that needs
 nothing but the reward and the arm's own kinematics (docs/learning.md section 12: at 2000
 episodes, 3 seeds, head-only and switching closed-loop on every seed and above the blind reach
-at p < 0.01, at least level with privileged training). Issue 42's rule made it the default: a
+at p < 0.01, with means above privileged training's, which no test compares). Issue 42's rule made it the default: a
 learner that needs only the reward is the one that goes to a real robot. Its results are not
 privileged training. ``--learner.preset privileged-averaged`` is the learner that trains with the
 cube's position (``results/decisive`` ran it, labelled "privileged training"); the paper's is
