@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import subprocess
 import sys
 from collections.abc import Callable, Sequence
 from concurrent.futures import Future
@@ -22,24 +21,8 @@ from marl_switch.results import ResultsDir, atomic_write_text, run_name
 from marl_switch.train import config_io
 from marl_switch.train.config import VARIANTS, TrainConfig
 from marl_switch.train.config_io import ConfigError
+from marl_switch.train.provenance import git_commit
 from marl_switch.train.variants import compared_variants
-
-
-def git_commit() -> str:
-    """The source tree's commit, or 'unknown' outside a git checkout."""
-    try:
-        result = subprocess.run(
-            ["git", "rev-parse", "HEAD"],
-            cwd=Path(marl_switch.__file__).parent,
-            capture_output=True,
-            text=True,
-            check=True,
-            timeout=10,
-        )
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
-    return result.stdout.strip()
-
 
 ACCUMULATED = ("variants", "seeds")
 """Manifest lists that grow when a later command adds runs to the same results folder."""

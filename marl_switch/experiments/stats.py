@@ -71,15 +71,37 @@ class Comparison:
         return bracketed(self.difference, self.low, self.high, spec)
 
 
+@dataclass(frozen=True)
+class _Samples:
+    """Two groups as Welch's statistics see them: the difference of means, each mean's variance and
+    their standard error."""
+
+    x: np.ndarray
+    y: np.ndarray
+    var_x: float
+    var_y: float
+    difference: float
+    standard_error: float
+
+    @classmethod
+    def of(cls, a: Sequence[float], b: Sequence[float], test: str) -> _Samples:
+        x, y = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+        if x.size < 2 or y.size < 2:
+            raise ValueError(f"{test} needs at least 2 values per group, got {x.size} and {y.size}")
+        var_x, var_y = float(x.var(ddof=1) / x.size), float(y.var(ddof=1) / y.size)
+        return cls(x, y, var_x, var_y, float(x.mean() - y.mean()), math.sqrt(var_x + var_y))
+
+    @property
+    def dof(self) -> float:
+        """Welch-Satterthwaite degrees of freedom."""
+        return (self.var_x + self.var_y) ** 2 / (self.var_x**2 / (self.x.size - 1) + self.var_y**2 / (self.y.size - 1))
+
+
 def welch(a: Sequence[float], b: Sequence[float], confidence: float = 0.95) -> Comparison:
     """Welch's t-test and interval for mean(a) - mean(b); needs two values per group."""
-    x, y = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
-    if x.size < 2 or y.size < 2:
-        raise ValueError(f"Welch's test needs at least 2 values per group, got {x.size} and {y.size}")
-    var_x, var_y = x.var(ddof=1) / x.size, y.var(ddof=1) / y.size
-    difference = float(x.mean() - y.mean())
-    standard_error = math.sqrt(var_x + var_y)
-    if standard_error == 0:
+    samples = _Samples.of(a, b, "Welch's test")
+    x, y, difference = samples.x, samples.y, samples.difference
+    if samples.standard_error == 0:
         p = 0.0 if difference != 0 else 1.0
         return Comparison(
             difference=difference,
@@ -110,19 +132,14 @@ def tost(a: Sequence[float], b: Sequence[float], margin: float) -> float:
     values per group, as ``welch``."""
     if not margin > 0:
         raise ValueError(f"the equivalence margin must be > 0, got {margin!r}")
-    x, y = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
-    if x.size < 2 or y.size < 2:
-        raise ValueError(f"the equivalence test needs at least 2 values per group, got {x.size} and {y.size}")
-    var_x, var_y = x.var(ddof=1) / x.size, y.var(ddof=1) / y.size
-    difference = float(x.mean() - y.mean())
-    standard_error = math.sqrt(var_x + var_y)
+    samples = _Samples.of(a, b, "the equivalence test")
+    difference, standard_error = samples.difference, samples.standard_error
     if standard_error == 0:
         return 0.0 if abs(difference) < margin else 1.0
     from scipy import stats
 
-    dof = (var_x + var_y) ** 2 / (var_x**2 / (x.size - 1) + var_y**2 / (y.size - 1))
-    above_lower = float(stats.t.sf((difference + margin) / standard_error, dof))
-    below_upper = float(stats.t.cdf((difference - margin) / standard_error, dof))
+    above_lower = float(stats.t.sf((difference + margin) / standard_error, samples.dof))
+    below_upper = float(stats.t.cdf((difference - margin) / standard_error, samples.dof))
     return max(above_lower, below_upper)
 
 
