@@ -12,6 +12,9 @@ running it on several paths here:
   AVX2-only CPU runs (on such a CPU, the same as ``native``);
 - ``default``: no SIMD in PyTorch's own kernels (``ATEN_CPU_CAPABILITY=default``), oneDNN capped
   at SSE4.1 and numpy at its baseline: a path no common CPU takes natively, different from both;
+- ``avx``: as ``avx2``, but oneDNN, which runs the convolutions, capped at AVX (no FMA, no AVX2):
+  its products and sums round apart, so the CNN's numbers differ from the AVX2 kernels' from the
+  first update, at nearly their speed;
 - ``threads2``: the native kernels with two torch threads instead of the claims' one, which
   splits reductions differently.
 
@@ -65,6 +68,14 @@ PATHS: dict[str, NumericsPath] = {
                 "NPY_DISABLE_CPU_FEATURES": NUMPY_SIMD_DISPATCH,
             },
         ),
+        NumericsPath(
+            "avx",
+            {
+                "ATEN_CPU_CAPABILITY": "avx2",
+                "ONEDNN_MAX_CPU_ISA": "AVX",
+                "NPY_DISABLE_CPU_FEATURES": NUMPY_AVX512_DISPATCH,
+            },
+        ),
         NumericsPath("threads2", learner_changes={"threads": 2}),
     )
 }
@@ -73,16 +84,21 @@ PATHS: dict[str, NumericsPath] = {
 def second_path(native_capability: str, *, convolutions: bool = True) -> str:
     """The path the suite runs a learning claim on beside the native one, for a CPU whose torch
     capability is ``native_capability``: one that rounds differently from it, so that a claim that
-    held only on the CPU it was written on fails there. ``avx2`` on an AVX-512 CPU for a network
-    with a CNN trunk (as fast as the native kernels: 1.1-1.8 minutes a switching run against
-    2.7-3.0 on ``default``, side by side in results/learning/test-margins.csv); ``default``
-    otherwise. A network without convolutions (the ``state`` variant) computes its products in
-    MKL, whose kernels none of these variables cap: its ``avx2`` runs came out the same to the
-    last digit as its native ones. ``threads2`` where the native kernels are already torch's
-    ``default`` ones."""
-    if native_capability.startswith("AVX512") and convolutions:
+    held only on the CPU it was written on fails there. For a network with a CNN trunk: ``avx2`` on
+    an AVX-512 CPU (as fast as the native kernels: 1.1-1.8 minutes a switching run against 2.7-3.0
+    on ``default``, side by side in results/learning/test-margins.csv) and ``avx`` on an AVX2 CPU
+    (1.6-2.0 minutes a claim run against native's 1.4-1.6 and ``default``'s 3.0-3.8, side by side
+    in results/learning/test-margins-avx2-machine.csv). A network without convolutions (the
+    ``state`` variant) computes its products in MKL, whose kernels none of these variables cap:
+    its ``avx2`` runs came out the same to the last digit as its native ones, so it takes
+    ``default``. ``threads2`` where the native kernels are already torch's ``default`` ones."""
+    if native_capability == "DEFAULT":
+        return "threads2"
+    if convolutions and native_capability.startswith("AVX512"):
         return "avx2"
-    return "threads2" if native_capability == "DEFAULT" else "default"
+    if convolutions and native_capability.startswith("AVX2"):
+        return "avx"
+    return "default"
 
 
 VARIABLES = ("ATEN_CPU_CAPABILITY", "ONEDNN_MAX_CPU_ISA", "NPY_DISABLE_CPU_FEATURES")

@@ -80,12 +80,13 @@ def test_a_privileged_learner_closes_the_loop_which_an_open_loop_policy_cannot(t
 
 @pytest.mark.parametrize("name", sorted(CLAIMS))
 def test_every_claim_holds_on_a_second_numerics_path(name, tmp_path):
-    """The same claim at seed 0 on a numerics path other than this CPU's own (``second_path``: the
-    AVX2 kernels on an AVX-512 CPU for a CNN, no SIMD otherwise; tests/train/numerics_paths.py), in a
-    process of its own: a claim whose outcome held only on the CPU it was written on fails here,
-    on any CPU. The margins over seeds and paths are in results/learning/test-margins.md."""
-    native = kernels()["capability"]
-    path = second_path(native, convolutions=CLAIMS[name].config.variant_spec.image_input)
+    """The same claim at seed 0 on a numerics path other than this CPU's own (``second_path``: for a
+    CNN the AVX2 kernels on an AVX-512 CPU and oneDNN capped at AVX on an AVX2 one, no SIMD
+    otherwise; tests/train/numerics_paths.py), in a process of its own: a claim whose outcome held
+    only on the CPU it was written on fails here, on any CPU. The margins over seeds and paths are
+    in results/learning/test-margins.md."""
+    native = kernels()
+    path = second_path(native["capability"], convolutions=CLAIMS[name].config.variant_spec.image_input)
     result = run_claim(name, 0, path, tmp_path)
-    assert (result["kernels"]["capability"] != native) or path == "threads2", result["kernels"]
+    assert result["kernels"] != native or path == "threads2", result["kernels"]  # the path's variables took
     assert_holds([Outcome(**fields) for fields in result["outcomes"]], f"numerics path {path}")
