@@ -136,7 +136,3 @@ def load_protocol(folder: ResultsDir, family: tuple[Comparison, ...]) -> Protoco
     """The folder's declared protocol; without one, the default rule over ``family`` (and the page says so)."""
     declared = protocol.load(folder.path)
     return declared if declared is not None else Protocol(declared=NO_PROTOCOL, family=family)
-
-
-def metric_label(metric: str) -> str:
-    return METRICS[metric].label

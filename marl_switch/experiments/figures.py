@@ -470,6 +470,7 @@ def plot_all(results: Path) -> Report:
     groups = load_runs(folder)
     reference = load_reference(folder)
     markdown = None
+    transferred = transfer_decision(folder, groups) if folder.transfer.path.is_dir() else None
     if groups:
         written.append(
             plot_curves(
@@ -506,13 +507,13 @@ def plot_all(results: Path) -> Report:
         if profile is not None:
             written.append(profile)
             markdown += "\n![performance profile](figures/performance_profile.png)\n"
-        page, verdict_table = results_page(folder, groups, reference, decision, transfer_decision(folder, groups))
+        page, verdict_table = results_page(folder, groups, reference, decision, transferred)
         markdown += "\n" + page
         atomic_write_text(folder.summary, markdown)
         atomic_write_text(folder.summary_table, table)
         atomic_write_text(folder.verdicts, verdict_table)
         written += [folder.summary, folder.summary_table, folder.verdicts]
-    transfer = plot_transfer(results) if folder.transfer.path.is_dir() else Report(written=[])
+    transfer = plot_transfer(results, transferred) if folder.transfer.path.is_dir() else Report(written=[])
     return Report(written=written + transfer.written, summary=markdown, transfer_summary=transfer.transfer_summary)
 
 
@@ -572,8 +573,9 @@ def plot_performance_profiles(panels: Sequence[tuple[str, Decision]], path: Path
     return path
 
 
-def plot_transfer(results: Path) -> Report:
-    """Fine-tuning vs training from scratch in the shifted domain (cf. the paper's Figs. 4 and 6)."""
+def plot_transfer(results: Path, decision: Decision | None) -> Report:
+    """Fine-tuning vs training from scratch in the shifted domain (cf. the paper's Figs. 4 and 6),
+    with the transfer's ``decision`` (``transfer_decision``) where it has one."""
     transfer = ResultsDir(results).transfer
     groups = {name: load_runs(transfer.group(name)).get("switching", []) for name in transfer.GROUPS}
     groups = {name: runs for name, runs in groups.items() if runs}
@@ -602,7 +604,6 @@ def plot_transfer(results: Path) -> Report:
         ),
     ]
     text = transfer_summary(groups, sources)
-    decision = transfer_decision(ResultsDir(results), load_runs(ResultsDir(results)))
     if decision is not None:
         decided, table = decision_section(decision)
         text += "\n## Decision\n\n" + "\n".join(decided)

@@ -58,6 +58,7 @@ from marl_switch.experiments.scores import (
     Speed,
     evaluated,
     final_scores,
+    halfway,
     learning_speed,
 )
 from marl_switch.experiments.stats import mean_ci
@@ -88,9 +89,10 @@ class Task:
     @property
     def halfway(self) -> float:
         """Halfway from the blind reach to head-perception (mean reward on the held-out episodes)."""
-        blind = statistics.fmean(row["reward"] for row in self.reference["blind"])
-        head = statistics.fmean(row["reward"] for row in self.reference["head"])
-        return (blind + head) / 2
+        level = halfway(self.reference)
+        if level is None:
+            raise ValueError(f"task {self.name} has no blind and head reference rows to place halfway")
+        return level
 
     @cached_property
     def env(self) -> SawyerSwitchConfig:

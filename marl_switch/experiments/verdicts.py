@@ -224,17 +224,18 @@ def decide(
             p = test.welch.p_value if test.welch is not None else 1.0
             e = test.equivalence_p(margin)
             verdicts.append(
-                Verdict(
-                    test=test,
-                    word="outside the family",
+                _verdict(
+                    test,
                     margin=margin,
                     p=p,
                     p_holm=p,
                     equivalence_p=e,
                     equivalence_holm=e,
                     holm_level=protocol.alpha,
-                    detectable=_detectable(test, protocol.alpha),
-                    conditions=matching(test.comparison, conditions),
+                    alpha=protocol.alpha,
+                    strictest=protocol.alpha,
+                    conditions=conditions,
+                    in_family=False,
                 )
             )
     return verdicts
@@ -252,9 +253,14 @@ def _verdict(
     alpha: float,
     strictest: float,
     conditions: Mapping[str, Sequence[str]] | None,
+    in_family: bool = True,
 ) -> Verdict:
+    """The verdict from the test's numbers: ``strictest`` is the level its detectable difference is
+    sized at; a comparison outside the family is shown, never decided."""
     word: Word
-    if test.untested or test.welch is None:
+    if not in_family:
+        word = "outside the family"
+    elif test.untested or test.welch is None:
         word = "not tested"
     elif p_holm < alpha:
         word = "higher" if test.welch.difference > 0 else "lower"
